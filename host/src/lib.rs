@@ -1,0 +1,2 @@
+//! armbench: the judge of the ABB flexible-arm regulator benchmark.
+pub mod controller;
