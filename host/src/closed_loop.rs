@@ -1,0 +1,216 @@
+//! One run of the benchmark (SPEC §3): plant, delayed noisy measurement, controller, clamp,
+//! zero-order hold, loop gain, for 110 001 samples.
+
+use crate::controller::{ControllerFault, FallibleController, StepCost};
+use crate::model::PlantParameters;
+use crate::plant::{Plant, PlantInputs, PlantState};
+use crate::scenario::{DisturbanceTable, SAMPLE_TIME_S, SAMPLES, TORQUE_LIMIT_NM};
+
+/// Past this tool excursion (10 m, some five turns of the arm) a run has clearly lost the tool
+/// and counts as growing without bound; simulating on would only produce infinities later.
+pub const UNBOUNDED_TOOL_POSITION_MM: f64 = 1.0e4;
+
+/// What every run shares: the disturbance table (which fixes the integrator's sub-steps) and
+/// the noise sequence (`None` switches the measurement noise off).
+#[derive(Debug, Clone, Copy)]
+pub struct LoopSetup<'a> {
+    pub disturbances: &'a DisturbanceTable,
+    pub noise_rad: Option<&'a [f64]>,
+}
+
+/// The signals of one run at the sample instants.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct Trace {
+    /// z at t_k, mm.
+    pub tool_position_mm: Vec<f64>,
+    /// The clamped controller torque held over [t_k, t_k+1), Nm (before the loop gain).
+    pub motor_torque_nm: Vec<f64>,
+    /// qm at t_k, rad (without noise or delay).
+    pub motor_angle_rad: Vec<f64>,
+}
+
+impl Trace {
+    fn with_capacity(n: usize) -> Self {
+        Trace {
+            tool_position_mm: Vec::with_capacity(n),
+            motor_torque_nm: Vec::with_capacity(n),
+            motor_angle_rad: Vec::with_capacity(n),
+        }
+    }
+
+    /// Samples logged (all 110 001 for a run that ended normally).
+    pub fn len(&self) -> usize {
+        self.tool_position_mm.len()
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.tool_position_mm.is_empty()
+    }
+}
+
+/// How a run ended.
+#[derive(Debug, Clone, PartialEq)]
+pub enum RunEnd {
+    /// All 110 001 samples were simulated.
+    Completed,
+    /// The plant's state became non-finite or the tool ran away, at this sample.
+    Diverged { sample: usize, reason: Divergence },
+    /// The controller failed at this sample (or could not be made at all: sample `None`).
+    ControllerFailed { sample: Option<usize>, fault: ControllerFault },
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Divergence {
+    NonFinite,
+    Unbounded,
+}
+
+/// One simulated run.
+#[derive(Debug, Clone, PartialEq)]
+pub struct RunRecord {
+    pub end: RunEnd,
+    pub trace: Trace,
+    pub step_cost: Option<StepCost>,
+}
+
+/// The measurement delay: `y` is recorded at the sample instants and read back `Td` later with
+/// linear interpolation between the two neighbouring records (what the original's transport
+/// delay does), and 0 before `t = Td` (SPEC §3).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct MeasurementDelay {
+    /// Whole samples of delay.
+    whole: usize,
+    /// The fraction of a sample beyond `whole`.
+    fraction: f64,
+    /// The delay in samples, for the "nothing arrived yet" test.
+    samples: f64,
+}
+
+impl MeasurementDelay {
+    pub fn new(delay_s: f64) -> Self {
+        let samples = delay_s / SAMPLE_TIME_S;
+        // A delay that is a whole number of samples up to rounding (2 ms = 4.000000000000001
+        // samples) must read one record exactly, not interpolate with a 1e-16 weight.
+        let nearest = samples.round();
+        let (whole, fraction) = if (samples - nearest).abs() < 1e-9 {
+            (nearest as usize, 0.0)
+        } else {
+            (samples.floor() as usize, samples - samples.floor())
+        };
+        MeasurementDelay { whole, fraction, samples }
+    }
+
+    /// The delayed measurement at sample `k`, given the records `y[0..=k]`.
+    #[inline(always)]
+    pub fn read(&self, records: &[f64], k: usize) -> f64 {
+        if (k as f64) < self.samples - 1e-9 {
+            return 0.0;
+        }
+        let newer = records[k - self.whole];
+        if self.fraction == 0.0 {
+            newer
+        } else {
+            let older = if k > self.whole { records[k - self.whole - 1] } else { 0.0 };
+            (1.0 - self.fraction) * newer + self.fraction * older
+        }
+    }
+}
+
+/// Simulates one run of `controller` on the model `parameters`.
+pub fn simulate(
+    parameters: &PlantParameters,
+    controller: &mut dyn FallibleController,
+    setup: LoopSetup<'_>,
+) -> RunRecord {
+    let plant = Plant::new(parameters);
+    let delay = MeasurementDelay::new(parameters.measurement_delay_s);
+    let substeps = setup.disturbances.substeps();
+    let h_s = SAMPLE_TIME_S / substeps as f64;
+
+    let mut trace = Trace::with_capacity(SAMPLES);
+    let mut measured = Vec::with_capacity(SAMPLES);
+    let mut x = PlantState::zeros();
+    let mut end = RunEnd::Completed;
+
+    for k in 0..SAMPLES {
+        let qm = Plant::motor_angle_rad(&x);
+        let z = plant.tool_position_mm(&x);
+        if !(x.iter().all(|v| v.is_finite()) && z.is_finite()) {
+            end = RunEnd::Diverged { sample: k, reason: Divergence::NonFinite };
+            break;
+        }
+        if z.abs() > UNBOUNDED_TOOL_POSITION_MM {
+            end = RunEnd::Diverged { sample: k, reason: Divergence::Unbounded };
+            break;
+        }
+        trace.tool_position_mm.push(z);
+        trace.motor_angle_rad.push(qm);
+
+        measured.push(qm + setup.noise_rad.map_or(0.0, |n| n[k]));
+        let y = delay.read(&measured, k);
+        let request_nm = match controller.try_step(y) {
+            Ok(u) if u.is_finite() => u,
+            Ok(value) => {
+                let fault = ControllerFault::NonFiniteOutput { value };
+                end = RunEnd::ControllerFailed { sample: Some(k), fault };
+                break;
+            }
+            Err(fault) => {
+                end = RunEnd::ControllerFailed { sample: Some(k), fault };
+                break;
+            }
+        };
+        let torque_nm = request_nm.clamp(-TORQUE_LIMIT_NM, TORQUE_LIMIT_NM);
+        trace.motor_torque_nm.push(torque_nm);
+        if k + 1 == SAMPLES {
+            break;
+        }
+
+        // Zero-order hold: the torque is constant over [t_k, t_k+1); the disturbances are not.
+        let motor_torque_nm = torque_nm * parameters.loop_gain;
+        let dist = setup.disturbances.interval(k);
+        let inputs = |j: usize| PlantInputs {
+            motor_torque_nm,
+            motor_disturbance_nm: dist[j].0,
+            tool_disturbance_nm: dist[j].1,
+        };
+        for s in 0..substeps {
+            x = plant.rk4_step(&x, h_s, &inputs(2 * s), &inputs(2 * s + 1), &inputs(2 * s + 2));
+        }
+    }
+
+    RunRecord { end, trace, step_cost: controller.step_cost() }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_half_sample_delay_reads_the_previous_record() {
+        let d = MeasurementDelay::new(0.5e-3);
+        let y = [1.0, 2.0, 3.0];
+        assert_eq!(d.read(&y, 0), 0.0);
+        assert_eq!(d.read(&y, 1), 1.0);
+        assert_eq!(d.read(&y, 2), 2.0);
+    }
+
+    #[test]
+    fn a_0_55_ms_delay_interpolates_0_9_and_0_1() {
+        let d = MeasurementDelay::new(0.5e-3 * 1.1);
+        let y = [1.0, 2.0, 3.0, 4.0];
+        // Nothing has arrived before t = Td = 0.55 ms: t_1 = 0.5 ms still reads 0.
+        assert_eq!(d.read(&y, 1), 0.0);
+        assert!((d.read(&y, 2) - (0.9 * 2.0 + 0.1 * 1.0)).abs() < 1e-15);
+        assert!((d.read(&y, 3) - (0.9 * 3.0 + 0.1 * 2.0)).abs() < 1e-15);
+    }
+
+    #[test]
+    fn a_2_ms_delay_reads_four_records_back_exactly() {
+        let d = MeasurementDelay::new(0.5e-3 * 4.0);
+        let y = [1.0, 2.0, 3.0, 4.0, 5.0, 6.0];
+        assert_eq!(d.read(&y, 3), 0.0);
+        assert_eq!(d.read(&y, 4), 1.0);
+        assert_eq!(d.read(&y, 5), 2.0);
+    }
+}

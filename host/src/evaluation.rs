@@ -1,0 +1,523 @@
+//! A full evaluation of one entry (SPEC §3, §6): every run, in parallel, then the costs and the
+//! requirements with their measured figures.
+
+use std::fmt;
+
+use rayon::prelude::*;
+
+use crate::closed_loop::{self, Divergence, LoopSetup, RunEnd, Trace};
+use crate::controller::{ControllerFactory, ControllerFault, StepCost};
+use crate::criteria::{Criteria, Criterion, LIMIT_CYCLE_THRESHOLD_MM, sustained_oscillation_mm};
+use crate::model::{ModelId, ModelSet};
+use crate::noise::benchmark_noise;
+use crate::scenario::DisturbanceTable;
+
+/// Limit on the torque noise everywhere, Nm (SPEC §6).
+pub const TORQUE_NOISE_LIMIT_NM: f64 = 5.0;
+
+/// `K_total = 0.6 K_nom + 1.0 K1 + 0.3 K2`.
+pub const K_TOTAL_WEIGHTS: (f64, f64, f64) = (0.6, 1.0, 0.3);
+
+/// The integrator's sub-steps per 0.5 ms sample; converged (see `tests/benchmark_core.rs`).
+pub const DEFAULT_SUBSTEPS: usize = 4;
+
+/// Which of an entry's two controllers a run judges.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub enum ControllerRole {
+    /// Judged on M_nom only.
+    R1,
+    /// Judged on M_nom, M1 and M2.
+    R2,
+}
+
+impl fmt::Display for ControllerRole {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(match self {
+            ControllerRole::R1 => "R1",
+            ControllerRole::R2 => "R2",
+        })
+    }
+}
+
+/// The controllers a run counts for: one of them, or both when they are the same.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum Roles {
+    Only(ControllerRole),
+    Both,
+}
+
+impl Roles {
+    pub fn includes(self, role: ControllerRole) -> bool {
+        match self {
+            Roles::Only(r) => r == role,
+            Roles::Both => true,
+        }
+    }
+}
+
+impl fmt::Display for Roles {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            Roles::Only(r) => r.fmt(f),
+            Roles::Both => f.write_str("R1=R2"),
+        }
+    }
+}
+
+/// An entry: R1 and R2. When they are the same controller, the runs they share are done once.
+#[derive(Clone, Copy)]
+pub struct Entry<'a> {
+    pub r1: &'a dyn ControllerFactory,
+    pub r2: &'a dyn ControllerFactory,
+    pub same_controller: bool,
+}
+
+impl<'a> Entry<'a> {
+    /// One controller serving as R1 and R2.
+    pub fn single(controller: &'a dyn ControllerFactory) -> Self {
+        Entry { r1: controller, r2: controller, same_controller: true }
+    }
+
+    pub fn pair(r1: &'a dyn ControllerFactory, r2: &'a dyn ControllerFactory) -> Self {
+        Entry { r1, r2, same_controller: false }
+    }
+}
+
+/// How the judge runs an evaluation.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct JudgeOptions {
+    /// The benchmark's measurement noise; off gives the deterministic figures of SPEC §8.
+    pub noise: bool,
+    /// RK4 sub-steps per sample.
+    pub substeps: usize,
+    /// Keep every run's signals (for plots); otherwise they are dropped once scored.
+    pub keep_traces: bool,
+}
+
+impl Default for JudgeOptions {
+    fn default() -> Self {
+        JudgeOptions { noise: true, substeps: DEFAULT_SUBSTEPS, keep_traces: false }
+    }
+}
+
+/// The shared, read-only ingredients of every run: build once, evaluate many entries.
+pub struct Judge {
+    options: JudgeOptions,
+    disturbances: DisturbanceTable,
+    noise_rad: Vec<f64>,
+}
+
+/// Whether a completed or aborted run was stable.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Stability {
+    Stable { sustained_oscillation_mm: f64 },
+    LimitCycle { sustained_oscillation_mm: f64 },
+    Diverged { sample: usize, reason: Divergence },
+    /// The controller failed before the run could tell.
+    Unknown,
+}
+
+impl Stability {
+    pub fn is_stable(&self) -> bool {
+        matches!(self, Stability::Stable { .. })
+    }
+}
+
+impl fmt::Display for Stability {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            Stability::Stable { sustained_oscillation_mm } => {
+                write!(f, "stable ({:.4} mm peak-to-peak at the end)", sustained_oscillation_mm)
+            }
+            Stability::LimitCycle { sustained_oscillation_mm } => write!(
+                f,
+                "limit cycle of {:.4} mm peak-to-peak (over {} mm)",
+                sustained_oscillation_mm, LIMIT_CYCLE_THRESHOLD_MM
+            ),
+            Stability::Diverged { sample, reason: Divergence::NonFinite } => {
+                write!(f, "diverged: the plant's state became non-finite at sample {sample}")
+            }
+            Stability::Diverged { sample, reason: Divergence::Unbounded } => write!(
+                f,
+                "diverged: the tool passed {} mm at sample {sample}",
+                closed_loop::UNBOUNDED_TOOL_POSITION_MM
+            ),
+            Stability::Unknown => f.write_str("unknown (the controller failed)"),
+        }
+    }
+}
+
+/// One scored run.
+#[derive(Debug, Clone, PartialEq)]
+pub struct RunResult {
+    pub model: ModelId,
+    pub roles: Roles,
+    pub end: RunEnd,
+    pub stability: Stability,
+    /// Present when the run completed.
+    pub criteria: Option<Criteria>,
+    pub step_cost: Option<StepCost>,
+    /// Present when [`JudgeOptions::keep_traces`] is set.
+    pub trace: Option<Trace>,
+}
+
+/// The score of one model set: criteria per model, their maxima, and K.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SetScore {
+    pub set: ModelSet,
+    /// Per model in table order; `None` where the run did not complete.
+    pub models: Vec<Option<Criteria>>,
+    /// Criterion by criterion, the maximum over the models (for M_nom, its one run).
+    pub worst: Option<Criteria>,
+    pub k: Option<f64>,
+}
+
+impl SetScore {
+    fn new(set: ModelSet, models: Vec<Option<Criteria>>) -> Self {
+        let worst = models
+            .iter()
+            .copied()
+            .collect::<Option<Vec<Criteria>>>()
+            .and_then(|all| Criteria::worst_of(&all));
+        SetScore { set, k: worst.map(|c| c.cost()), models, worst }
+    }
+}
+
+/// A requirement of SPEC §6 with the measured figure it was judged on.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Requirement {
+    /// `ts1`..`ts4`, `t_noise` or `stable`.
+    pub name: &'static str,
+    pub controller: Roles,
+    /// What the requirement covers: `M_nom`, `M1`, `M2`, or a margin run.
+    pub scope: String,
+    /// The model that gave the worst figure.
+    pub model: String,
+    /// The worst figure (s, Nm, or mm of sustained oscillation); `None` when a run gave none.
+    pub value: Option<f64>,
+    /// The figure must be below this.
+    pub limit: f64,
+    pub passed: bool,
+}
+
+/// Why an entry was not judged to the end: its controller failed.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Disqualification {
+    pub controller: Roles,
+    pub model: ModelId,
+    /// The sample at which it failed; `None` when it could not be instantiated.
+    pub sample: Option<usize>,
+    pub fault: ControllerFault,
+}
+
+impl fmt::Display for Disqualification {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(f, "{} on {}", self.controller, self.model)?;
+        if let Some(k) = self.sample {
+            write!(f, " at sample {k} (t = {:.4} s)", crate::scenario::sample_time_s(k))?;
+        }
+        write!(f, ": {}", self.fault)
+    }
+}
+
+/// Everything the judge found about one entry.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Evaluation {
+    pub options: JudgeOptions,
+    /// In a fixed order (see [`Judge::planned_runs`]), whatever the thread count.
+    pub runs: Vec<RunResult>,
+    /// R1 on M_nom.
+    pub nominal: SetScore,
+    /// R2 on M_nom when R2 is another controller (met as a requirement, not in the cost).
+    pub r2_nominal: Option<SetScore>,
+    pub m1: SetScore,
+    pub m2: SetScore,
+    pub requirements: Vec<Requirement>,
+    pub disqualification: Option<Disqualification>,
+    /// Fuel per step over all runs of each controller (WebAssembly only).
+    pub fuel_r1: Option<StepCost>,
+    pub fuel_r2: Option<StepCost>,
+}
+
+impl Evaluation {
+    pub fn k_nom(&self) -> Option<f64> {
+        self.nominal.k
+    }
+    pub fn k1(&self) -> Option<f64> {
+        self.m1.k
+    }
+    pub fn k2(&self) -> Option<f64> {
+        self.m2.k
+    }
+
+    /// `0.6 K_nom + 1.0 K1 + 0.3 K2`, when all three exist (valid or not).
+    pub fn k_total(&self) -> Option<f64> {
+        let (a, b, c) = K_TOTAL_WEIGHTS;
+        Some(a * self.k_nom()? + b * self.k1()? + c * self.k2()?)
+    }
+
+    /// Judged to the end and every requirement met.
+    pub fn valid(&self) -> bool {
+        self.disqualification.is_none() && self.requirements.iter().all(|r| r.passed)
+    }
+
+    pub fn failed_requirements(&self) -> impl Iterator<Item = &Requirement> {
+        self.requirements.iter().filter(|r| !r.passed)
+    }
+}
+
+/// One run the judge plans to do.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct PlannedRun {
+    pub model: ModelId,
+    pub roles: Roles,
+}
+
+impl Judge {
+    pub fn new(options: JudgeOptions) -> Self {
+        Judge {
+            options,
+            disturbances: DisturbanceTable::new(options.substeps),
+            noise_rad: benchmark_noise(),
+        }
+    }
+
+    pub fn options(&self) -> JudgeOptions {
+        self.options
+    }
+
+    /// The runs of an entry, in the order results are reported.
+    pub fn planned_runs(same_controller: bool) -> Vec<PlannedRun> {
+        let margins = [ModelId::Nominal, ModelId::GainMargin, ModelId::DelayMargin];
+        let mut runs = Vec::new();
+        if same_controller {
+            runs.extend(margins.map(|model| PlannedRun { model, roles: Roles::Both }));
+        } else {
+            for role in [ControllerRole::R1, ControllerRole::R2] {
+                runs.extend(margins.map(|model| PlannedRun { model, roles: Roles::Only(role) }));
+            }
+        }
+        let r2 = if same_controller { Roles::Both } else { Roles::Only(ControllerRole::R2) };
+        for set in [ModelSet::M1, ModelSet::M2] {
+            runs.extend(ModelId::all_of(set).into_iter().map(|model| PlannedRun { model, roles: r2 }));
+        }
+        runs
+    }
+
+    fn setup(&self) -> LoopSetup<'_> {
+        LoopSetup {
+            disturbances: &self.disturbances,
+            noise_rad: self.options.noise.then_some(&self.noise_rad[..]),
+        }
+    }
+
+    /// Simulates and scores one run with a fresh controller.
+    pub fn run(&self, factory: &dyn ControllerFactory, planned: PlannedRun) -> RunResult {
+        let record = match factory.instantiate() {
+            Ok(mut controller) => {
+                closed_loop::simulate(&planned.model.parameters(), controller.as_mut(), self.setup())
+            }
+            Err(fault) => closed_loop::RunRecord {
+                end: RunEnd::ControllerFailed { sample: None, fault },
+                trace: Trace::default(),
+                step_cost: None,
+            },
+        };
+        let (criteria, stability) = match &record.end {
+            RunEnd::Completed => {
+                let sustained = sustained_oscillation_mm(&record.trace);
+                let stability = if sustained > LIMIT_CYCLE_THRESHOLD_MM {
+                    Stability::LimitCycle { sustained_oscillation_mm: sustained }
+                } else {
+                    Stability::Stable { sustained_oscillation_mm: sustained }
+                };
+                (Some(Criteria::of_run(&record.trace, planned.model.set())), stability)
+            }
+            RunEnd::Diverged { sample, reason } => {
+                (None, Stability::Diverged { sample: *sample, reason: *reason })
+            }
+            RunEnd::ControllerFailed { .. } => (None, Stability::Unknown),
+        };
+        RunResult {
+            model: planned.model,
+            roles: planned.roles,
+            end: record.end,
+            stability,
+            criteria,
+            step_cost: record.step_cost,
+            trace: self.options.keep_traces.then_some(record.trace),
+        }
+    }
+
+    /// Judges an entry: every run in parallel (rayon), then costs and requirements. The result
+    /// does not depend on the number of threads: runs are independent and collected in order.
+    pub fn evaluate(&self, entry: Entry<'_>) -> Evaluation {
+        let planned = Self::planned_runs(entry.same_controller);
+        let runs: Vec<RunResult> = planned
+            .par_iter()
+            .map(|p| {
+                let factory = if p.roles.includes(ControllerRole::R1) { entry.r1 } else { entry.r2 };
+                self.run(factory, *p)
+            })
+            .collect();
+        score(self.options, runs)
+    }
+}
+
+fn score(options: JudgeOptions, runs: Vec<RunResult>) -> Evaluation {
+    let find = |model: ModelId, role: ControllerRole| {
+        runs.iter().find(|r| r.model == model && r.roles.includes(role))
+    };
+    let set_score = |set: ModelSet| {
+        let models = ModelId::all_of(set)
+            .into_iter()
+            .map(|m| find(m, ControllerRole::R2).and_then(|r| r.criteria))
+            .collect();
+        SetScore::new(set, models)
+    };
+    let nominal_r1 = find(ModelId::Nominal, ControllerRole::R1).expect("R1 runs on M_nom");
+    let nominal = SetScore::new(ModelSet::Nominal, vec![nominal_r1.criteria]);
+    let r2_nominal_run = find(ModelId::Nominal, ControllerRole::R2).expect("R2 runs on M_nom");
+    let r2_nominal = (r2_nominal_run.roles != Roles::Both)
+        .then(|| SetScore::new(ModelSet::Nominal, vec![r2_nominal_run.criteria]));
+
+    let disqualification = runs.iter().find_map(|r| match &r.end {
+        RunEnd::ControllerFailed { sample, fault } => Some(Disqualification {
+            controller: r.roles,
+            model: r.model,
+            sample: *sample,
+            fault: fault.clone(),
+        }),
+        _ => None,
+    });
+
+    let fuel_of = |role: ControllerRole| {
+        runs.iter()
+            .filter(|r| r.roles.includes(role))
+            .filter_map(|r| r.step_cost)
+            .reduce(StepCost::merge)
+    };
+
+    let requirements = requirements(&runs);
+    Evaluation {
+        options,
+        nominal,
+        r2_nominal,
+        m1: set_score(ModelSet::M1),
+        m2: set_score(ModelSet::M2),
+        requirements,
+        disqualification,
+        fuel_r1: fuel_of(ControllerRole::R1),
+        fuel_r2: fuel_of(ControllerRole::R2),
+        runs,
+    }
+}
+
+/// The worst of `runs` by `figure` (`None` counts as worst), as a requirement row.
+fn worst_requirement(
+    name: &'static str,
+    controller: Roles,
+    scope: String,
+    runs: &[&RunResult],
+    figure: impl Fn(&RunResult) -> Option<f64>,
+    limit: f64,
+) -> Requirement {
+    let mut worst: Option<(&RunResult, Option<f64>)> = None;
+    for &r in runs {
+        let v = figure(r);
+        let worse = match worst {
+            None => true,
+            Some((_, None)) => false,
+            Some((_, Some(w))) => v.is_none_or(|v| v > w),
+        };
+        if worse {
+            worst = Some((r, v));
+        }
+    }
+    let (run, value) = worst.expect("a requirement covers at least one run");
+    Requirement {
+        name,
+        controller,
+        scope,
+        model: run.model.to_string(),
+        value,
+        limit,
+        passed: value.is_some_and(|v| v < limit),
+    }
+}
+
+fn stability_figure(r: &RunResult) -> Option<f64> {
+    match r.stability {
+        Stability::Stable { sustained_oscillation_mm }
+        | Stability::LimitCycle { sustained_oscillation_mm } => Some(sustained_oscillation_mm),
+        Stability::Diverged { .. } | Stability::Unknown => None,
+    }
+}
+
+fn requirements(runs: &[RunResult]) -> Vec<Requirement> {
+    let mut out = Vec::new();
+    // The sets in which settling, torque noise and stability are required, in report order.
+    let mut scopes: Vec<(Roles, ModelSet, Vec<&RunResult>)> = Vec::new();
+    for r in runs.iter().filter(|r| r.model == ModelId::Nominal) {
+        scopes.push((r.roles, ModelSet::Nominal, vec![r]));
+    }
+    for set in [ModelSet::M1, ModelSet::M2] {
+        let members: Vec<&RunResult> = runs.iter().filter(|r| r.model.set() == set).collect();
+        scopes.push((members[0].roles, set, members));
+    }
+    for (roles, set, members) in &scopes {
+        for c in Criterion::SETTLING_TIMES {
+            out.push(worst_requirement(
+                c.key(),
+                *roles,
+                set.label().into(),
+                members,
+                |r| r.criteria.map(|k| k[c]),
+                set.settling_limit_s(),
+            ));
+        }
+        out.push(worst_requirement(
+            Criterion::TNoise.key(),
+            *roles,
+            set.label().into(),
+            members,
+            |r| r.criteria.map(|k| k[Criterion::TNoise]),
+            TORQUE_NOISE_LIMIT_NM,
+        ));
+        out.push(worst_requirement(
+            "stable",
+            *roles,
+            set.label().into(),
+            members,
+            stability_figure,
+            LIMIT_CYCLE_THRESHOLD_MM,
+        ));
+    }
+    for r in runs.iter().filter(|r| matches!(r.model, ModelId::GainMargin | ModelId::DelayMargin)) {
+        out.push(worst_requirement(
+            "stable",
+            r.roles,
+            r.model.to_string(),
+            &[r],
+            stability_figure,
+            LIMIT_CYCLE_THRESHOLD_MM,
+        ));
+    }
+    out
+}
+
+/// Judges a native controller with the default options: what a contestant calls from the
+/// tests of their own crate before building the WebAssembly module.
+///
+/// ```no_run
+/// let evaluation = armbench::judge_native(armbench_sdk::ExamplePid::new);
+/// assert!(evaluation.valid());
+/// println!("K_total = {:.1}", evaluation.k_total().unwrap());
+/// ```
+pub fn judge_native<F, C>(make_controller: F) -> Evaluation
+where
+    F: Fn() -> C + Sync,
+    C: crate::controller::Controller + 'static,
+{
+    Judge::new(JudgeOptions::default()).evaluate(Entry::single(&make_controller))
+}

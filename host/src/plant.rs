@@ -1,0 +1,150 @@
+//! The four-mass flexible arm (SPEC §1) and its integrator.
+//!
+//! Between two samples the controller torque is held (zero-order hold) while the disturbances
+//! keep changing (chirps), and the gear spring can change segment mid-sample, so the judge
+//! integrates with classic fixed-step Runge–Kutta (RK4) on a sub-grid of the sample time. Four
+//! sub-steps per 0.5 ms sample are converged: halving the step changes no deterministic
+//! criterion by more than the test in `tests/benchmark_core.rs` allows.
+
+use nalgebra::SVector;
+
+use crate::gear_spring::GearSpring;
+use crate::model::PlantParameters;
+
+/// `[qm, qa1, qa2, qa3, dqm, dqa1, dqa2, dqa3]`: motor angle, three arm angles (rad, motor
+/// side of the gear) and their rates (rad/s).
+pub type PlantState = SVector<f64, 8>;
+
+/// The torques that act on the plant during one (sub-)step, Nm.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct PlantInputs {
+    /// Motor torque after the clamp and the loop gain.
+    pub motor_torque_nm: f64,
+    /// Disturbance torque on the motor, w.
+    pub motor_disturbance_nm: f64,
+    /// Disturbance torque on the tool (last arm mass), v.
+    pub tool_disturbance_nm: f64,
+}
+
+/// The equations of motion of one model, with everything that does not change precomputed.
+#[derive(Debug, Clone)]
+pub struct Plant {
+    spring: GearSpring,
+    inv_jm: f64,
+    inv_ja: [f64; 3],
+    k2: f64,
+    k3: f64,
+    d: [f64; 3],
+    fm: f64,
+    fa: [f64; 3],
+    /// `l_i / n`: tool position per arm angle, mm/rad.
+    tool_gain_mm_per_rad: [f64; 3],
+}
+
+impl Plant {
+    pub fn new(p: &PlantParameters) -> Self {
+        Plant {
+            spring: GearSpring::new(p),
+            inv_jm: 1.0 / p.motor_inertia_kg_m2,
+            inv_ja: p.arm_inertia_kg_m2.map(|j| 1.0 / j),
+            k2: p.arm_stiffness_nm_per_rad[0],
+            k3: p.arm_stiffness_nm_per_rad[1],
+            d: p.damping_nm_s_per_rad,
+            fm: p.motor_friction_nm_s_per_rad,
+            fa: p.arm_friction_nm_s_per_rad,
+            tool_gain_mm_per_rad: p.arm_lengths_mm.map(|l| l / p.gear_ratio),
+        }
+    }
+
+    pub fn gear_spring(&self) -> &GearSpring {
+        &self.spring
+    }
+
+    /// `dx/dt`.
+    #[inline(always)]
+    pub fn derivative(&self, x: &PlantState, inputs: &PlantInputs) -> PlantState {
+        let [qm, qa1, qa2, qa3, dqm, dqa1, dqa2, dqa3] = x.data.0[0];
+        let gear = self.spring.torque_nm(qm - qa1) + self.d[0] * (dqm - dqa1);
+        let arm1 = self.k2 * (qa1 - qa2) + self.d[1] * (dqa1 - dqa2);
+        let arm2 = self.k3 * (qa2 - qa3) + self.d[2] * (dqa2 - dqa3);
+        let ddqm = (inputs.motor_torque_nm + inputs.motor_disturbance_nm - gear - self.fm * dqm)
+            * self.inv_jm;
+        let ddqa1 = (gear - arm1 - self.fa[0] * dqa1) * self.inv_ja[0];
+        let ddqa2 = (arm1 - arm2 - self.fa[1] * dqa2) * self.inv_ja[1];
+        let ddqa3 = (arm2 - self.fa[2] * dqa3 + inputs.tool_disturbance_nm) * self.inv_ja[2];
+        PlantState::from([dqm, dqa1, dqa2, dqa3, ddqm, ddqa1, ddqa2, ddqa3])
+    }
+
+    /// One RK4 step of length `h_s`; the inputs at the step's start, middle and end are given
+    /// because the disturbances vary within a step while the motor torque is held.
+    #[inline(always)]
+    pub fn rk4_step(
+        &self,
+        x: &PlantState,
+        h_s: f64,
+        start: &PlantInputs,
+        middle: &PlantInputs,
+        end: &PlantInputs,
+    ) -> PlantState {
+        let k1 = self.derivative(x, start);
+        let k2 = self.derivative(&(x + k1 * (0.5 * h_s)), middle);
+        let k3 = self.derivative(&(x + k2 * (0.5 * h_s)), middle);
+        let k4 = self.derivative(&(x + k3 * h_s), end);
+        x + (k1 + (k2 + k3) * 2.0 + k4) * (h_s / 6.0)
+    }
+
+    /// The motor angle, the measured output, rad.
+    #[inline(always)]
+    pub fn motor_angle_rad(x: &PlantState) -> f64 {
+        x[0]
+    }
+
+    /// The controlled output `z = (l1 qa1 + l2 qa2 + l3 qa3) / n`, mm.
+    #[inline(always)]
+    pub fn tool_position_mm(&self, x: &PlantState) -> f64 {
+        let g = &self.tool_gain_mm_per_rad;
+        g[0] * x[1] + g[1] * x[2] + g[2] * x[3]
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn at_rest_without_torque_the_plant_stays_at_rest() {
+        let plant = Plant::new(&PlantParameters::nominal());
+        let x = PlantState::zeros();
+        let i = PlantInputs::default();
+        assert_eq!(plant.rk4_step(&x, 1e-4, &i, &i, &i), x);
+    }
+
+    #[test]
+    fn a_constant_motor_torque_accelerates_the_whole_axis_by_torque_over_total_inertia() {
+        // With the springs settled, the axis moves as one rigid body: after the transients,
+        // the mean acceleration is u / (Jm + Ja1 + Ja2 + Ja3) less what friction takes.
+        let p = PlantParameters::nominal();
+        let plant = Plant::new(&p);
+        let u = PlantInputs { motor_torque_nm: 1.0, ..Default::default() };
+        let mut x = PlantState::zeros();
+        let h = 1.25e-4;
+        let steps = 8000; // 1 s
+        for _ in 0..steps {
+            x = plant.rk4_step(&x, h, &u, &u, &u);
+        }
+        let j_total = p.motor_inertia_kg_m2 + p.arm_inertia_kg_m2.iter().sum::<f64>();
+        // Friction is small: over 1 s the rigid-body rate is within 10 % of u t / J.
+        let rigid = 1.0 / j_total;
+        assert!((x[4] - rigid).abs() / rigid < 0.1, "dqm = {}, rigid {rigid}", x[4]);
+        assert!((x[7] - rigid).abs() / rigid < 0.1, "dqa3 = {}", x[7]);
+    }
+
+    #[test]
+    fn tool_position_weights_the_arm_angles_by_lever_over_gear_ratio() {
+        let plant = Plant::new(&PlantParameters::nominal());
+        let x = PlantState::from([0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0]);
+        assert!((plant.tool_position_mm(&x) - 20.0 / 220.0).abs() < 1e-15);
+        let x = PlantState::from([0.0, 1.0, 1.0, 1.0, 0.0, 0.0, 0.0, 0.0]);
+        assert!((plant.tool_position_mm(&x) - 2150.0 / 220.0).abs() < 1e-12);
+    }
+}

@@ -1,0 +1,224 @@
+//! The benchmark's fixed scenario: the time grid (SPEC §3) and the disturbance torques w and v
+//! (SPEC §4), the same in every run.
+
+/// Sample time, s.
+pub const SAMPLE_TIME_S: f64 = 0.5e-3;
+/// Length of a run, s.
+pub const DURATION_S: f64 = 55.0;
+/// Samples in a run, `t = 0, Ts, …, 55 s` (110 001 of them).
+pub const SAMPLES: usize = 110_001;
+/// The judge clamps every controller torque to ±this, Nm.
+pub const TORQUE_LIMIT_NM: f64 = 20.0;
+
+/// The sample instant `t_k`, s. Computed from the index, never accumulated, so it is exact to
+/// the last bit for every k.
+#[inline(always)]
+pub fn sample_time_s(k: usize) -> f64 {
+    k as f64 * SAMPLE_TIME_S
+}
+
+/// The index of the sample at `t_s` (which must lie on the grid), for window edges.
+pub fn sample_index(t_s: f64) -> usize {
+    (t_s / SAMPLE_TIME_S).round() as usize
+}
+
+/// A step of +A at t1 and −A at t2 (t2 = ∞ for a step that never ends).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Pulse {
+    pub amplitude_nm: f64,
+    pub start_s: f64,
+    pub end_s: f64,
+}
+
+impl Pulse {
+    #[inline(always)]
+    pub fn torque_nm(&self, t_s: f64) -> f64 {
+        if t_s >= self.start_s && t_s < self.end_s { self.amplitude_nm } else { 0.0 }
+    }
+
+    /// The limit from the left at `t_s`: what an integration step that ends at `t_s` must see.
+    #[inline(always)]
+    pub fn torque_before_nm(&self, t_s: f64) -> f64 {
+        if t_s > self.start_s && t_s <= self.end_s { self.amplitude_nm } else { 0.0 }
+    }
+}
+
+/// A linear chirp from f1 to f2 over [T1, T2): `A sin(tau (2 pi f1 + pi (f2 - f1) tau / (T2 - T1)))`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Chirp {
+    pub amplitude_nm: f64,
+    pub start_hz: f64,
+    pub end_hz: f64,
+    pub start_s: f64,
+    pub end_s: f64,
+}
+
+impl Chirp {
+    pub fn torque_nm(&self, t_s: f64) -> f64 {
+        if t_s < self.start_s || t_s >= self.end_s {
+            return 0.0;
+        }
+        let tau = t_s - self.start_s;
+        let phase = tau
+            * (2.0 * std::f64::consts::PI * self.start_hz
+                + std::f64::consts::PI * (self.end_hz - self.start_hz) * tau
+                    / (self.end_s - self.start_s));
+        self.amplitude_nm * phase.sin()
+    }
+}
+
+/// One disturbance signal: a sum of pulses and chirps.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Disturbance {
+    pub pulses: Vec<Pulse>,
+    pub chirps: Vec<Chirp>,
+}
+
+impl Disturbance {
+    pub fn torque_nm(&self, t_s: f64) -> f64 {
+        self.pulses.iter().map(|p| p.torque_nm(t_s)).sum::<f64>()
+            + self.chirps.iter().map(|c| c.torque_nm(t_s)).sum::<f64>()
+    }
+
+    /// The limit from the left: the pulses' edges all fall on sample instants, and a step that
+    /// ends at an edge must not see the torque that only starts there.
+    pub fn torque_before_nm(&self, t_s: f64) -> f64 {
+        self.pulses.iter().map(|p| p.torque_before_nm(t_s)).sum::<f64>()
+            + self.chirps.iter().map(|c| c.torque_nm(t_s)).sum::<f64>()
+    }
+
+    /// The last instant at which the signal changes; after it, it is constant.
+    pub fn last_change_s(&self) -> f64 {
+        let pulses = self.pulses.iter().map(|p| if p.end_s.is_finite() { p.end_s } else { p.start_s });
+        let chirps = self.chirps.iter().map(|c| c.end_s);
+        pulses.chain(chirps).fold(0.0, f64::max)
+    }
+}
+
+const fn pulse(amplitude_nm: f64, start_s: f64, end_s: f64) -> Pulse {
+    Pulse { amplitude_nm, start_s, end_s }
+}
+
+/// The benchmark's chirps all sweep 15 Hz down to 2 Hz with amplitude 1.5 Nm over 5 s.
+const fn chirp(start_s: f64, end_s: f64) -> Chirp {
+    Chirp { amplitude_nm: 1.5, start_hz: 15.0, end_hz: 2.0, start_s, end_s }
+}
+
+/// The motor disturbance torque w (SPEC §4).
+pub fn motor_disturbance() -> Disturbance {
+    Disturbance {
+        pulses: vec![
+            pulse(3.5, 5.0, 5.5),
+            pulse(3.5, 6.0, 25.0),
+            pulse(7.0, 25.0, f64::INFINITY),
+            pulse(4.5, 32.0, 32.5),
+        ],
+        chirps: vec![chirp(16.5, 21.5), chirp(43.0, 48.0)],
+    }
+}
+
+/// The tool disturbance torque v (SPEC §4).
+pub fn tool_disturbance() -> Disturbance {
+    Disturbance {
+        pulses: vec![
+            pulse(5.0, 0.0, 0.5),
+            pulse(-7.0, 25.0, f64::INFINITY),
+            pulse(5.0, 27.0, 27.5),
+        ],
+        chirps: vec![chirp(10.5, 15.5), chirp(37.0, 42.0)],
+    }
+}
+
+/// The motor pulse p(t) that T_RMS credits (3.5 Nm on [6, 25)): holding that load costs nothing.
+pub const RMS_CREDITED_PULSE: Pulse = pulse(3.5, 6.0, 25.0);
+
+/// Both disturbances tabulated on the integrator's half-sub-step grid, computed once and shared
+/// by every run: the chirps' `sin` would otherwise dominate the inner loop.
+#[derive(Debug, Clone)]
+pub struct DisturbanceTable {
+    substeps: usize,
+    /// Per sample interval `[t_k, t_k+1)`, `(w, v)` at `t_k + j h / 2` for `j < 2 * substeps`,
+    /// then their limit from the left at `t_k+1` (`j = 2 * substeps`).
+    values: Vec<(f64, f64)>,
+}
+
+impl DisturbanceTable {
+    pub fn new(substeps: usize) -> Self {
+        assert!(substeps >= 1, "at least one integrator step per sample");
+        let w = motor_disturbance();
+        let v = tool_disturbance();
+        let half_steps = 2 * substeps;
+        let half_step = SAMPLE_TIME_S / half_steps as f64;
+        let mut values = Vec::with_capacity((SAMPLES - 1) * (half_steps + 1));
+        for k in 0..SAMPLES - 1 {
+            let t_k = sample_time_s(k);
+            for j in 0..half_steps {
+                let t = t_k + j as f64 * half_step;
+                values.push((w.torque_nm(t), v.torque_nm(t)));
+            }
+            let t_next = sample_time_s(k + 1);
+            values.push((w.torque_before_nm(t_next), v.torque_before_nm(t_next)));
+        }
+        DisturbanceTable { substeps, values }
+    }
+
+    pub fn substeps(&self) -> usize {
+        self.substeps
+    }
+
+    /// The `2 * substeps + 1` values `(w, v)` that drive the interval `[t_k, t_k+1)`.
+    #[inline(always)]
+    pub fn interval(&self, k: usize) -> &[(f64, f64)] {
+        let n = 2 * self.substeps + 1;
+        &self.values[k * n..(k + 1) * n]
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_grid_has_110001_samples_ending_at_55_s() {
+        assert_eq!(sample_time_s(SAMPLES - 1), DURATION_S);
+        assert_eq!(sample_index(4.9995), 9999);
+    }
+
+    #[test]
+    fn motor_disturbance_matches_section_4() {
+        let w = motor_disturbance();
+        assert_eq!(w.torque_nm(4.9999), 0.0);
+        assert_eq!(w.torque_nm(5.0), 3.5);
+        assert_eq!(w.torque_nm(5.5), 0.0);
+        assert_eq!(w.torque_nm(6.0), 3.5);
+        assert_eq!(w.torque_nm(25.0), 7.0);
+        assert_eq!(w.torque_nm(32.2), 11.5);
+        assert_eq!(w.torque_nm(54.0), 7.0);
+        // The chirp starts at zero phase and sweeps down from 15 Hz.
+        assert_eq!(w.torque_nm(16.5), 3.5);
+        let quarter_period = 1.0 / 15.0 / 4.0;
+        assert!((w.torque_nm(16.5 + quarter_period) - 3.5 - 1.5).abs() < 0.01);
+        assert_eq!(w.last_change_s(), 48.0);
+    }
+
+    #[test]
+    fn tool_disturbance_matches_section_4() {
+        let v = tool_disturbance();
+        assert_eq!(v.torque_nm(0.0), 5.0);
+        assert_eq!(v.torque_nm(0.5), 0.0);
+        assert_eq!(v.torque_nm(25.0), -7.0);
+        assert_eq!(v.torque_nm(27.2), -2.0);
+        assert_eq!(v.torque_nm(42.0), -7.0);
+        assert_eq!(v.last_change_s(), 42.0);
+    }
+
+    #[test]
+    fn chirp_instantaneous_frequency_falls_linearly_from_f1_to_f2() {
+        // d(phase)/dt = 2 pi (f1 + (f2 - f1) tau / T): 2 Hz at the end.
+        let c = chirp(0.0, 5.0);
+        let phase = |t: f64| t * (2.0 * std::f64::consts::PI * 15.0 + std::f64::consts::PI * (2.0 - 15.0) * t / 5.0);
+        let f_end = (phase(4.9999) - phase(4.9998)) / 1e-4 / (2.0 * std::f64::consts::PI);
+        assert!((f_end - 2.0).abs() < 1e-3);
+        assert_eq!(c.torque_nm(5.0), 0.0);
+    }
+}
