@@ -1,0 +1,207 @@
+//! One run's instance of a module, and the mapping of every wasmtime failure to the
+//! [`ControllerFault`] the verdict names.
+
+use armbench_controller_abi::{INIT_EXPORT, STEP_EXPORT};
+use wasmtime::{Instance, InstancePre, Store, Trap, TypedFunc, WasmBacktrace};
+
+use super::engine::WasmEngine;
+use super::limits::{LimitExceeded, SandboxLimits, StoreLimiter};
+use super::module::one_line;
+use crate::controller::{ControllerFault, FallibleController, StepCost};
+
+/// Phase names reported in [`ControllerFault::FuelExhausted`].
+pub const PHASE_INSTANTIATION: &str = "instantiation";
+pub const PHASE_INIT: &str = "init";
+pub const PHASE_STEP: &str = "step";
+/// The trial call of `armbench_abi_version` made when a module is loaded.
+pub const PHASE_ABI_VERSION: &str = "armbench_abi_version";
+
+/// What a store carries: its own limiter, so nothing is shared between runs.
+pub(crate) struct StoreState {
+    limiter: StoreLimiter,
+}
+
+/// A new store with the run's wall-clock deadline armed and the setup fuel loaded, and the
+/// module instantiated in it (its start function run).
+pub(crate) fn start_instance(
+    engine: &WasmEngine,
+    pre: &InstancePre<StoreState>,
+) -> Result<(Store<StoreState>, Instance), ControllerFault> {
+    let limits = engine.limits();
+    let mut store =
+        Store::new(engine.engine(), StoreState { limiter: StoreLimiter::new(limits) });
+    store.limiter(|state| &mut state.limiter);
+    // Armed once for the whole run: the deadline is an absolute epoch, so there is nothing to
+    // do per step. `epoch_deadline_trap` is the default; set it so no one has to know that.
+    store.epoch_deadline_trap();
+    store.set_epoch_deadline(engine.run_deadline_ticks());
+    set_fuel(&mut store, limits.setup_fuel);
+    let instance = pre
+        .instantiate(&mut store)
+        .map_err(|e| fault_from_error(&e, PHASE_INSTANTIATION, limits.setup_fuel, limits))?;
+    Ok((store, instance))
+}
+
+/// The controller of one run: a module instance in its own store.
+///
+/// After the first fault the controller is poisoned: later calls return the same fault without
+/// entering the module, whose state may be half-updated.
+pub struct WasmController {
+    store: Store<StoreState>,
+    step: TypedFunc<f64, f64>,
+    step_fuel: u64,
+    cost: StepCost,
+    setup_fuel_used: u64,
+    fault: Option<ControllerFault>,
+    limits: SandboxLimits,
+}
+
+impl std::fmt::Debug for WasmController {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("WasmController")
+            .field("cost", &self.cost)
+            .field("setup_fuel_used", &self.setup_fuel_used)
+            .field("fault", &self.fault)
+            .finish_non_exhaustive()
+    }
+}
+
+impl WasmController {
+    pub(crate) fn new(
+        engine: &WasmEngine,
+        pre: &InstancePre<StoreState>,
+        has_init: bool,
+    ) -> Result<Self, ControllerFault> {
+        let limits = engine.limits();
+        let (mut store, instance) = start_instance(engine, pre)?;
+        // The module was type-checked when loaded, so these lookups fail only on a judge bug;
+        // still a fault, never a panic.
+        let lookup = |e: wasmtime::Error| ControllerFault::Instantiation(one_line(&format!("{e:#}")));
+        if has_init {
+            let init = instance.get_typed_func::<(), ()>(&mut store, INIT_EXPORT).map_err(lookup)?;
+            // The init shares the setup budget with the start function: what the start
+            // function left is what init gets.
+            init.call(&mut store, ())
+                .map_err(|e| fault_from_error(&e, PHASE_INIT, limits.setup_fuel, limits))?;
+        }
+        let step = instance.get_typed_func::<f64, f64>(&mut store, STEP_EXPORT).map_err(lookup)?;
+        let setup_fuel_used = limits.setup_fuel - store.get_fuel().unwrap_or(0);
+        Ok(WasmController {
+            store,
+            step,
+            step_fuel: limits.step_fuel,
+            cost: StepCost::default(),
+            setup_fuel_used,
+            fault: None,
+            limits: limits.clone(),
+        })
+    }
+
+    /// Fuel the start function and `armbench_init` used together.
+    pub fn setup_fuel_used(&self) -> u64 {
+        self.setup_fuel_used
+    }
+
+    /// The fault that ended this controller, if one did.
+    pub fn fault(&self) -> Option<&ControllerFault> {
+        self.fault.as_ref()
+    }
+}
+
+impl FallibleController for WasmController {
+    /// One call of `step` under a fresh per-step fuel budget. The hot path is two stores to
+    /// the store's fuel counter, the typed call and a few adds: no allocation, no lookup.
+    #[inline]
+    fn try_step(&mut self, y: f64) -> Result<f64, ControllerFault> {
+        if let Some(fault) = &self.fault {
+            return Err(fault.clone());
+        }
+        set_fuel(&mut self.store, self.step_fuel);
+        match self.step.call(&mut self.store, y) {
+            Ok(u) => {
+                let used = self.step_fuel - self.store.get_fuel().unwrap_or(0);
+                self.cost.steps += 1;
+                self.cost.total_fuel += used;
+                self.cost.max_fuel = self.cost.max_fuel.max(used);
+                // Engine-side canonicalisation covers NaNs computed by arithmetic; a NaN made
+                // by `f64.const` or a reinterpret keeps its payload, so canonicalise here too:
+                // what leaves the sandbox does not depend on how the NaN was made.
+                Ok(if u.is_nan() { f64::NAN } else { u })
+            }
+            Err(e) => {
+                let fault = fault_from_error(&e, PHASE_STEP, self.step_fuel, &self.limits);
+                self.fault = Some(fault.clone());
+                Err(fault)
+            }
+        }
+    }
+
+    /// Fuel of the completed steps (a step that faulted is not counted).
+    fn step_cost(&self) -> Option<StepCost> {
+        Some(self.cost)
+    }
+}
+
+#[inline]
+fn set_fuel(store: &mut Store<StoreState>, fuel: u64) {
+    // Fails only if the engine does not meter fuel, and ours always does.
+    let _ = store.set_fuel(fuel);
+}
+
+/// Maps a failed instantiation or call to the fault the verdict names. The order matters: a
+/// cap breach arrives as an error that also carries a backtrace, and must not read as a trap.
+pub(crate) fn fault_from_error(
+    error: &wasmtime::Error,
+    phase: &'static str,
+    budget: u64,
+    limits: &SandboxLimits,
+) -> ControllerFault {
+    if let Some(limit) = error.downcast_ref::<LimitExceeded>() {
+        return match *limit {
+            LimitExceeded::Memory { cap, .. } => ControllerFault::MemoryCap { cap_bytes: cap as u64 },
+            LimitExceeded::Table { cap, .. } => {
+                ControllerFault::TableCap { cap_elements: cap as u64 }
+            }
+        };
+    }
+    let trap = error.downcast_ref::<Trap>().copied();
+    match trap {
+        Some(Trap::OutOfFuel) => ControllerFault::FuelExhausted { phase, budget },
+        Some(Trap::Interrupt) => {
+            ControllerFault::WallClock { limit_s: limits.run_wall_clock.as_secs_f64() }
+        }
+        Some(Trap::StackOverflow) => ControllerFault::StackOverflow,
+        Some(trap) => {
+            let message = format!("{trap}{}", trap_location(error));
+            if phase == PHASE_INSTANTIATION {
+                ControllerFault::Instantiation(message)
+            } else {
+                ControllerFault::Trap(message)
+            }
+        }
+        // Not a trap: a resource limit of wasmtime itself (too many tables, an initial table
+        // past the module's own maximum, ...) or an allocation failure.
+        None => {
+            let message = one_line(&format!("{error:#}"));
+            if phase == PHASE_STEP { ControllerFault::Trap(message) } else {
+                ControllerFault::Instantiation(message)
+            }
+        }
+    }
+}
+
+/// ` in function `name` (#3) at module offset 0x2f`, from the innermost frame, if known.
+fn trap_location(error: &wasmtime::Error) -> String {
+    let Some(frame) = error.downcast_ref::<WasmBacktrace>().and_then(|bt| bt.frames().first())
+    else {
+        return String::new();
+    };
+    let name = match frame.func_name() {
+        Some(name) => format!("`{name}` (#{})", frame.func_index()),
+        None => format!("#{}", frame.func_index()),
+    };
+    match frame.module_offset() {
+        Some(offset) => format!(" in function {name} at module offset {offset:#x}"),
+        None => format!(" in function {name}"),
+    }
+}

@@ -1,0 +1,108 @@
+//! The one wasmtime [`Engine`] of a judge process, and the thread that gives it a clock.
+
+use std::time::Duration;
+
+use wasmtime::{Config, Engine, WasmBacktraceDetails};
+
+use super::limits::SandboxLimits;
+
+/// How often the epoch ticker advances the engine's epoch. The wall-clock backstop is counted
+/// in these ticks, so it fires within one tick of its limit. Ten milliseconds is far below any
+/// limit worth having and costs the process a hundred wake-ups a second, nothing per step.
+pub const EPOCH_TICK: Duration = Duration::from_millis(10);
+
+/// The compilation and execution settings every contestant's module runs under, plus the
+/// limits that are checked outside the engine (size, fuel budgets, caps, wall clock).
+///
+/// Make one per judge process and share it (it is cheap to clone): compiled modules belong to
+/// an engine, and every engine has its own ticker thread.
+///
+/// Why each setting:
+/// - **fuel**: the per-step compute budget must be the same on every machine, so it is counted
+///   in instructions (fuel), not time; it also makes a step's cost a deterministic figure.
+/// - **epoch interruption**: fuel alone cannot stop a module that the host keeps calling
+///   slowly, and a fuel bug must not hang the judge; a per-run deadline on a clock that ticks
+///   in another thread costs one compare at loop heads and function entries, nothing per step
+///   on the host side.
+/// - **NaN canonicalisation**: the bits of a NaN computed by float arithmetic otherwise depend
+///   on the CPU; with it, results are bit-identical everywhere.
+/// - **deterministic relaxed SIMD**: same reason, for the relaxed-SIMD instructions.
+/// - **threads, multi-memory, memory64 off**: a controller needs none of them; without
+///   multi-memory the memory cap is simply the cap on the one memory.
+/// - **max_wasm_stack**: the ABI's stack limit, so deep recursion is a `StackOverflow` verdict
+///   rather than a crash of the judge.
+/// - **backtrace details off**: trap messages must not depend on an environment variable
+///   (`WASMTIME_BACKTRACE_DETAILS`) of whoever runs the judge.
+#[derive(Clone)]
+pub struct WasmEngine {
+    engine: Engine,
+    limits: SandboxLimits,
+}
+
+impl std::fmt::Debug for WasmEngine {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("WasmEngine").field("limits", &self.limits).finish_non_exhaustive()
+    }
+}
+
+impl WasmEngine {
+    /// An engine enforcing the ABI v1 limits.
+    pub fn new() -> anyhow::Result<Self> {
+        Self::with_limits(SandboxLimits::ABI_V1)
+    }
+
+    /// An engine enforcing other limits (tests; an experimental league).
+    pub fn with_limits(limits: SandboxLimits) -> anyhow::Result<Self> {
+        let mut config = Config::new();
+        config
+            .consume_fuel(true)
+            .epoch_interruption(true)
+            .cranelift_nan_canonicalization(true)
+            .relaxed_simd_deterministic(true)
+            .max_wasm_stack(limits.max_wasm_stack_bytes)
+            .wasm_multi_memory(false)
+            .wasm_memory64(false)
+            .wasm_features(wasmtime::WasmFeatures::THREADS, false)
+            .wasm_features(wasmtime::WasmFeatures::SHARED_EVERYTHING_THREADS, false)
+            .wasm_backtrace_details(WasmBacktraceDetails::Disable);
+        let engine = Engine::new(&config)?;
+        spawn_epoch_ticker(&engine)?;
+        Ok(WasmEngine { engine, limits })
+    }
+
+    pub fn limits(&self) -> &SandboxLimits {
+        &self.limits
+    }
+
+    /// The wasmtime engine, for callers that need it (benchmarks, tools).
+    pub fn engine(&self) -> &Engine {
+        &self.engine
+    }
+
+    /// The run's wall-clock limit in epoch ticks. One extra tick because the first one may
+    /// come at any moment after the deadline is set.
+    pub(crate) fn run_deadline_ticks(&self) -> u64 {
+        let ticks = self.limits.run_wall_clock.as_nanos().div_ceil(EPOCH_TICK.as_nanos());
+        u64::try_from(ticks).unwrap_or(u64::MAX - 1).saturating_add(1)
+    }
+}
+
+/// Starts the thread that advances the epoch every [`EPOCH_TICK`]. It holds only a weak
+/// reference, so it ends within one tick of the last clone of the engine being dropped (the
+/// [`WasmEngine`], and every module and store compiled or made with it).
+fn spawn_epoch_ticker(engine: &Engine) -> std::io::Result<()> {
+    let weak = engine.weak();
+    std::thread::Builder::new()
+        .name("armbench-epoch".into())
+        .stack_size(64 * 1024)
+        .spawn(move || {
+            loop {
+                std::thread::sleep(EPOCH_TICK);
+                match weak.upgrade() {
+                    Some(engine) => engine.increment_epoch(),
+                    None => break,
+                }
+            }
+        })?;
+    Ok(())
+}

@@ -1,0 +1,6 @@
+;; The start function runs at instantiation, before the judge can call anything.
+(module
+  (func $start (loop $forever (br $forever)))
+  (start $start)
+  (func (export "armbench_abi_version") (result i32) (i32.const 1))
+  (func (export "step") (param f64) (result f64) (f64.const 0)))

@@ -1,0 +1,5 @@
+(module
+  (func (export "armbench_abi_version") (result i32) (i32.const 1))
+  (func (export "step") (param f64) (result f64)
+    (loop $forever (br $forever))
+    (f64.const 0)))
