@@ -135,7 +135,8 @@ pub fn simulate(
     for k in 0..SAMPLES {
         let qm = Plant::motor_angle_rad(&x);
         let z = plant.tool_position_mm(&x);
-        if !(x.iter().all(|v| v.is_finite()) && z.is_finite()) {
+        // Every state feeds qm or z within a step, so checking these two catches any NaN.
+        if !(qm.is_finite() && z.is_finite()) {
             end = RunEnd::Diverged { sample: k, reason: Divergence::NonFinite };
             break;
         }

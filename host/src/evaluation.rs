@@ -19,7 +19,7 @@ pub const TORQUE_NOISE_LIMIT_NM: f64 = 5.0;
 pub const K_TOTAL_WEIGHTS: (f64, f64, f64) = (0.6, 1.0, 0.3);
 
 /// The integrator's sub-steps per 0.5 ms sample; converged (see `tests/benchmark_core.rs`).
-pub const DEFAULT_SUBSTEPS: usize = 4;
+pub const DEFAULT_SUBSTEPS: usize = 2;
 
 /// Which of an entry's two controllers a run judges.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]

@@ -15,3 +15,4 @@ pub mod sandbox;
 pub mod scenario;
 
 pub use evaluation::{Entry, Evaluation, Judge, JudgeOptions, judge_native};
+pub mod output;
