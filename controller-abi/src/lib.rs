@@ -1,7 +1,10 @@
 //! The contract between the armbench judge and a controller module, version 1.
 //!
-//! The full text for people writing controllers in any language is this crate's README; the
-//! constants here are what the judge and the SDK compile against, so the two cannot drift.
+//! The constants below are what the judge and the SDK compile against, so the two cannot
+//! drift; the text that follows (this crate's README) is the contract for people writing
+//! controllers in any language.
+//!
+#![doc = include_str!("../README.md")]
 #![no_std]
 
 /// The ABI version this crate describes. A module declares the version it was written for by
@@ -19,6 +22,8 @@ pub const INIT_EXPORT: &str = "armbench_init";
 pub const SAMPLE_TIME_S: f64 = 0.5e-3;
 /// The judge clamps every returned torque to ±this, Nm.
 pub const TORQUE_LIMIT_NM: f64 = 20.0;
+/// Calls of `step` in one run: samples at t = 0, 0.5 ms, …, 55 s.
+pub const SAMPLES_PER_RUN: u32 = 110_001;
 
 /// Limits the judge enforces. Breaking one disqualifies the entry with a verdict naming it.
 pub mod limits {
@@ -36,4 +41,50 @@ pub mod limits {
     pub const SETUP_FUEL: u64 = 100_000_000;
     /// Wall-clock backstop for one whole run (110 001 steps), seconds.
     pub const RUN_WALL_CLOCK_S: u64 = 120;
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const README: &str = include_str!("../README.md");
+    const MINIMAL_WAT: &str = include_str!("../examples/minimal.wat");
+
+    #[test]
+    fn readme_quotes_the_minimal_example_verbatim() {
+        assert!(
+            README.contains(MINIMAL_WAT.trim_end()),
+            "README §8 differs from examples/minimal.wat"
+        );
+    }
+
+    #[test]
+    fn readme_states_the_numbers_of_this_crate() {
+        for needle in [
+            "**1**",
+            "8 MiB",
+            "16 MiB (256 pages of 64 KiB)",
+            "10 000",
+            "512 KiB",
+            "| 100 000 |",
+            "| 100 000 000 |",
+            "120 s",
+            "±20 Nm",
+            "**0.5 ms**",
+            "**110 001**",
+        ] {
+            assert!(README.contains(needle), "README lacks {needle:?}");
+        }
+        assert_eq!(ABI_VERSION, 1);
+        assert_eq!(limits::MAX_MODULE_BYTES, 8 << 20);
+        assert_eq!(limits::MAX_MEMORY_BYTES, 256 * 65_536);
+        assert_eq!(limits::MAX_TABLE_ELEMENTS, 10_000);
+        assert_eq!(limits::MAX_WASM_STACK_BYTES, 512 << 10);
+        assert_eq!(limits::STEP_FUEL, 100_000);
+        assert_eq!(limits::SETUP_FUEL, 100_000_000);
+        assert_eq!(limits::RUN_WALL_CLOCK_S, 120);
+        assert_eq!(TORQUE_LIMIT_NM, 20.0);
+        assert_eq!(SAMPLE_TIME_S, 0.5e-3);
+        assert_eq!(f64::from(SAMPLES_PER_RUN - 1) * SAMPLE_TIME_S, 55.0);
+    }
 }
