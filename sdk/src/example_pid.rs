@@ -15,12 +15,18 @@ pub struct ExamplePid {
 }
 
 impl ExamplePid {
+    /// Proportional gain, Nm/rad.
     pub const KP: f64 = 12.0;
+    /// Integral gain, Nm/(rad s).
     pub const KI: f64 = 30.0;
+    /// Derivative gain, Nm s/rad.
     pub const KD: f64 = 1.2;
+    /// Derivative filter factor (pole of the filtered difference quotient).
     pub const FF: f64 = 0.5;
+    /// Sample time, s.
     pub const TS: f64 = 0.5e-3;
 
+    /// Every state zero, as at the start of a run.
     pub const fn new() -> Self {
         ExamplePid { error_sum: 0.0, derivative: 0.0, previous_error: 0.0 }
     }
