@@ -16,3 +16,6 @@ pub mod scenario;
 
 pub use evaluation::{Entry, Evaluation, Judge, JudgeOptions, judge_native};
 pub mod output;
+pub mod report;
+pub mod submission;
+pub mod exit_code;
