@@ -459,3 +459,128 @@ fn inspect_never_panics_on_garbage() {
     }
 }
 
+
+// ---------------------------------------------------------------------------------------------
+// End to end: a full evaluation names the controller, the run and the sample.
+
+mod end_to_end {
+    use super::*;
+    use armbench::evaluation::{ControllerRole, Disqualification, Entry, Judge, JudgeOptions, Roles};
+    use armbench::model::ModelId;
+
+    /// Noise off: the runs are then deterministic, and the first sample's measurement is 0.
+    static JUDGE: LazyLock<Judge> =
+        LazyLock::new(|| Judge::new(JudgeOptions { noise: false, ..JudgeOptions::default() }));
+
+    fn zero_torque() -> WasmModule {
+        let wat = r#"(module
+            (func (export "armbench_abi_version") (result i32) (i32.const 1))
+            (func (export "step") (param f64) (result f64) (f64.const 0)))"#;
+        WasmModule::from_bytes(&ENGINE, wat.as_bytes()).unwrap()
+    }
+
+    fn disqualification(entry: Entry<'_>) -> Disqualification {
+        let evaluation = JUDGE.evaluate(entry);
+        assert!(!evaluation.valid());
+        match evaluation.disqualification {
+            Some(d) => d,
+            None => panic!("expected a disqualification"),
+        }
+    }
+
+    #[test]
+    fn a_trap_after_five_steps_is_reported_at_sample_five() {
+        let module = load_ok("trap_after_n_steps.wat");
+        let d = disqualification(Entry::single(&module));
+        assert_eq!(d.controller, Roles::Both);
+        assert_eq!(d.model, ModelId::Nominal, "the first run in the reported order");
+        assert_eq!(d.sample, Some(5));
+        let ControllerFault::Trap(message) = &d.fault else { panic!("{d:?}") };
+        assert!(message.contains("integer divide by zero"), "{message}");
+        let text = d.to_string();
+        assert!(text.contains("at sample 5"), "{text}");
+        assert!(text.contains("integer divide by zero"), "{text}");
+    }
+
+    #[test]
+    fn a_failing_r2_is_named_as_r2_and_r1_fuel_is_reported() {
+        let r1 = zero_torque();
+        let r2 = load_ok("trap_in_step.wat");
+        let evaluation = JUDGE.evaluate(Entry::pair(&r1, &r2));
+        let d = evaluation.disqualification.clone().expect("R2 traps");
+        assert_eq!(d.controller, Roles::Only(ControllerRole::R2));
+        assert_eq!(d.model, ModelId::Nominal);
+        assert_eq!(d.sample, Some(0));
+        assert!(matches!(d.fault, ControllerFault::Trap(_)), "{d:?}");
+        let fuel = evaluation.fuel_r1.expect("R1 is metered WebAssembly");
+        assert!(fuel.steps > 0 && fuel.mean_fuel() > 0.0, "{fuel:?}");
+        assert!(fuel.max_fuel as f64 >= fuel.mean_fuel(), "{fuel:?}");
+    }
+
+    #[test]
+    fn init_out_of_fuel_is_reported_without_a_sample() {
+        let module = load_ok("init_infinite_loop.wat");
+        let d = disqualification(Entry::single(&module));
+        assert_eq!(d.sample, None, "it never got to a step");
+        assert_eq!(d.fault, ControllerFault::FuelExhausted { phase: "init", budget: 100_000_000 });
+    }
+
+    #[test]
+    fn a_nan_torque_is_a_non_finite_output_at_sample_zero() {
+        let module = load_ok("nan.wat");
+        let d = disqualification(Entry::single(&module));
+        assert_eq!(d.sample, Some(0));
+        let ControllerFault::NonFiniteOutput { value } = d.fault else { panic!("{d:?}") };
+        assert_eq!(value.to_bits(), 0x7ff8_0000_0000_0000);
+    }
+
+    #[test]
+    fn the_memory_cap_is_named_by_the_evaluation() {
+        let module = load_ok("memory_grow_loop.wat");
+        let d = disqualification(Entry::single(&module));
+        assert_eq!(d.sample, Some(0));
+        assert_eq!(d.fault, ControllerFault::MemoryCap { cap_bytes: 16 * 1024 * 1024 });
+        assert!(d.to_string().contains("memory grew past the cap"), "{d}");
+    }
+}
+
+// ---------------------------------------------------------------------------------------------
+// Cost of the sandbox itself.
+
+/// Per-step overhead of the sandbox: `try_step` on a module whose `step` returns its input, so
+/// nearly all the time is the host-to-wasm call, the fuel refill and the bookkeeping. Ignored
+/// by default (timing depends on the machine); run with
+/// `cargo test -p armbench --test hostile_modules step_overhead -- --ignored --nocapture`.
+#[test]
+#[ignore]
+fn step_overhead() {
+    let wat = r#"(module
+        (func (export "armbench_abi_version") (result i32) (i32.const 1))
+        (func (export "step") (param f64) (result f64) (local.get 0)))"#;
+    let module = WasmModule::from_bytes(&ENGINE, wat.as_bytes()).unwrap();
+    let mut c = module.instantiate_controller().unwrap();
+    let n = 2_000_000;
+    let mut best = f64::INFINITY;
+    for _ in 0..5 {
+        let started = Instant::now();
+        let mut acc = 0.0;
+        for k in 0..n {
+            acc += c.try_step(std::hint::black_box(k as f64)).unwrap();
+        }
+        std::hint::black_box(acc);
+        best = best.min(started.elapsed().as_secs_f64() / n as f64);
+    }
+    let instantiations = 1000;
+    let started = Instant::now();
+    for _ in 0..instantiations {
+        std::hint::black_box(module.instantiate_controller().unwrap());
+    }
+    let per_instance = started.elapsed().as_secs_f64() / instantiations as f64;
+    println!(
+        "try_step: {:.1} ns per step (best of 5 x {n}); {:.0} fuel per step; instantiate: {:.1} us",
+        best * 1e9,
+        c.step_cost().unwrap().mean_fuel(),
+        per_instance * 1e6
+    );
+    assert!(best < 1e-6, "a step of an identity module should cost well under a microsecond");
+}
