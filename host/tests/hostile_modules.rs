@@ -15,7 +15,9 @@ use armbench::sandbox::{
 static ENGINE: LazyLock<WasmEngine> = LazyLock::new(|| WasmEngine::new().expect("engine"));
 
 fn hostile(name: &str) -> std::path::PathBuf {
-    std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/hostile").join(name)
+    std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("tests/hostile")
+        .join(name)
 }
 
 fn load(name: &str) -> Result<WasmModule, ModuleError> {
@@ -52,7 +54,10 @@ fn instantiate_err(module: &WasmModule) -> ControllerFault {
 }
 
 fn assert_one_line(message: &str) {
-    assert!(!message.contains('\n'), "verdict should be one line: {message:?}");
+    assert!(
+        !message.contains('\n'),
+        "verdict should be one line: {message:?}"
+    );
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -92,7 +97,10 @@ fn an_empty_file_is_not_wasm() {
 fn text_that_is_not_wat_is_not_wasm() {
     let err = WasmModule::from_bytes(&ENGINE, b"fn step(y: f64) -> f64 { -y }").unwrap_err();
     assert!(matches!(err, ModuleError::NotWasm { .. }), "{err:?}");
-    assert!(err.to_string().contains("not valid WebAssembly text"), "{err}");
+    assert!(
+        err.to_string().contains("not valid WebAssembly text"),
+        "{err}"
+    );
     assert_one_line(&err.to_string());
 }
 
@@ -101,7 +109,10 @@ fn a_module_that_fails_validation_is_invalid() {
     let err = load_err("bad_type.wat");
     assert!(matches!(err, ModuleError::Invalid { .. }), "{err:?}");
     let message = err.to_string();
-    assert!(message.starts_with("invalid WebAssembly module"), "{message}");
+    assert!(
+        message.starts_with("invalid WebAssembly module"),
+        "{message}"
+    );
     assert!(message.contains("type mismatch"), "{message}");
     assert_one_line(&message);
 }
@@ -120,9 +131,15 @@ fn missing_step_is_named() {
     let err = load_err("missing_step.wat");
     assert_eq!(
         err,
-        ModuleError::MissingExport { name: "step", expected: "func (f64) -> f64" }
+        ModuleError::MissingExport {
+            name: "step",
+            expected: "func (f64) -> f64"
+        }
     );
-    assert_eq!(err.to_string(), "missing required export `step`: func (f64) -> f64");
+    assert_eq!(
+        err.to_string(),
+        "missing required export `step`: func (f64) -> f64"
+    );
 }
 
 #[test]
@@ -147,7 +164,10 @@ fn missing_abi_version_is_named() {
     let err = load_err("missing_abi_version.wat");
     assert_eq!(
         err,
-        ModuleError::MissingExport { name: "armbench_abi_version", expected: "func () -> i32" }
+        ModuleError::MissingExport {
+            name: "armbench_abi_version",
+            expected: "func () -> i32"
+        }
     );
     assert!(err.to_string().contains("armbench_abi_version"), "{err}");
 }
@@ -155,14 +175,28 @@ fn missing_abi_version_is_named() {
 #[test]
 fn wrong_abi_version_is_refused() {
     let err = load_err("wrong_abi_version.wat");
-    assert_eq!(err, ModuleError::UnsupportedAbiVersion { found: 2, supported: 1 });
-    assert!(err.to_string().contains("unsupported ABI version 2"), "{err}");
+    assert_eq!(
+        err,
+        ModuleError::UnsupportedAbiVersion {
+            found: 2,
+            supported: 1
+        }
+    );
+    assert!(
+        err.to_string().contains("unsupported ABI version 2"),
+        "{err}"
+    );
 }
 
 #[test]
 fn imports_are_refused_and_named() {
     let err = load_err("imports.wat");
-    assert_eq!(err, ModuleError::Imports { imports: vec!["env.print (func)".into()] });
+    assert_eq!(
+        err,
+        ModuleError::Imports {
+            imports: vec!["env.print (func)".into()]
+        }
+    );
     assert_eq!(err.to_string(), "imports are not allowed: env.print (func)");
 }
 
@@ -184,8 +218,17 @@ fn a_module_over_the_size_cap_is_refused_from_bytes_and_from_file() {
     assert_eq!(bytes.len(), limit + 1);
 
     let err = WasmModule::from_bytes(&ENGINE, &bytes).unwrap_err();
-    assert_eq!(err, ModuleError::TooLarge { size: limit as u64 + 1, limit: limit as u64 });
-    assert!(err.to_string().contains("over the limit of 8388608 bytes"), "{err}");
+    assert_eq!(
+        err,
+        ModuleError::TooLarge {
+            size: limit as u64 + 1,
+            limit: limit as u64
+        }
+    );
+    assert!(
+        err.to_string().contains("over the limit of 8388608 bytes"),
+        "{err}"
+    );
 
     let path = std::env::temp_dir().join(format!("armbench-big-{}.wasm", std::process::id()));
     std::fs::write(&path, &bytes).unwrap();
@@ -237,21 +280,99 @@ fn fuel_exhausted_in_init() {
     let module = load_ok("init_infinite_loop.wat");
     assert!(module.has_init());
     let fault = instantiate_err(&module);
-    assert_eq!(fault, ControllerFault::FuelExhausted { phase: "init", budget: 100_000_000 });
-    assert!(fault.to_string().contains("ran out of fuel in init"), "{fault}");
+    assert_eq!(
+        fault,
+        ControllerFault::FuelExhausted {
+            phase: "init",
+            budget: 100_000_000
+        }
+    );
+    assert!(
+        fault.to_string().contains("ran out of fuel in init"),
+        "{fault}"
+    );
+}
+
+#[test]
+fn a_trap_in_the_start_function_is_an_instantiation_failure() {
+    let err = load_err("start_trap.wat");
+    let ModuleError::Setup(ControllerFault::Instantiation(message)) = &err else {
+        panic!("expected an instantiation failure, got {err:?}")
+    };
+    assert!(
+        message.contains("wasm `unreachable` instruction executed"),
+        "{message}"
+    );
+    assert!(
+        err.to_string()
+            .starts_with("instantiating the module failed: could not be instantiated")
+    );
+    assert_one_line(&err.to_string());
+}
+
+#[test]
+fn too_many_tables_is_an_instantiation_failure() {
+    let err = load_err("too_many_tables.wat");
+    let ModuleError::Setup(ControllerFault::Instantiation(message)) = &err else {
+        panic!("expected an instantiation failure, got {err:?}")
+    };
+    assert!(message.contains("table"), "{message}");
+}
+
+#[test]
+fn a_mistyped_init_is_named() {
+    let wat = r#"(module
+        (func (export "armbench_abi_version") (result i32) (i32.const 1))
+        (func (export "armbench_init") (param i32))
+        (func (export "step") (param f64) (result f64) (f64.const 0)))"#;
+    let err = WasmModule::from_bytes(&ENGINE, wat.as_bytes()).unwrap_err();
+    assert_eq!(
+        err,
+        ModuleError::MistypedExport {
+            name: "armbench_init",
+            expected: "func () -> ()",
+            found: "func (i32) -> ()".into()
+        }
+    );
+}
+
+#[test]
+fn a_step_that_is_a_global_is_mistyped() {
+    let wat = r#"(module
+        (func (export "armbench_abi_version") (result i32) (i32.const 1))
+        (global (export "step") f64 (f64.const 0)))"#;
+    let err = WasmModule::from_bytes(&ENGINE, wat.as_bytes()).unwrap_err();
+    assert!(
+        matches!(&err, ModuleError::MistypedExport { name: "step", found, .. } if found == "global f64"),
+        "{err:?}"
+    );
 }
 
 #[test]
 fn initial_memory_over_the_cap() {
     let err = load_err("memory_initial_over_cap.wat");
-    assert_eq!(err, ModuleError::Setup(ControllerFault::MemoryCap { cap_bytes: 16 * 1024 * 1024 }));
-    assert!(err.to_string().contains("memory grew past the cap of 16777216 bytes"), "{err}");
+    assert_eq!(
+        err,
+        ModuleError::Setup(ControllerFault::MemoryCap {
+            cap_bytes: 16 * 1024 * 1024
+        })
+    );
+    assert!(
+        err.to_string()
+            .contains("memory grew past the cap of 16777216 bytes"),
+        "{err}"
+    );
 }
 
 #[test]
 fn initial_table_over_the_cap() {
     let err = load_err("table_initial_over_cap.wat");
-    assert_eq!(err, ModuleError::Setup(ControllerFault::TableCap { cap_elements: 10_000 }));
+    assert_eq!(
+        err,
+        ModuleError::Setup(ControllerFault::TableCap {
+            cap_elements: 10_000
+        })
+    );
     assert!(err.to_string().contains("10000 elements"), "{err}");
 }
 
@@ -263,9 +384,17 @@ fn trap_in_step_carries_wasmtimes_message() {
     let module = load_ok("trap_in_step.wat");
     let mut c = controller(&module);
     let fault = c.try_step(0.1).unwrap_err();
-    let ControllerFault::Trap(message) = &fault else { panic!("expected a trap, got {fault:?}") };
-    assert!(message.contains("wasm `unreachable` instruction executed"), "{message}");
-    assert!(message.contains("`step`"), "the trap names the function: {message}");
+    let ControllerFault::Trap(message) = &fault else {
+        panic!("expected a trap, got {fault:?}")
+    };
+    assert!(
+        message.contains("wasm `unreachable` instruction executed"),
+        "{message}"
+    );
+    assert!(
+        message.contains("`step`"),
+        "the trap names the function: {message}"
+    );
     assert_one_line(message);
     // Poisoned: the same fault again, without entering the module.
     assert_eq!(c.try_step(0.1).unwrap_err(), fault);
@@ -280,7 +409,9 @@ fn trap_after_n_steps() {
         assert_eq!(c.try_step(0.0), Ok(0.5), "step {k}");
     }
     let fault = c.try_step(0.0).unwrap_err();
-    let ControllerFault::Trap(message) = &fault else { panic!("expected a trap, got {fault:?}") };
+    let ControllerFault::Trap(message) = &fault else {
+        panic!("expected a trap, got {fault:?}")
+    };
     assert!(message.contains("integer divide by zero"), "{message}");
     assert_eq!(c.step_cost().unwrap().steps, 5);
 }
@@ -291,9 +422,21 @@ fn fuel_exhausted_in_step() {
     let mut c = controller(&module);
     let started = Instant::now();
     let fault = c.try_step(0.0).unwrap_err();
-    assert_eq!(fault, ControllerFault::FuelExhausted { phase: "step", budget: 100_000 });
-    assert!(fault.to_string().contains("ran out of fuel in step"), "{fault}");
-    assert!(started.elapsed() < Duration::from_secs(1), "fuel stops it at once");
+    assert_eq!(
+        fault,
+        ControllerFault::FuelExhausted {
+            phase: "step",
+            budget: 100_000
+        }
+    );
+    assert!(
+        fault.to_string().contains("ran out of fuel in step"),
+        "{fault}"
+    );
+    assert!(
+        started.elapsed() < Duration::from_secs(1),
+        "fuel stops it at once"
+    );
 }
 
 #[test]
@@ -301,8 +444,16 @@ fn memory_grown_past_the_cap_in_a_loop() {
     let module = load_ok("memory_grow_loop.wat");
     let mut c = controller(&module);
     let fault = c.try_step(0.0).unwrap_err();
-    assert_eq!(fault, ControllerFault::MemoryCap { cap_bytes: 16 * 1024 * 1024 });
-    assert!(fault.to_string().contains("memory grew past the cap"), "{fault}");
+    assert_eq!(
+        fault,
+        ControllerFault::MemoryCap {
+            cap_bytes: 16 * 1024 * 1024
+        }
+    );
+    assert!(
+        fault.to_string().contains("memory grew past the cap"),
+        "{fault}"
+    );
 }
 
 #[test]
@@ -310,7 +461,12 @@ fn table_grown_past_the_cap() {
     let module = load_ok("table_grow_over_cap.wat");
     let mut c = controller(&module);
     let fault = c.try_step(0.0).unwrap_err();
-    assert_eq!(fault, ControllerFault::TableCap { cap_elements: 10_000 });
+    assert_eq!(
+        fault,
+        ControllerFault::TableCap {
+            cap_elements: 10_000
+        }
+    );
 }
 
 #[test]
@@ -321,7 +477,10 @@ fn unbounded_recursion_overflows_the_stack() {
     assert_eq!(fault, ControllerFault::StackOverflow);
     // A fresh instance is unaffected by the previous one's overflow.
     let mut again = controller(&module);
-    assert_eq!(again.try_step(0.0).unwrap_err(), ControllerFault::StackOverflow);
+    assert_eq!(
+        again.try_step(0.0).unwrap_err(),
+        ControllerFault::StackOverflow
+    );
 }
 
 #[test]
@@ -330,10 +489,20 @@ fn nan_outputs_come_out_canonical() {
     let mut c = controller(&module);
     // A NaN constant with payload and sign, untouched by arithmetic.
     let constant = c.try_step(0.0).unwrap();
-    assert_eq!(constant.to_bits(), 0x7ff8_0000_0000_0000, "{:#x}", constant.to_bits());
+    assert_eq!(
+        constant.to_bits(),
+        0x7ff8_0000_0000_0000,
+        "{:#x}",
+        constant.to_bits()
+    );
     // 0/0 computed by the module.
     let computed = c.try_step(1.0).unwrap();
-    assert_eq!(computed.to_bits(), 0x7ff8_0000_0000_0000, "{:#x}", computed.to_bits());
+    assert_eq!(
+        computed.to_bits(),
+        0x7ff8_0000_0000_0000,
+        "{:#x}",
+        computed.to_bits()
+    );
 }
 
 #[test]
@@ -352,7 +521,10 @@ fn the_wall_clock_stops_a_run_that_fuel_does_not() {
     let fault = c.try_step(0.0).unwrap_err();
     let elapsed = started.elapsed();
     assert_eq!(fault, ControllerFault::WallClock { limit_s: 0.2 });
-    assert!(fault.to_string().contains("wall-clock limit of 0.2 s"), "{fault}");
+    assert!(
+        fault.to_string().contains("wall-clock limit of 0.2 s"),
+        "{fault}"
+    );
     assert!(elapsed >= Duration::from_millis(150), "{elapsed:?}");
     assert!(elapsed < Duration::from_secs(5), "{elapsed:?}");
 }
@@ -362,7 +534,9 @@ fn the_wall_clock_stops_a_run_that_fuel_does_not() {
 
 fn run(module: &WasmModule, steps: usize) -> (Vec<u64>, armbench::controller::StepCost) {
     let mut c = controller(module);
-    let outputs = (0..steps).map(|k| c.try_step(k as f64 * 0.25).unwrap().to_bits()).collect();
+    let outputs = (0..steps)
+        .map(|k| c.try_step(k as f64 * 0.25).unwrap().to_bits())
+        .collect();
     (outputs, c.step_cost().unwrap())
 }
 
@@ -386,14 +560,20 @@ fn fuel_figures_are_reported_and_deterministic() {
     assert_eq!(a.steps, 200);
     assert!(a.mean_fuel() > 0.0, "{a:?}");
     assert!(a.max_fuel as f64 >= a.mean_fuel(), "{a:?}");
-    assert!(a.max_fuel as f64 > a.mean_fuel(), "the loop makes steps differ: {a:?}");
+    assert!(
+        a.max_fuel as f64 > a.mean_fuel(),
+        "the loop makes steps differ: {a:?}"
+    );
     assert!(a.max_fuel < 100_000);
 }
 
 #[test]
 fn the_limiter_error_is_a_typed_value() {
     // The public type the fault mapping downcasts; its message names the numbers.
-    let e = LimitExceeded::Memory { requested: 17 << 20, cap: 16 << 20 };
+    let e = LimitExceeded::Memory {
+        requested: 17 << 20,
+        cap: 16 << 20,
+    };
     assert!(e.to_string().contains("over the cap of 16777216 bytes"));
 }
 
@@ -419,10 +599,16 @@ fn inspect_lists_every_problem() {
                     "wasi_snapshot_preview1.fd_write (func)".into()
                 ]
             },
-            ModuleError::MissingExport { name: "step", expected: "func (f64) -> f64" },
+            ModuleError::MissingExport {
+                name: "step",
+                expected: "func (f64) -> f64"
+            },
         ]
     );
-    assert_eq!(inspection.abi_version, None, "cannot instantiate a module with imports");
+    assert_eq!(
+        inspection.abi_version, None,
+        "cannot instantiate a module with imports"
+    );
     let text = inspection.to_string();
     assert!(text.contains("verdict: not judged (2 problems)"), "{text}");
     assert!(text.contains("env.print: func (f64) -> ()"), "{text}");
@@ -446,31 +632,45 @@ fn inspect_reads_a_wrong_abi_version() {
     assert_eq!(inspection.abi_version, Some(2));
     assert_eq!(
         inspection.problems,
-        vec![ModuleError::UnsupportedAbiVersion { found: 2, supported: 1 }]
+        vec![ModuleError::UnsupportedAbiVersion {
+            found: 2,
+            supported: 1
+        }]
     );
 }
 
 #[test]
 fn inspect_never_panics_on_garbage() {
-    for bytes in [&b""[..], b"\0asm", b"\0asm\x01\0\0\0\xff", b"(module", b"\xff\xfe\xfd"] {
+    for bytes in [
+        &b""[..],
+        b"\0asm",
+        b"\0asm\x01\0\0\0\xff",
+        b"(module",
+        b"\xff\xfe\xfd",
+    ] {
         let inspection = inspect(&ENGINE, bytes);
         assert!(!inspection.is_valid());
         assert!(!inspection.to_string().is_empty());
     }
 }
 
-
 // ---------------------------------------------------------------------------------------------
 // End to end: a full evaluation names the controller, the run and the sample.
 
 mod end_to_end {
     use super::*;
-    use armbench::evaluation::{ControllerRole, Disqualification, Entry, Judge, JudgeOptions, Roles};
+    use armbench::evaluation::{
+        ControllerRole, Disqualification, Entry, Judge, JudgeOptions, Roles,
+    };
     use armbench::model::ModelId;
 
     /// Noise off: the runs are then deterministic, and the first sample's measurement is 0.
-    static JUDGE: LazyLock<Judge> =
-        LazyLock::new(|| Judge::new(JudgeOptions { noise: false, ..JudgeOptions::default() }));
+    static JUDGE: LazyLock<Judge> = LazyLock::new(|| {
+        Judge::new(JudgeOptions {
+            noise: false,
+            ..JudgeOptions::default()
+        })
+    });
 
     fn zero_torque() -> WasmModule {
         let wat = r#"(module
@@ -493,9 +693,15 @@ mod end_to_end {
         let module = load_ok("trap_after_n_steps.wat");
         let d = disqualification(Entry::single(&module));
         assert_eq!(d.controller, Roles::Both);
-        assert_eq!(d.model, ModelId::Nominal, "the first run in the reported order");
+        assert_eq!(
+            d.model,
+            ModelId::Nominal,
+            "the first run in the reported order"
+        );
         assert_eq!(d.sample, Some(5));
-        let ControllerFault::Trap(message) = &d.fault else { panic!("{d:?}") };
+        let ControllerFault::Trap(message) = &d.fault else {
+            panic!("{d:?}")
+        };
         assert!(message.contains("integer divide by zero"), "{message}");
         let text = d.to_string();
         assert!(text.contains("at sample 5"), "{text}");
@@ -522,7 +728,13 @@ mod end_to_end {
         let module = load_ok("init_infinite_loop.wat");
         let d = disqualification(Entry::single(&module));
         assert_eq!(d.sample, None, "it never got to a step");
-        assert_eq!(d.fault, ControllerFault::FuelExhausted { phase: "init", budget: 100_000_000 });
+        assert_eq!(
+            d.fault,
+            ControllerFault::FuelExhausted {
+                phase: "init",
+                budget: 100_000_000
+            }
+        );
     }
 
     #[test]
@@ -530,7 +742,9 @@ mod end_to_end {
         let module = load_ok("nan.wat");
         let d = disqualification(Entry::single(&module));
         assert_eq!(d.sample, Some(0));
-        let ControllerFault::NonFiniteOutput { value } = d.fault else { panic!("{d:?}") };
+        let ControllerFault::NonFiniteOutput { value } = d.fault else {
+            panic!("{d:?}")
+        };
         assert_eq!(value.to_bits(), 0x7ff8_0000_0000_0000);
     }
 
@@ -539,7 +753,12 @@ mod end_to_end {
         let module = load_ok("memory_grow_loop.wat");
         let d = disqualification(Entry::single(&module));
         assert_eq!(d.sample, Some(0));
-        assert_eq!(d.fault, ControllerFault::MemoryCap { cap_bytes: 16 * 1024 * 1024 });
+        assert_eq!(
+            d.fault,
+            ControllerFault::MemoryCap {
+                cap_bytes: 16 * 1024 * 1024
+            }
+        );
         assert!(d.to_string().contains("memory grew past the cap"), "{d}");
     }
 }
@@ -582,5 +801,8 @@ fn step_overhead() {
         c.step_cost().unwrap().mean_fuel(),
         per_instance * 1e6
     );
-    assert!(best < 1e-6, "a step of an identity module should cost well under a microsecond");
+    assert!(
+        best < 1e-6,
+        "a step of an identity module should cost well under a microsecond"
+    );
 }

@@ -28,8 +28,12 @@ pub(crate) fn start_instance(
     pre: &InstancePre<StoreState>,
 ) -> Result<(Store<StoreState>, Instance), ControllerFault> {
     let limits = engine.limits();
-    let mut store =
-        Store::new(engine.engine(), StoreState { limiter: StoreLimiter::new(limits) });
+    let mut store = Store::new(
+        engine.engine(),
+        StoreState {
+            limiter: StoreLimiter::new(limits),
+        },
+    );
     store.limiter(|state| &mut state.limiter);
     // Armed once for the whole run: the deadline is an absolute epoch, so there is nothing to
     // do per step. `epoch_deadline_trap` is the default; set it so no one has to know that.
@@ -76,15 +80,20 @@ impl WasmController {
         let (mut store, instance) = start_instance(engine, pre)?;
         // The module was type-checked when loaded, so these lookups fail only on a judge bug;
         // still a fault, never a panic.
-        let lookup = |e: wasmtime::Error| ControllerFault::Instantiation(one_line(&format!("{e:#}")));
+        let lookup =
+            |e: wasmtime::Error| ControllerFault::Instantiation(one_line(&format!("{e:#}")));
         if has_init {
-            let init = instance.get_typed_func::<(), ()>(&mut store, INIT_EXPORT).map_err(lookup)?;
+            let init = instance
+                .get_typed_func::<(), ()>(&mut store, INIT_EXPORT)
+                .map_err(lookup)?;
             // The init shares the setup budget with the start function: what the start
             // function left is what init gets.
             init.call(&mut store, ())
                 .map_err(|e| fault_from_error(&e, PHASE_INIT, limits.setup_fuel, limits))?;
         }
-        let step = instance.get_typed_func::<f64, f64>(&mut store, STEP_EXPORT).map_err(lookup)?;
+        let step = instance
+            .get_typed_func::<f64, f64>(&mut store, STEP_EXPORT)
+            .map_err(lookup)?;
         let setup_fuel_used = limits.setup_fuel - store.get_fuel().unwrap_or(0);
         Ok(WasmController {
             store,
@@ -158,18 +167,20 @@ pub(crate) fn fault_from_error(
 ) -> ControllerFault {
     if let Some(limit) = error.downcast_ref::<LimitExceeded>() {
         return match *limit {
-            LimitExceeded::Memory { cap, .. } => ControllerFault::MemoryCap { cap_bytes: cap as u64 },
-            LimitExceeded::Table { cap, .. } => {
-                ControllerFault::TableCap { cap_elements: cap as u64 }
-            }
+            LimitExceeded::Memory { cap, .. } => ControllerFault::MemoryCap {
+                cap_bytes: cap as u64,
+            },
+            LimitExceeded::Table { cap, .. } => ControllerFault::TableCap {
+                cap_elements: cap as u64,
+            },
         };
     }
     let trap = error.downcast_ref::<Trap>().copied();
     match trap {
         Some(Trap::OutOfFuel) => ControllerFault::FuelExhausted { phase, budget },
-        Some(Trap::Interrupt) => {
-            ControllerFault::WallClock { limit_s: limits.run_wall_clock.as_secs_f64() }
-        }
+        Some(Trap::Interrupt) => ControllerFault::WallClock {
+            limit_s: limits.run_wall_clock.as_secs_f64(),
+        },
         Some(Trap::StackOverflow) => ControllerFault::StackOverflow,
         Some(trap) => {
             let message = format!("{trap}{}", trap_location(error));
@@ -183,7 +194,9 @@ pub(crate) fn fault_from_error(
         // past the module's own maximum, ...) or an allocation failure.
         None => {
             let message = one_line(&format!("{error:#}"));
-            if phase == PHASE_STEP { ControllerFault::Trap(message) } else {
+            if phase == PHASE_STEP {
+                ControllerFault::Trap(message)
+            } else {
                 ControllerFault::Instantiation(message)
             }
         }
@@ -192,7 +205,9 @@ pub(crate) fn fault_from_error(
 
 /// ` in function `name` (#3) at module offset 0x2f`, from the innermost frame, if known.
 fn trap_location(error: &wasmtime::Error) -> String {
-    let Some(frame) = error.downcast_ref::<WasmBacktrace>().and_then(|bt| bt.frames().first())
+    let Some(frame) = error
+        .downcast_ref::<WasmBacktrace>()
+        .and_then(|bt| bt.frames().first())
     else {
         return String::new();
     };

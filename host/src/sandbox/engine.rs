@@ -41,7 +41,9 @@ pub struct WasmEngine {
 
 impl std::fmt::Debug for WasmEngine {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.debug_struct("WasmEngine").field("limits", &self.limits).finish_non_exhaustive()
+        f.debug_struct("WasmEngine")
+            .field("limits", &self.limits)
+            .finish_non_exhaustive()
     }
 }
 
@@ -82,8 +84,14 @@ impl WasmEngine {
     /// The run's wall-clock limit in epoch ticks. One extra tick because the first one may
     /// come at any moment after the deadline is set.
     pub(crate) fn run_deadline_ticks(&self) -> u64 {
-        let ticks = self.limits.run_wall_clock.as_nanos().div_ceil(EPOCH_TICK.as_nanos());
-        u64::try_from(ticks).unwrap_or(u64::MAX - 1).saturating_add(1)
+        let ticks = self
+            .limits
+            .run_wall_clock
+            .as_nanos()
+            .div_ceil(EPOCH_TICK.as_nanos());
+        u64::try_from(ticks)
+            .unwrap_or(u64::MAX - 1)
+            .saturating_add(1)
     }
 }
 

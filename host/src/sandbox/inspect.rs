@@ -65,9 +65,10 @@ pub fn inspect(engine: &WasmEngine, bytes: &[u8]) -> Inspection {
     };
     let limit = engine.limits().max_module_bytes;
     if bytes.len() > limit {
-        inspection
-            .problems
-            .push(ModuleError::TooLarge { size: bytes.len() as u64, limit: limit as u64 });
+        inspection.problems.push(ModuleError::TooLarge {
+            size: bytes.len() as u64,
+            limit: limit as u64,
+        });
         // Still describe a module that is a little too big; do not compile an enormous one.
         if bytes.len() > limit.saturating_mul(4) {
             return inspection;
@@ -90,7 +91,10 @@ pub fn inspect(engine: &WasmEngine, bytes: &[u8]) -> Inspection {
         .collect();
     inspection.exports = module
         .exports()
-        .map(|e| ExportInfo { name: e.name().to_owned(), ty: describe_extern(&e.ty()) })
+        .map(|e| ExportInfo {
+            name: e.name().to_owned(),
+            ty: describe_extern(&e.ty()),
+        })
         .collect();
     let interface = check_interface(&module);
     // The version can be read only from an instance, which needs no imports and a well-typed
@@ -103,15 +107,19 @@ pub fn inspect(engine: &WasmEngine, bytes: &[u8]) -> Inspection {
     inspection.problems.extend(interface);
     if can_instantiate {
         match Linker::<StoreState>::new(engine.engine()).instantiate_pre(&module) {
-            Err(e) => inspection.problems.push(ModuleError::Invalid { reason: e.to_string() }),
+            Err(e) => inspection.problems.push(ModuleError::Invalid {
+                reason: e.to_string(),
+            }),
             Ok(pre) => match read_abi_version(engine, &pre) {
                 Ok(version) => {
                     inspection.abi_version = Some(version);
                     if version != ABI_VERSION {
-                        inspection.problems.push(ModuleError::UnsupportedAbiVersion {
-                            found: version,
-                            supported: ABI_VERSION,
-                        });
+                        inspection
+                            .problems
+                            .push(ModuleError::UnsupportedAbiVersion {
+                                found: version,
+                                supported: ABI_VERSION,
+                            });
                     }
                 }
                 Err(fault) => inspection.problems.push(ModuleError::Setup(fault)),
@@ -168,7 +176,11 @@ impl fmt::Display for Inspection {
             writeln!(f, "verdict: accepted (ABI version {ABI_VERSION})")
         } else {
             let n = self.problems.len();
-            writeln!(f, "verdict: not judged ({n} problem{})", if n == 1 { "" } else { "s" })?;
+            writeln!(
+                f,
+                "verdict: not judged ({n} problem{})",
+                if n == 1 { "" } else { "s" }
+            )?;
             for problem in &self.problems {
                 writeln!(f, "  - {problem}")?;
             }

@@ -61,7 +61,9 @@ impl Default for SandboxLimits {
 }
 
 /// The error the limiter raises when a module asks for more than a cap. It travels inside the
-/// `wasmtime::Error` of the failed call or instantiation; [`super::controller`] downcasts it.
+/// `wasmtime::Error` of the failed call or instantiation; the fault mapping downcasts it to
+/// report [`ControllerFault::MemoryCap`](crate::controller::ControllerFault::MemoryCap) or
+/// `TableCap` rather than a trap.
 #[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
 pub enum LimitExceeded {
     #[error("linear memory of {requested} bytes requested, over the cap of {cap} bytes")]

@@ -28,9 +28,16 @@ pub enum ModuleError {
     #[error("imports are not allowed: {}", .imports.join(", "))]
     Imports { imports: Vec<String> },
     #[error("missing required export `{name}`: {expected}")]
-    MissingExport { name: &'static str, expected: &'static str },
+    MissingExport {
+        name: &'static str,
+        expected: &'static str,
+    },
     #[error("export `{name}` has the wrong type: expected {expected}, found {found}")]
-    MistypedExport { name: &'static str, expected: &'static str, found: String },
+    MistypedExport {
+        name: &'static str,
+        expected: &'static str,
+        found: String,
+    },
     #[error(
         "unsupported ABI version {found} (from `armbench_abi_version`; this judge implements version {supported})"
     )]
@@ -89,9 +96,17 @@ impl WasmModule {
         let linker = Linker::<StoreState>::new(engine.engine());
         let pre = linker
             .instantiate_pre(&module)
-            .map_err(|e| ModuleError::Invalid { reason: one_line(&format!("{e:#}")) })?;
+            .map_err(|e| ModuleError::Invalid {
+                reason: one_line(&format!("{e:#}")),
+            })?;
         let has_init = module.get_export(INIT_EXPORT).is_some();
-        let this = WasmModule { engine: engine.clone(), module, pre, has_init, size: bytes.len() };
+        let this = WasmModule {
+            engine: engine.clone(),
+            module,
+            pre,
+            has_init,
+            size: bytes.len(),
+        };
         this.check_abi_version()?;
         Ok(this)
     }
@@ -120,7 +135,10 @@ impl WasmModule {
     fn check_abi_version(&self) -> Result<(), ModuleError> {
         let version = read_abi_version(&self.engine, &self.pre).map_err(ModuleError::Setup)?;
         if version != ABI_VERSION {
-            return Err(ModuleError::UnsupportedAbiVersion { found: version, supported: ABI_VERSION });
+            return Err(ModuleError::UnsupportedAbiVersion {
+                found: version,
+                supported: ABI_VERSION,
+            });
         }
         Ok(())
     }
@@ -151,23 +169,37 @@ pub(crate) fn read_abi_version(
 
 fn check_size(size: usize, limit: usize) -> Result<(), ModuleError> {
     if size > limit {
-        return Err(ModuleError::TooLarge { size: size as u64, limit: limit as u64 });
+        return Err(ModuleError::TooLarge {
+            size: size as u64,
+            limit: limit as u64,
+        });
     }
     Ok(())
 }
 
 pub(crate) fn read_capped(path: &Path, limit: usize) -> Result<Vec<u8>, ModuleError> {
-    let io = |e: std::io::Error| ModuleError::Io { path: path.to_owned(), message: e.to_string() };
+    let io = |e: std::io::Error| ModuleError::Io {
+        path: path.to_owned(),
+        message: e.to_string(),
+    };
     let file = std::fs::File::open(path).map_err(io)?;
     let metadata = file.metadata().map_err(io)?;
     if metadata.is_file() && metadata.len() > limit as u64 {
-        return Err(ModuleError::TooLarge { size: metadata.len(), limit: limit as u64 });
+        return Err(ModuleError::TooLarge {
+            size: metadata.len(),
+            limit: limit as u64,
+        });
     }
     let mut bytes = Vec::new();
-    file.take(limit as u64 + 1).read_to_end(&mut bytes).map_err(io)?;
+    file.take(limit as u64 + 1)
+        .read_to_end(&mut bytes)
+        .map_err(io)?;
     if bytes.len() > limit {
         // Not a regular file, or it grew while we read: all we know is "more than the limit".
-        return Err(ModuleError::TooLarge { size: bytes.len() as u64, limit: limit as u64 });
+        return Err(ModuleError::TooLarge {
+            size: bytes.len() as u64,
+            limit: limit as u64,
+        });
     }
     Ok(bytes)
 }
@@ -222,7 +254,9 @@ pub(crate) fn compile(engine: &WasmEngine, bytes: &[u8]) -> Result<Module, Modul
         // line); validation errors point at a binary offset. Only the first kind means "this
         // is not WebAssembly at all". (With the `wat` crate as a direct dependency this could
         // downcast to `wat::Error` instead of reading the message.)
-        let location = full.lines().find_map(|line| line.trim_start().strip_prefix("--> "));
+        let location = full
+            .lines()
+            .find_map(|line| line.trim_start().strip_prefix("--> "));
         match location {
             Some(location) if format == WasmFormat::Text => {
                 let what = full.lines().next().unwrap_or_default().trim();
@@ -234,7 +268,9 @@ pub(crate) fn compile(engine: &WasmEngine, bytes: &[u8]) -> Result<Module, Modul
                     ),
                 }
             }
-            _ => ModuleError::Invalid { reason: one_line(&full) },
+            _ => ModuleError::Invalid {
+                reason: one_line(&full),
+            },
         }
     })
 }
@@ -249,7 +285,10 @@ pub(crate) fn check_interface(module: &Module) -> Vec<ModuleError> {
     if !imports.is_empty() {
         problems.push(ModuleError::Imports { imports });
     }
-    let required = [(STEP_EXPORT, STEP_TYPE, true), (ABI_VERSION_EXPORT, ABI_VERSION_TYPE, true)];
+    let required = [
+        (STEP_EXPORT, STEP_TYPE, true),
+        (ABI_VERSION_EXPORT, ABI_VERSION_TYPE, true),
+    ];
     let optional = [(INIT_EXPORT, INIT_TYPE, false)];
     for (name, expected, is_required) in required.into_iter().chain(optional) {
         match module.get_export(name) {
@@ -332,5 +371,9 @@ fn describe_func(f: &FuncType) -> String {
 /// Verdicts are table cells and log lines: collapse a multi-line error (wasmtime's WAT errors
 /// quote the source) into one line.
 pub(crate) fn one_line(text: &str) -> String {
-    text.lines().map(str::trim).filter(|l| !l.is_empty()).collect::<Vec<_>>().join(" ")
+    text.lines()
+        .map(str::trim)
+        .filter(|l| !l.is_empty())
+        .collect::<Vec<_>>()
+        .join(" ")
 }
