@@ -1,0 +1,119 @@
+//! The `armbench` command line: the report, the JSON document and the exit codes.
+
+use std::process::Command;
+
+fn armbench(args: &[&str]) -> (i32, String, String) {
+    let out = Command::new(env!("CARGO_BIN_EXE_armbench")).args(args).output().unwrap();
+    (
+        out.status.code().unwrap_or(-1),
+        String::from_utf8_lossy(&out.stdout).into_owned(),
+        String::from_utf8_lossy(&out.stderr).into_owned(),
+    )
+}
+
+#[test]
+fn judge_builtin_pid_prints_the_report_in_the_original_layout() {
+    let (code, out, _) = armbench(&["judge", "--builtin", "pid"]);
+    assert_eq!(code, armbench::exit_code::VALID);
+    for needle in ["e1", "Ts4", "T_NOISE", "T_MAX", "T_RMS", "M_nom", "M1 (max)", "M2 (max)", "K_total", "Requirements", "Verdict: valid"] {
+        assert!(out.contains(needle), "missing {needle} in\n{out}");
+    }
+}
+
+#[test]
+fn judge_json_has_the_documented_fields() {
+    let (code, out, _) = armbench(&["judge", "--builtin", "pid", "--json"]);
+    assert_eq!(code, 0);
+    let v: serde_json::Value = serde_json::from_str(&out).unwrap();
+    for key in ["k_nom", "k1", "k2", "k_total"] {
+        assert!(v[key].is_f64(), "{key}");
+    }
+    assert_eq!(v["valid"], true);
+    assert_eq!(v["schema"], "armbench-result/v1");
+    for set in ["nom", "m1", "m2"] {
+        assert!(v["sets"][set]["k"].is_f64());
+        for c in ["e1", "e2", "e3", "e4", "e5", "e6", "e7", "e8", "ts1", "ts2", "ts3", "ts4", "t_noise", "t_max", "t_rms"] {
+            assert!(v["sets"][set]["criteria"][c].is_f64(), "{set}.{c}");
+        }
+    }
+    assert!(v["sets"]["nom"].get("models").is_none());
+    for set in ["m1", "m2"] {
+        let models = v["sets"][set]["models"].as_array().unwrap();
+        assert_eq!(models.len(), 10);
+        assert_eq!(models[0]["model"], format!("{set}.1"));
+        assert!(models[9]["criteria"]["t_rms"].is_f64());
+    }
+    let reqs = v["requirements"].as_array().unwrap();
+    assert!(!reqs.is_empty());
+    for r in reqs {
+        for key in ["name", "model", "passed", "value", "limit"] {
+            assert!(r.get(key).is_some(), "requirement without {key}: {r}");
+        }
+    }
+    // K_total is the published combination of the three costs.
+    let k = |s: &str| v[s].as_f64().unwrap();
+    assert!((k("k_total") - (0.6 * k("k_nom") + k("k1") + 0.3 * k("k2"))).abs() < 1e-9);
+}
+
+#[test]
+fn no_noise_gives_the_deterministic_reference_figures() {
+    let (_, out, _) = armbench(&["judge", "--builtin", "pid", "--json", "--no-noise"]);
+    let v: serde_json::Value = serde_json::from_str(&out).unwrap();
+    assert_eq!(v["options"]["noise"], false);
+    assert!((v["k_nom"].as_f64().unwrap() - 80.0034).abs() < 0.01);
+}
+
+#[test]
+fn bad_arguments_exit_2_with_one_line_naming_the_problem() {
+    let (code, _, err) = armbench(&["judge", "--builtin", "nonesuch"]);
+    assert_eq!(code, armbench::exit_code::NOT_JUDGED);
+    assert!(err.contains("nonesuch") && err.trim().lines().count() == 1, "{err}");
+
+    let (code, _, err) = armbench(&["judge", "/no/such/file.wasm"]);
+    assert_eq!(code, armbench::exit_code::NOT_JUDGED);
+    assert!(err.contains("/no/such/file.wasm") && err.trim().lines().count() == 1, "{err}");
+}
+
+#[test]
+fn a_broken_module_is_not_judged() {
+    let dir = std::env::temp_dir().join(format!("armbench-cli-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let path = dir.join("broken.wasm");
+    std::fs::write(&path, b"\0asm\x01\0\0\0garbage").unwrap();
+    let (code, _, err) = armbench(&["judge", path.to_str().unwrap()]);
+    assert_eq!(code, armbench::exit_code::NOT_JUDGED);
+    assert!(err.contains("broken.wasm") && err.contains("invalid"), "{err}");
+    let (code, out, _) = armbench(&["inspect", path.to_str().unwrap()]);
+    assert_eq!(code, armbench::exit_code::NOT_JUDGED);
+    assert!(!out.is_empty());
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+#[test]
+fn a_module_that_traps_mid_run_is_disqualified_with_controller_run_and_sample() {
+    let dir = std::env::temp_dir().join(format!("armbench-cli-trap-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let path = dir.join("trap.wat");
+    // Traps on its 1000th step.
+    std::fs::write(
+        &path,
+        r#"(module
+  (global $n (mut i32) (i32.const 0))
+  (func (export "armbench_abi_version") (result i32) i32.const 1)
+  (func (export "step") (param f64) (result f64)
+    global.get $n i32.const 1 i32.add global.set $n
+    global.get $n i32.const 1000 i32.eq if unreachable end
+    f64.const 0))"#,
+    )
+    .unwrap();
+    let (code, out, _) = armbench(&["judge", path.to_str().unwrap(), "--json"]);
+    assert_eq!(code, armbench::exit_code::NOT_JUDGED);
+    let v: serde_json::Value = serde_json::from_str(&out).unwrap();
+    let d = &v["disqualified"];
+    assert_eq!(d["controller"], "R1=R2");
+    assert_eq!(d["run"], "nom");
+    assert_eq!(d["sample"], 999);
+    assert!(d["reason"].as_str().unwrap().contains("unreachable"), "{d}");
+    assert_eq!(v["valid"], false);
+    std::fs::remove_dir_all(&dir).ok();
+}
