@@ -1,1 +1,133 @@
-//! Leaderboard.
+//! The leaderboard web site: a static, offline site rendered from a batch's output folder.
+//!
+//! ```text
+//! OUT/leaderboard.json          LeaderboardDoc
+//! OUT/results/<id>.json         ResultDoc of each entry
+//! OUT/traces/<id>.json          TracesDoc of each entry (optional)
+//! OUT/site/index.html           written: the ranking
+//! OUT/site/entries/<id>.html    written: one page per entry, criteria, requirements, plots
+//! OUT/site/style.css            written
+//! ```
+//!
+//! The pages are plain HTML with inline SVG plots drawn here; they load nothing from the
+//! network (a Content-Security-Policy forbids it) and the only script is the ranking's column
+//! sort, allowed by its hash. Entries are untrusted: every string from the documents is
+//! escaped, and only `http(s)` source links are linked.
+
+use std::path::{Path, PathBuf};
+
+use anyhow::{Context, Result};
+
+mod csp_hash;
+mod html;
+mod load;
+mod pages;
+mod plot;
+
+pub use load::LEADERBOARD_FILE;
+
+/// The site's folder inside the batch folder.
+pub const SITE_DIR: &str = "site";
+
+/// The style sheet shared by every page.
+pub const STYLE_CSS: &str = include_str!("style.css");
+
+/// What [`render_site`] wrote.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct SiteSummary {
+    /// `OUT/site`, absolute.
+    pub site_dir: PathBuf,
+    /// `OUT/site/index.html`.
+    pub index: PathBuf,
+    /// `OUT/site/entries/<id>.html`, in the leaderboard's order.
+    pub entry_pages: Vec<PathBuf>,
+    /// Entries with a rank.
+    pub ranked: usize,
+    /// Entries that missed a requirement or were disqualified.
+    pub not_ranked: usize,
+}
+
+impl SiteSummary {
+    /// `file://…/site/index.html`, percent-encoded, to open in a browser.
+    pub fn index_url(&self) -> String {
+        file_url(&self.index)
+    }
+}
+
+/// A `file://` URL for an absolute path.
+pub fn file_url(path: &Path) -> String {
+    let mut url = String::from("file://");
+    for b in path.to_string_lossy().bytes() {
+        if b.is_ascii_alphanumeric() || b"/-._~".contains(&b) {
+            url.push(b as char);
+        } else {
+            url.push_str(&format!("%{b:02X}"));
+        }
+    }
+    url
+}
+
+fn write(path: &Path, contents: &str) -> Result<()> {
+    std::fs::write(path, contents).with_context(|| format!("{}: cannot write", path.display()))
+}
+
+/// Reads `out_dir/leaderboard.json` and the result and traces files it names, and writes the
+/// site to `out_dir/site`. Entry pages of entries no longer in the leaderboard are removed.
+pub fn render_site(out_dir: &Path) -> Result<SiteSummary> {
+    let batch = load::load_batch(out_dir)?;
+    let site = out_dir.join(SITE_DIR);
+    let entries_dir = site.join("entries");
+    std::fs::create_dir_all(&entries_dir)
+        .with_context(|| format!("{}: cannot create", entries_dir.display()))?;
+    let site = site
+        .canonicalize()
+        .with_context(|| format!("{}: cannot resolve", site.display()))?;
+    let entries_dir = site.join("entries");
+
+    write(&site.join("style.css"), STYLE_CSS)?;
+    let all: Vec<&load::LoadedEntry> = batch.entries.iter().collect();
+    let judge_version = &batch.leaderboard.judge_version;
+    let index = site.join("index.html");
+    write(
+        &index,
+        &pages::index_page(&all, judge_version, &csp_hash::csp_sha256(pages::SORT_JS)),
+    )?;
+
+    let ranked = all.iter().filter(|e| e.row.rank.is_some()).count();
+    let mut entry_pages = Vec::with_capacity(all.len());
+    for e in &all {
+        let path = entries_dir.join(format!("{}.html", e.row.id));
+        write(&path, &pages::entry_page(e, ranked, judge_version))?;
+        entry_pages.push(path);
+    }
+    // Remove pages of entries that left the leaderboard.
+    let listing = std::fs::read_dir(&entries_dir)
+        .with_context(|| format!("{}: cannot list", entries_dir.display()))?;
+    for item in listing.flatten() {
+        let path = item.path();
+        if path.extension().is_some_and(|x| x == "html") && !entry_pages.contains(&path) {
+            std::fs::remove_file(&path)
+                .with_context(|| format!("{}: cannot remove", path.display()))?;
+        }
+    }
+    Ok(SiteSummary {
+        site_dir: site,
+        index,
+        entry_pages,
+        ranked,
+        not_ranked: all.len() - ranked,
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn file_urls_are_percent_encoded() {
+        assert_eq!(
+            file_url(Path::new("/tmp/a b/#x.html")),
+            "file:///tmp/a%20b/%23x.html"
+        );
+    }
+}

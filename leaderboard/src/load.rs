@@ -1,0 +1,250 @@
+//! Reading a batch's output folder: the leaderboard and the result and trace files it names.
+//! Everything in it is untrusted: paths must stay inside the folder, ids must be plain file
+//! names, and every error names its file.
+
+use std::collections::HashSet;
+use std::path::{Component, Path, PathBuf};
+
+use anyhow::{Context, Result, bail, ensure};
+use armbench::output::{
+    LEADERBOARD_SCHEMA, LeaderboardDoc, LeaderboardRow, RESULT_SCHEMA, ResultDoc, TRACES_SCHEMA,
+};
+use serde_json::Value;
+
+/// The leaderboard's file name inside the batch folder.
+pub const LEADERBOARD_FILE: &str = "leaderboard.json";
+
+/// One run's envelopes. Values are `Option` because a JSON writer turns a non-finite number
+/// into `null`; such a bucket is drawn as a gap.
+#[derive(Debug, Clone)]
+pub struct RunTrace {
+    pub model: String,
+    pub controller: String,
+    pub z_min: Vec<Option<f64>>,
+    pub z_max: Vec<Option<f64>>,
+    pub u_min: Vec<Option<f64>>,
+    pub u_max: Vec<Option<f64>>,
+}
+
+#[derive(Debug, Clone)]
+pub struct Traces {
+    pub bucket_s: f64,
+    pub runs: Vec<RunTrace>,
+}
+
+#[derive(Debug, Clone)]
+pub struct LoadedEntry {
+    pub row: LeaderboardRow,
+    pub result: ResultDoc,
+    pub traces: Option<Traces>,
+}
+
+#[derive(Debug, Clone)]
+pub struct Batch {
+    pub leaderboard: LeaderboardDoc,
+    /// In the leaderboard's order.
+    pub entries: Vec<LoadedEntry>,
+}
+
+fn read(path: &Path) -> Result<String> {
+    std::fs::read_to_string(path).with_context(|| format!("{}: cannot read", path.display()))
+}
+
+/// An entry id is used as a file name: letters, digits, `.`, `_`, `-`, not starting with `.`.
+fn check_id(id: &str) -> Result<()> {
+    ensure!(
+        !id.is_empty()
+            && id.len() <= 200
+            && !id.starts_with('.')
+            && id
+                .chars()
+                .all(|c| c.is_ascii_alphanumeric() || matches!(c, '.' | '_' | '-')),
+        "entry id {id:?} is not a plain file name (letters, digits, '.', '_', '-')"
+    );
+    Ok(())
+}
+
+/// `rel` joined to `base`, refusing absolute paths and `..`.
+fn inside(base: &Path, rel: &str) -> Result<PathBuf> {
+    let p = Path::new(rel);
+    ensure!(
+        !rel.is_empty()
+            && p.components()
+                .all(|c| matches!(c, Component::Normal(_) | Component::CurDir)),
+        "{rel:?} is not a relative path inside the batch folder"
+    );
+    Ok(base.join(p))
+}
+
+fn parse_result(path: &Path) -> Result<ResultDoc> {
+    let text = read(path)?;
+    let doc: ResultDoc = serde_json::from_str(&text)
+        .with_context(|| format!("{}: not an armbench result document", path.display()))?;
+    ensure!(
+        doc.schema == RESULT_SCHEMA,
+        "{}: schema {:?}, expected {RESULT_SCHEMA:?}",
+        path.display(),
+        doc.schema
+    );
+    Ok(doc)
+}
+
+fn number_array(run: &Value, field: &str) -> Result<Vec<Option<f64>>> {
+    let values = run
+        .get(field)
+        .and_then(Value::as_array)
+        .with_context(|| format!("{field}: missing or not an array"))?;
+    values
+        .iter()
+        .map(|v| match v {
+            Value::Null => Ok(None),
+            v => v
+                .as_f64()
+                .map(Some)
+                .with_context(|| format!("{field}: {v} is not a number")),
+        })
+        .collect()
+}
+
+fn string_field<'a>(v: &'a Value, field: &str) -> Result<&'a str> {
+    v.get(field)
+        .and_then(Value::as_str)
+        .with_context(|| format!("{field}: missing or not a string"))
+}
+
+fn parse_traces_text(text: &str) -> Result<Traces> {
+    let doc: Value = serde_json::from_str(text).context("not JSON")?;
+    let schema = string_field(&doc, "schema")?;
+    ensure!(
+        schema == TRACES_SCHEMA,
+        "schema {schema:?}, expected {TRACES_SCHEMA:?}"
+    );
+    let bucket_s = doc
+        .get("bucket_s")
+        .and_then(Value::as_f64)
+        .context("bucket_s: missing")?;
+    ensure!(
+        bucket_s.is_finite() && bucket_s > 0.0,
+        "bucket_s: {bucket_s} is not a positive time"
+    );
+    let runs = doc
+        .get("runs")
+        .and_then(Value::as_array)
+        .context("runs: missing or not an array")?;
+    let runs = runs
+        .iter()
+        .enumerate()
+        .map(|(i, run)| {
+            let parse = || -> Result<RunTrace> {
+                let t = RunTrace {
+                    model: string_field(run, "model")?.to_string(),
+                    controller: string_field(run, "controller")?.to_string(),
+                    z_min: number_array(run, "tool_position_mm_min")?,
+                    z_max: number_array(run, "tool_position_mm_max")?,
+                    u_min: number_array(run, "motor_torque_nm_min")?,
+                    u_max: number_array(run, "motor_torque_nm_max")?,
+                };
+                ensure!(
+                    t.z_min.len() == t.z_max.len() && t.u_min.len() == t.u_max.len(),
+                    "min and max arrays differ in length"
+                );
+                Ok(t)
+            };
+            parse().with_context(|| format!("runs[{i}]"))
+        })
+        .collect::<Result<Vec<_>>>()?;
+    Ok(Traces { bucket_s, runs })
+}
+
+fn parse_traces(path: &Path) -> Result<Traces> {
+    let text = read(path)?;
+    parse_traces_text(&text)
+        .with_context(|| format!("{}: not an armbench traces document", path.display()))
+}
+
+/// Reads `OUT/leaderboard.json` and every result and traces file it names.
+pub fn load_batch(out_dir: &Path) -> Result<Batch> {
+    ensure!(out_dir.is_dir(), "{}: not a folder", out_dir.display());
+    let path = out_dir.join(LEADERBOARD_FILE);
+    let text = read(&path)?;
+    let leaderboard: LeaderboardDoc = serde_json::from_str(&text)
+        .with_context(|| format!("{}: not an armbench leaderboard", path.display()))?;
+    ensure!(
+        leaderboard.schema == LEADERBOARD_SCHEMA,
+        "{}: schema {:?}, expected {LEADERBOARD_SCHEMA:?}",
+        path.display(),
+        leaderboard.schema
+    );
+    let mut seen = HashSet::new();
+    let mut entries = Vec::with_capacity(leaderboard.entries.len());
+    for (i, row) in leaderboard.entries.iter().enumerate() {
+        let at = || format!("{}: entries[{i}]", path.display());
+        check_id(&row.id).with_context(at)?;
+        if !seen.insert(row.id.to_ascii_lowercase()) {
+            bail!("{}: entry id {:?} appears twice", at(), row.id);
+        }
+        let result_path =
+            inside(out_dir, &row.result_file).with_context(|| format!("{}: result_file", at()))?;
+        let result = parse_result(&result_path)?;
+        let traces = match &row.traces_file {
+            Some(rel) => {
+                let p = inside(out_dir, rel).with_context(|| format!("{}: traces_file", at()))?;
+                Some(parse_traces(&p)?)
+            }
+            None => None,
+        };
+        entries.push(LoadedEntry {
+            row: row.clone(),
+            result,
+            traces,
+        });
+    }
+    Ok(Batch {
+        leaderboard,
+        entries,
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn ids_must_be_plain_file_names() {
+        for good in ["pid", "team-a_v2.1", "X9"] {
+            assert!(check_id(good).is_ok(), "{good}");
+        }
+        for bad in ["", "..", ".hidden", "a/b", "a\\b", "<x>", "a b", "é"] {
+            assert!(check_id(bad).is_err(), "{bad}");
+        }
+    }
+
+    #[test]
+    fn files_must_stay_inside_the_folder() {
+        let base = Path::new("/out");
+        assert_eq!(
+            inside(base, "results/a.json").unwrap(),
+            Path::new("/out/results/a.json")
+        );
+        for bad in ["/etc/passwd", "../x.json", "results/../../x", ""] {
+            assert!(inside(base, bad).is_err(), "{bad}");
+        }
+    }
+
+    #[test]
+    fn traces_accept_null_as_a_gap_and_name_the_bad_field() {
+        let good = r#"{"schema":"armbench-traces/v1","bucket_s":0.05,"runs":[{"model":"nom",
+            "controller":"R1=R2","tool_position_mm_min":[0,null],"tool_position_mm_max":[1,null],
+            "motor_torque_nm_min":[],"motor_torque_nm_max":[]}]}"#;
+        let t = parse_traces_text(good).unwrap();
+        assert_eq!(t.runs[0].z_min, vec![Some(0.0), None]);
+        let bad = good.replace("[1,null]", "[1,\"x\"]");
+        let err = format!("{:#}", parse_traces_text(&bad).unwrap_err());
+        assert!(
+            err.contains("runs[0]") && err.contains("tool_position_mm_max"),
+            "{err}"
+        );
+        let bad = good.replace("traces/v1", "traces/v9");
+        assert!(format!("{:#}", parse_traces_text(&bad).unwrap_err()).contains("schema"));
+    }
+}

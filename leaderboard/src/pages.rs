@@ -1,0 +1,775 @@
+//! The two kinds of page: the ranking (index.html) and one page per entry.
+
+use std::fmt::Write as _;
+
+use armbench::criteria::Criterion;
+use armbench::evaluation::TORQUE_NOISE_LIMIT_NM;
+use armbench::model::ModelSet;
+use armbench::output::{CriteriaDoc, FuelDoc, ModuleDoc, RequirementDoc, SetDoc};
+
+use crate::html::{data_num, esc, esc_multiline_attr, grouped, head, num, safe_http_url};
+use crate::load::{LoadedEntry, RunTrace, Traces};
+use crate::plot::{self, Band, PALETTE, Plot};
+
+/// The index page's script: sorting the ranking by a column.
+pub const SORT_JS: &str = include_str!("sort.js");
+
+fn top_bar(home_href: &str, here: &str) -> String {
+    format!(
+        "<header class=\"top\"><div class=\"wrap\"><a class=\"brand\" href=\"{}\">armbench</a>\
+         <span class=\"sub\">ABB flexible-arm benchmark · {}</span></div></header>\n",
+        esc(home_href),
+        esc(here)
+    )
+}
+
+/// `ts1` → `Ts1`, `t_noise` → `T_NOISE`, other names as they are.
+fn requirement_label(name: &str) -> String {
+    Criterion::ALL
+        .iter()
+        .find(|c| c.key() == name)
+        .map_or_else(|| name.to_string(), |c| c.heading().to_string())
+}
+
+fn requirement_unit(name: &str) -> &'static str {
+    match name {
+        "stable" => "mm",
+        n => Criterion::ALL
+            .iter()
+            .find(|c| c.key() == n)
+            .map_or("", |c| c.unit()),
+    }
+}
+
+/// What the requirement's figure is, for the requirements table.
+fn requirement_meaning(name: &str) -> &'static str {
+    match name {
+        "stable" => "sustained oscillation (p-p z, last 3 s)",
+        "t_noise" => "torque noise",
+        _ => "settling time",
+    }
+}
+
+/// A scope's short badge text.
+fn scope_badge(scope: &str) -> String {
+    match scope {
+        "M_nom, loop gain x2.5" => "gain ×2.5".into(),
+        "M_nom, delay x4" => "delay ×4".into(),
+        s => s.into(),
+    }
+}
+
+fn requirement_line(r: &RequirementDoc) -> String {
+    let unit = requirement_unit(&r.name);
+    let value = r
+        .value
+        .map_or_else(|| "no value".to_string(), |v| format!("{v:.4} {unit}"));
+    format!(
+        "{} {} {} (worst: {}): {} — limit {} {unit}",
+        if r.passed { "✓" } else { "✗" },
+        r.controller,
+        requirement_label(&r.name),
+        r.model,
+        value,
+        r.limit
+    )
+}
+
+/// One badge per scope, green when every requirement in it passed; the tooltip lists them.
+fn requirement_badges(reqs: &[RequirementDoc]) -> String {
+    let mut scopes: Vec<&str> = Vec::new();
+    for r in reqs {
+        if !scopes.contains(&r.scope.as_str()) {
+            scopes.push(&r.scope);
+        }
+    }
+    let mut out = String::new();
+    for scope in scopes {
+        let members: Vec<&RequirementDoc> = reqs.iter().filter(|r| r.scope == scope).collect();
+        let failed = members.iter().filter(|r| !r.passed).count();
+        let mut tip = if failed == 0 {
+            format!("{scope}: all {} requirements met", members.len())
+        } else {
+            format!("{scope}: {failed} of {} requirements missed", members.len())
+        };
+        for r in &members {
+            tip.push('\n');
+            tip.push_str(&requirement_line(r));
+        }
+        let _ = write!(
+            out,
+            "<span class=\"badge {}\" data-scope=\"{}\" title=\"{}\">{} {}</span>",
+            if failed == 0 { "pass" } else { "fail" },
+            esc(scope),
+            esc_multiline_attr(&tip),
+            if failed == 0 { "✓" } else { "✗" },
+            esc(&scope_badge(scope))
+        );
+    }
+    out
+}
+
+fn fuel_cell(fuel: Option<&FuelDoc>) -> String {
+    match fuel {
+        Some(f) => format!(
+            "<td class=\"num fuel\" data-v=\"{}\" title=\"{} calls of step\">{} / {}</td>",
+            data_num(Some(f.mean_per_step)),
+            grouped(f.steps),
+            grouped(f.mean_per_step.round().max(0.0) as u64),
+            grouped(f.max_per_step)
+        ),
+        None => "<td class=\"fuel native\" data-v=\"\" title=\"native code: no fuel metered\">native</td>"
+            .into(),
+    }
+}
+
+fn k_cell(v: Option<f64>, class: &str) -> String {
+    format!(
+        "<td class=\"num {class}\" data-v=\"{}\">{}</td>",
+        data_num(v),
+        num(v, 2)
+    )
+}
+
+fn index_row(e: &LoadedEntry, order: usize) -> String {
+    let row = &e.row;
+    let ranked = row.rank.is_some();
+    let mut s = String::new();
+    let _ = write!(
+        s,
+        "<tr id=\"row-{id}\" data-id=\"{id}\" data-order=\"{order}\" data-rank=\"{}\" \
+         data-k-total=\"{}\" data-valid=\"{}\">",
+        row.rank.map(|r| r.to_string()).unwrap_or_default(),
+        data_num(row.k_total),
+        row.valid,
+        id = esc(&row.id),
+    );
+    match row.rank {
+        Some(r) => {
+            let _ = write!(s, "<td class=\"num rank\" data-v=\"{r}\">{r}</td>");
+        }
+        None => {
+            let label = if e.result.disqualified.is_some() {
+                "DQ"
+            } else {
+                "—"
+            };
+            let _ = write!(s, "<td class=\"num rank\" data-v=\"\">{label}</td>");
+        }
+    }
+    let _ = write!(
+        s,
+        "<td class=\"name\"><a href=\"entries/{}.html\">{}</a></td><td class=\"team\">{}</td>",
+        esc(&row.id),
+        esc(&row.name),
+        esc(row.team.as_deref().unwrap_or(""))
+    );
+    s.push_str(&k_cell(row.k_total, "ktotal"));
+    s.push_str(&k_cell(row.k_nom, "k"));
+    s.push_str(&k_cell(row.k1, "k"));
+    s.push_str(&k_cell(row.k2, "k"));
+    s.push_str("<td class=\"reqs\">");
+    if let Some(d) = &e.result.disqualified {
+        let _ = write!(
+            s,
+            "<span class=\"badge fail\" title=\"{}\">✗ disqualified</span>",
+            esc_multiline_attr(&d.reason)
+        );
+    }
+    s.push_str(&requirement_badges(&e.result.requirements));
+    if !ranked && !row.reasons.is_empty() {
+        s.push_str("<ul class=\"reasons\">");
+        for r in &row.reasons {
+            let _ = write!(s, "<li>{}</li>", esc(r));
+        }
+        s.push_str("</ul>");
+    }
+    s.push_str("</td>");
+    s.push_str(&fuel_cell(row.fuel.r1.as_ref()));
+    s.push_str(&fuel_cell(row.fuel.r2.as_ref()));
+    s.push_str("</tr>\n");
+    s
+}
+
+/// The ranking: ranked entries by rank, then the others in the leaderboard's order.
+pub fn index_page(entries: &[&LoadedEntry], judge_version: &str, script_hash: &str) -> String {
+    let (ranked, unranked): (Vec<&LoadedEntry>, Vec<&LoadedEntry>) =
+        entries.iter().partition(|e| e.row.rank.is_some());
+    let mut ranked = ranked;
+    ranked.sort_by_key(|e| e.row.rank);
+    let mut s = head("armbench leaderboard", "style.css", Some(script_hash));
+    s.push_str("<body class=\"index\">\n");
+    s.push_str(&top_bar("index.html", "leaderboard"));
+    s.push_str("<main class=\"wrap\">\n<h1>Leaderboard</h1>\n");
+    let _ = writeln!(
+        s,
+        "<p class=\"lede\">{} entries judged, {} ranked. Ranked by \
+         <b>K<sub>total</sub> = 0.6 K<sub>nom</sub> + 1.0 K<sub>1</sub> + 0.3 K<sub>2</sub></b>; \
+         lower is better. K<sub>nom</sub>: R1 on M<sub>nom</sub>; K<sub>1</sub>, K<sub>2</sub>: R2, \
+         criterion by criterion the worst of the ten models of M1 and M2. \
+         Click a column heading to sort.</p>",
+        entries.len(),
+        ranked.len()
+    );
+    s.push_str(
+        "<div class=\"table-scroll\"><table id=\"ranking\" class=\"board\">\n<thead><tr>\
+         <th class=\"num\" data-sort=\"num\" aria-sort=\"ascending\">#</th>\
+         <th data-sort=\"text\" aria-sort=\"none\">Entry</th>\
+         <th data-sort=\"text\" aria-sort=\"none\">Team</th>\
+         <th class=\"num\" data-sort=\"num\" aria-sort=\"none\">K<sub>total</sub></th>\
+         <th class=\"num\" data-sort=\"num\" aria-sort=\"none\">K<sub>nom</sub></th>\
+         <th class=\"num\" data-sort=\"num\" aria-sort=\"none\">K<sub>1</sub></th>\
+         <th class=\"num\" data-sort=\"num\" aria-sort=\"none\">K<sub>2</sub></th>\
+         <th>Requirements</th>\
+         <th class=\"num\" data-sort=\"num\" aria-sort=\"none\" title=\"fuel per call of step, \
+         mean / max (WebAssembly only)\">Fuel R1<br><small>mean / max</small></th>\
+         <th class=\"num\" data-sort=\"num\" aria-sort=\"none\" title=\"fuel per call of step, \
+         mean / max (WebAssembly only)\">Fuel R2<br><small>mean / max</small></th>\
+         </tr></thead>\n<tbody class=\"rows ranked\">\n",
+    );
+    for (i, e) in ranked.iter().enumerate() {
+        s.push_str(&index_row(e, i));
+    }
+    if ranked.is_empty() {
+        s.push_str(
+            "<tr class=\"empty\"><td colspan=\"10\">No entry met every requirement.</td></tr>\n",
+        );
+    }
+    s.push_str("</tbody>\n");
+    if !unranked.is_empty() {
+        s.push_str(
+            "<tbody class=\"section\"><tr><th colspan=\"10\">Not ranked: missed a requirement \
+             or disqualified</th></tr></tbody>\n<tbody class=\"rows unranked\">\n",
+        );
+        for (i, e) in unranked.iter().enumerate() {
+            s.push_str(&index_row(e, ranked.len() + i));
+        }
+        s.push_str("</tbody>\n");
+    }
+    s.push_str("</table></div>\n");
+    s.push_str(
+        "<p class=\"note\">Requirements, one badge per scope (hover for the figures): settling \
+         times Ts1–Ts4 under 3 s (M<sub>nom</sub>, M1; band ±0.1 mm) and 4 s (M2; ±0.3 mm), \
+         T_NOISE under 5 Nm, every run stable, and M<sub>nom</sub> stable with loop gain ×2.5 \
+         and delay ×4. Fuel: the sandbox's deterministic cost per call of <code>step</code>; \
+         <i>native</i> for built-in controllers.</p>\n",
+    );
+    let _ = write!(
+        s,
+        "</main>\n<footer class=\"wrap\">Judged by armbench {}.</footer>\n",
+        esc(judge_version)
+    );
+    let _ = write!(s, "<script>{SORT_JS}</script>\n</body>\n</html>\n");
+    s
+}
+
+// ---- entry page ----
+
+fn card(label: &str, value: &str, class: &str) -> String {
+    format!(
+        "<div class=\"card {class}\"><div class=\"k\">{label}</div><div class=\"v\">{value}</div></div>"
+    )
+}
+
+/// The limit a criterion value is held to in `set`, if any.
+fn criterion_limit(c: Criterion, set: ModelSet) -> Option<f64> {
+    match c {
+        Criterion::Ts1 | Criterion::Ts2 | Criterion::Ts3 | Criterion::Ts4 => {
+            Some(set.settling_limit_s())
+        }
+        Criterion::TNoise => Some(TORQUE_NOISE_LIMIT_NM),
+        _ => None,
+    }
+}
+
+fn criteria_head(first: &str) -> String {
+    let mut s = String::from("<thead><tr class=\"groups\"><th></th>");
+    s.push_str(
+        "<th colspan=\"8\">peak-to-peak tool position (mm)</th><th colspan=\"4\">settling time (s)</th>\
+         <th colspan=\"3\">motor torque (Nm)</th><th></th></tr><tr>",
+    );
+    let _ = write!(s, "<th>{}</th>", esc(first));
+    for c in Criterion::ALL {
+        let _ = write!(s, "<th class=\"num\">{}</th>", c.heading());
+    }
+    s.push_str("<th class=\"num\">K</th></tr><tr class=\"weights\"><th>weight α</th>");
+    for c in Criterion::ALL {
+        let _ = write!(s, "<td class=\"num\">{}</td>", c.weight());
+    }
+    s.push_str("<td></td></tr></thead>");
+    s
+}
+
+fn criteria_cells(c: Option<&CriteriaDoc>, set: ModelSet, worst: Option<&[f64; 15]>) -> String {
+    let mut s = String::new();
+    for (i, crit) in Criterion::ALL.iter().enumerate() {
+        let v = c.map(|c| c.values()[i]);
+        let mut classes = vec!["num"];
+        let mut title = String::new();
+        if let (Some(v), Some(limit)) = (v, criterion_limit(*crit, set))
+            && v >= limit
+        {
+            classes.push("over");
+            title = format!(" title=\"not below the limit of {limit} {}\"", crit.unit());
+        }
+        if let (Some(v), Some(w)) = (v, worst)
+            && v == w[i]
+        {
+            classes.push("worst");
+        }
+        let _ = write!(
+            s,
+            "<td class=\"{}\"{title}>{}</td>",
+            classes.join(" "),
+            num(v, 2)
+        );
+    }
+    s
+}
+
+fn criteria_table(e: &LoadedEntry) -> String {
+    let sets = &e.result.sets;
+    let two = sets.r2_nom.is_some();
+    let mut rows: Vec<(String, &SetDoc, ModelSet)> = vec![(
+        if two { "M_nom (R1)" } else { "M_nom" }.into(),
+        &sets.nom,
+        ModelSet::Nominal,
+    )];
+    if let Some(r2) = &sets.r2_nom {
+        rows.push(("M_nom (R2)".into(), r2, ModelSet::Nominal));
+    }
+    rows.push(("M1 (max over 10)".into(), &sets.m1, ModelSet::M1));
+    rows.push(("M2 (max over 10)".into(), &sets.m2, ModelSet::M2));
+    let mut s =
+        String::from("<div class=\"table-scroll\"><table class=\"criteria\" id=\"criteria\">");
+    s.push_str(&criteria_head("model set"));
+    s.push_str("<tbody>");
+    for (label, set, ms) in rows {
+        let _ = write!(s, "<tr><th>{}</th>", esc(&label));
+        s.push_str(&criteria_cells(set.criteria.as_ref(), ms, None));
+        let _ = write!(s, "<td class=\"num k\">{}</td></tr>", num(set.k, 2));
+    }
+    s.push_str("</tbody></table></div>");
+    s
+}
+
+fn per_model_table(label: &str, set: &SetDoc, ms: ModelSet) -> String {
+    let Some(models) = &set.models else {
+        return String::new();
+    };
+    let worst = set.criteria.as_ref().map(CriteriaDoc::values);
+    let mut s = format!(
+        "<details open class=\"per-model\"><summary>{label}: each model (the worst value of each \
+         column, in bold, makes the set's row)</summary><div class=\"table-scroll\">\
+         <table class=\"criteria\" id=\"criteria-{}\">",
+        esc(&label.to_ascii_lowercase())
+    );
+    s.push_str(&criteria_head("model"));
+    s.push_str("<tbody>");
+    for m in models {
+        let _ = write!(s, "<tr><th>{}</th>", esc(&m.model));
+        s.push_str(&criteria_cells(m.criteria.as_ref(), ms, worst.as_ref()));
+        let _ = write!(s, "<td class=\"num k\">{}</td></tr>", num(m.k, 2));
+    }
+    let _ = write!(s, "</tbody><tfoot><tr><th>max</th>");
+    s.push_str(&criteria_cells(set.criteria.as_ref(), ms, None));
+    let _ = write!(
+        s,
+        "<td class=\"num k\">{}</td></tr></tfoot></table></div></details>",
+        num(set.k, 2)
+    );
+    s
+}
+
+fn requirements_table(reqs: &[RequirementDoc]) -> String {
+    if reqs.is_empty() {
+        return "<p class=\"note\">No requirement was judged.</p>".into();
+    }
+    let mut s = String::from(
+        "<div class=\"table-scroll\"><table class=\"requirements\" id=\"requirements\"><thead><tr>\
+         <th>requirement</th><th>figure</th><th>controller</th><th>scope</th><th>worst model</th>\
+         <th class=\"num\">value</th><th class=\"num\">limit</th><th>result</th></tr></thead><tbody>",
+    );
+    for r in reqs {
+        let unit = requirement_unit(&r.name);
+        let value = match r.value {
+            Some(v) => format!("{} {unit}", num(Some(v), 4)),
+            None => "none".into(),
+        };
+        let _ = write!(
+            s,
+            "<tr class=\"{}\"><td>{}</td><td class=\"muted\">{}</td><td>{}</td><td>{}</td><td>{}</td>\
+             <td class=\"num\">{}</td><td class=\"num\">&lt; {} {unit}</td><td>{}</td></tr>",
+            if r.passed { "pass" } else { "fail" },
+            esc(&requirement_label(&r.name)),
+            requirement_meaning(&r.name),
+            esc(&r.controller),
+            esc(&r.scope),
+            esc(&r.model),
+            esc(&value),
+            r.limit,
+            if r.passed {
+                "<span class=\"badge pass\">✓ met</span>"
+            } else {
+                "<span class=\"badge fail\">✗ missed</span>"
+            }
+        );
+    }
+    s.push_str("</tbody></table></div>");
+    s
+}
+
+fn runs_table(e: &LoadedEntry) -> String {
+    let runs = &e.result.runs;
+    if runs.is_empty() {
+        return String::new();
+    }
+    let mut s = format!(
+        "<details class=\"runs\"><summary>All {} runs</summary><div class=\"table-scroll\">\
+         <table class=\"runs\" id=\"runs\"><thead><tr><th>run</th><th>controller</th><th>ended</th>\
+         <th>stability</th><th class=\"num\">K</th></tr></thead><tbody>",
+        runs.len()
+    );
+    for r in runs {
+        let _ = write!(
+            s,
+            "<tr class=\"{}\"><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td class=\"num\">{}</td></tr>",
+            if r.stable { "pass" } else { "fail" },
+            esc(&r.model),
+            esc(&r.controller),
+            esc(&r.ended.replace('_', " ")),
+            esc(&r.stability),
+            num(r.k, 2)
+        );
+    }
+    s.push_str("</tbody></table></div></details>");
+    s
+}
+
+fn module_rows(role: &str, m: &ModuleDoc) -> String {
+    format!(
+        "<tr><th>{role}</th><td><code>{}</code></td><td>{}</td></tr>",
+        esc(&m.source),
+        match &m.sha256 {
+            Some(h) => format!("<code class=\"sha\">{}</code>", esc(h)),
+            None => "<span class=\"muted\">built in (no module)</span>".into(),
+        }
+    )
+}
+
+fn modules_section(e: &LoadedEntry) -> String {
+    let entry = &e.result.entry;
+    let mut s = String::from(
+        "<table class=\"modules\" id=\"modules\"><thead><tr><th>controller</th><th>module</th>\
+         <th>SHA-256</th></tr></thead><tbody>",
+    );
+    if entry.same_controller {
+        s.push_str(&module_rows("R1 = R2", &entry.r1));
+    } else {
+        s.push_str(&module_rows("R1", &entry.r1));
+        s.push_str(&module_rows("R2", &entry.r2));
+    }
+    s.push_str("</tbody></table>");
+    match entry.source_url.as_deref() {
+        Some(url) => match safe_http_url(url) {
+            Some(url) => {
+                let _ = write!(
+                    s,
+                    "<p>Source: <a class=\"source\" href=\"{u}\" rel=\"nofollow noopener noreferrer\">{u}</a></p>",
+                    u = esc(url)
+                );
+            }
+            None => {
+                let _ = write!(
+                    s,
+                    "<p>Source: <span class=\"unsafe-url\">{}</span> <span class=\"muted\">(not \
+                     linked: only http and https links are)</span></p>",
+                    esc(url)
+                );
+            }
+        },
+        None => s.push_str("<p class=\"muted\">No source link given.</p>"),
+    }
+    s
+}
+
+/// The runs whose model key satisfies `pick`, in the order given.
+fn runs_of(traces: &Traces, pick: impl Fn(&str) -> bool) -> Vec<&RunTrace> {
+    traces.runs.iter().filter(|r| pick(&r.model)).collect()
+}
+
+fn model_index(key: &str) -> usize {
+    key.rsplit('.')
+        .next()
+        .and_then(|n| n.parse().ok())
+        .unwrap_or(0)
+}
+
+struct PlotGroup {
+    key: &'static str,
+    caption: String,
+    runs: Vec<(String, usize)>,
+}
+
+fn plots_section(e: &LoadedEntry) -> String {
+    let Some(traces) = &e.traces else {
+        return "<p class=\"note\">No traces were kept for this entry, so there are no plots.</p>"
+            .into();
+    };
+    let label_runs =
+        |runs: &[&RunTrace], label: &dyn Fn(&RunTrace) -> String| -> Vec<(String, usize)> {
+            runs.iter()
+                .map(|r| {
+                    let i = traces
+                        .runs
+                        .iter()
+                        .position(|x| std::ptr::eq(x, *r))
+                        .expect("a run of traces");
+                    (label(r), i)
+                })
+                .collect()
+        };
+    let nom = runs_of(traces, |m| m == "nom");
+    let several_nom = nom.len() > 1;
+    let mut m1 = runs_of(traces, |m| m.starts_with("m1."));
+    m1.sort_by_key(|r| model_index(&r.model));
+    let mut m2 = runs_of(traces, |m| m.starts_with("m2."));
+    m2.sort_by_key(|r| model_index(&r.model));
+    let margins = runs_of(traces, |m| m == "nom.gain_x2.5" || m == "nom.delay_x4");
+    let several_margin_controllers = margins
+        .iter()
+        .map(|r| &r.controller)
+        .collect::<std::collections::HashSet<_>>()
+        .len()
+        > 1;
+    let groups = [
+        PlotGroup {
+            key: "nom",
+            caption: "M<sub>nom</sub>".into(),
+            runs: label_runs(&nom, &|r| {
+                if several_nom {
+                    r.controller.clone()
+                } else {
+                    "M_nom".into()
+                }
+            }),
+        },
+        PlotGroup {
+            key: "m1",
+            caption: "M1, all ten models overlaid".into(),
+            runs: label_runs(&m1, &|r| format!("#{}", model_index(&r.model))),
+        },
+        PlotGroup {
+            key: "m2",
+            caption: "M2, all ten models overlaid".into(),
+            runs: label_runs(&m2, &|r| format!("#{}", model_index(&r.model))),
+        },
+        PlotGroup {
+            key: "margins",
+            caption: "stability margins: M<sub>nom</sub> with loop gain ×2.5 and with delay ×4"
+                .into(),
+            runs: label_runs(&margins, &|r| {
+                let what = if r.model.ends_with("gain_x2.5") {
+                    "gain ×2.5"
+                } else {
+                    "delay ×4"
+                };
+                if several_margin_controllers {
+                    format!("{} {what}", r.controller)
+                } else {
+                    what.into()
+                }
+            }),
+        },
+    ];
+    let mut s = String::from(
+        "<p class=\"note\">Each band is the signal's minimum to maximum in every 50 ms, so peaks \
+         and noise are kept. Dashed lines: the scoring windows of e1–e8; grey: 25–27 s, not \
+         scored. Hover a band for its model.</p>",
+    );
+    for g in &groups {
+        if g.runs.is_empty() {
+            continue;
+        }
+        let _ = write!(s, "<h3>{}</h3><div class=\"plots\">", g.caption);
+        let title_set = match g.key {
+            "nom" => "M_nom".to_string(),
+            "m1" => "M1".into(),
+            "m2" => "M2".into(),
+            _ => "stability margins".into(),
+        };
+        for (signal, title, y_label) in [
+            ("z", "Tool position z", "tool position z (mm)"),
+            ("u", "Motor torque u", "motor torque u (Nm)"),
+        ] {
+            let bands: Vec<Band> = g
+                .runs
+                .iter()
+                .enumerate()
+                .map(|(k, (label, i))| {
+                    let r = &traces.runs[*i];
+                    let (min, max) = if signal == "z" {
+                        (&r.z_min, &r.z_max)
+                    } else {
+                        (&r.u_min, &r.u_max)
+                    };
+                    Band {
+                        label: label.clone(),
+                        color: PALETTE[k % PALETTE.len()],
+                        min,
+                        max,
+                    }
+                })
+                .collect();
+            let key = format!("{}-{signal}", g.key);
+            let plot = Plot {
+                key: &key,
+                title: format!("{title}, {title_set}"),
+                y_label,
+                bucket_s: traces.bucket_s,
+                column_px: if bands.len() > 2 { 2.0 } else { 1.0 },
+                bands,
+            };
+            match plot::render(&plot) {
+                Some(svg) => {
+                    let _ = write!(s, "<figure class=\"plot-box\">{svg}</figure>");
+                }
+                None => {
+                    let _ = write!(
+                        s,
+                        "<figure class=\"plot-box empty\"><p>{}: no values to plot.</p></figure>",
+                        esc(&plot.title)
+                    );
+                }
+            }
+        }
+        s.push_str("</div>");
+    }
+    s
+}
+
+fn footer(e: &LoadedEntry, judge_version: &str) -> String {
+    let (r, row) = (&e.result, &e.row);
+    format!(
+        "</main>\n<footer class=\"wrap\">Judged by armbench {} (this site: {}) with noise {} and {} \
+         RK4 sub-steps per sample. Data: <a href=\"../../{}\">result</a>{}.</footer>\n</body>\n</html>\n",
+        esc(&r.judge_version),
+        esc(judge_version),
+        if r.options.noise { "on" } else { "off" },
+        r.options.substeps,
+        esc(&row.result_file),
+        row.traces_file
+            .as_ref()
+            .map(|t| format!(", <a href=\"../../{}\">traces</a>", esc(t)))
+            .unwrap_or_default()
+    )
+}
+
+/// One entry's page; `ranked_count` is the number of ranked entries in the batch.
+pub fn entry_page(e: &LoadedEntry, ranked_count: usize, judge_version: &str) -> String {
+    let r = &e.result;
+    let row = &e.row;
+    let mut s = head(
+        &format!("{} — armbench", r.entry.name),
+        "../style.css",
+        None,
+    );
+    s.push_str("<body class=\"entry\">\n");
+    s.push_str(&top_bar("../index.html", "entry"));
+    s.push_str("<main class=\"wrap\">\n<p class=\"back\"><a href=\"../index.html\">← Leaderboard</a></p>\n");
+    let _ = writeln!(s, "<h1>{}</h1>", esc(&r.entry.name));
+    if let Some(team) = &r.entry.team {
+        let _ = writeln!(s, "<p class=\"team\">{}</p>", esc(team));
+    }
+    s.push_str("<div class=\"cards\">");
+    let status = match (row.rank, &r.disqualified) {
+        (Some(rank), _) => card(
+            "rank",
+            &format!("{rank} <small>of {ranked_count}</small>"),
+            "status ok",
+        ),
+        (None, Some(_)) => card("status", "disqualified", "status bad"),
+        (None, None) => card("status", "not ranked", "status bad"),
+    };
+    s.push_str(&status);
+    s.push_str(&card("K<sub>total</sub>", &num(r.k_total, 2), "main"));
+    s.push_str(&card(
+        "K<sub>nom</sub> <small>×0.6</small>",
+        &num(r.k_nom, 2),
+        "",
+    ));
+    s.push_str(&card(
+        "K<sub>1</sub> <small>×1.0</small>",
+        &num(r.k1, 2),
+        "",
+    ));
+    s.push_str(&card(
+        "K<sub>2</sub> <small>×0.3</small>",
+        &num(r.k2, 2),
+        "",
+    ));
+    s.push_str("</div>\n");
+    if let Some(d) = &r.disqualified {
+        let mut at = String::new();
+        if let Some(run) = &d.run {
+            let _ = write!(at, " in run {}", esc(run));
+        }
+        if let Some(k) = d.sample {
+            let _ = write!(at, " at sample {k}");
+        }
+        let _ = writeln!(
+            s,
+            "<div class=\"alert bad\" id=\"disqualified\"><b>Disqualified</b> ({}{at}): {}</div>",
+            esc(&d.controller),
+            esc(&d.reason)
+        );
+    }
+    let missed: Vec<&RequirementDoc> = r.requirements.iter().filter(|q| !q.passed).collect();
+    if !missed.is_empty() {
+        s.push_str(
+            "<div class=\"alert bad\" id=\"missed\"><b>Not ranked: missed requirements</b><ul>",
+        );
+        for q in missed {
+            let _ = write!(s, "<li>{}</li>", esc(&requirement_line(q)));
+        }
+        s.push_str("</ul></div>\n");
+    }
+    if r.runs.is_empty() {
+        // Never judged (the entry could not be loaded): nothing to tabulate or plot.
+        s.push_str("<p class=\"note\">The entry was not judged, so it has no criteria, requirements or plots.</p>\n");
+        s.push_str("<section id=\"modules-section\"><h2>Modules</h2>");
+        s.push_str(&modules_section(e));
+        s.push_str("</section>\n");
+        s.push_str(&footer(e, judge_version));
+        return s;
+    }
+    s.push_str("<section id=\"criteria-section\"><h2>Criteria</h2>");
+    s.push_str(&criteria_table(e));
+    s.push_str(
+        "<p class=\"note\">e1–e8: peak-to-peak tool position in the scoring windows; Ts1–Ts4: \
+         settling times; T_NOISE: torque noise; T_MAX: peak torque; T_RMS: RMS torque net of \
+         the 3.5 Nm load. K = 0.702 Σ α·criterion. Red: not below its limit.</p></section>\n",
+    );
+    s.push_str("<section id=\"plots-section\"><h2>Responses</h2>");
+    s.push_str(&plots_section(e));
+    s.push_str("</section>\n");
+    s.push_str("<section id=\"requirements-section\"><h2>Requirements</h2>");
+    s.push_str(&requirements_table(&r.requirements));
+    s.push_str("</section>\n");
+    if r.sets.m1.models.is_some() || r.sets.m2.models.is_some() {
+        s.push_str("<section id=\"models-section\"><h2>Criteria per model</h2>");
+        s.push_str(&per_model_table("M1", &r.sets.m1, ModelSet::M1));
+        s.push_str(&per_model_table("M2", &r.sets.m2, ModelSet::M2));
+        s.push_str("</section>\n");
+    }
+    if !r.runs.is_empty() {
+        s.push_str("<section id=\"runs-section\"><h2>Runs</h2>");
+        s.push_str(&runs_table(e));
+        s.push_str("</section>\n");
+    }
+    s.push_str("<section id=\"modules-section\"><h2>Modules</h2>");
+    s.push_str(&modules_section(e));
+    s.push_str("</section>\n");
+    s.push_str(&footer(e, judge_version));
+    s
+}
