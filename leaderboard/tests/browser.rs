@@ -1,0 +1,375 @@
+//! The rendered site in a real browser: headless Chromium loads the pages from disk, and the
+//! test checks that they log nothing to the console (no script error, no blocked request, no
+//! CSP violation), that the ranking is sorted by K_total in the DOM after the page's script
+//! ran, that the column sort works, that the style sheet applies, and that an entry page lays
+//! out its plots. It also takes two screenshots to look at.
+//!
+//! Needs /usr/bin/chromium (`scripts/install-chromium.sh`); fails without it, unless
+//! `ARMBENCH_SKIP_BROWSER=1`, which skips it with a note.
+
+mod common;
+
+use std::fs::File;
+use std::os::unix::process::CommandExt as _;
+use std::path::{Path, PathBuf};
+use std::process::{Command, Stdio};
+use std::time::{Duration, Instant};
+
+use armbench_leaderboard::{file_url, render_site};
+use common::{TempBatch, attr, documents, read, rows_in};
+
+const CHROMIUM: &str = "/usr/bin/chromium";
+const TIMEOUT: Duration = Duration::from_secs(60);
+
+struct Run {
+    stdout: String,
+    stderr: String,
+}
+
+impl Run {
+    /// What the pages said on the console: every message is a failure, since the site's
+    /// pages log nothing when all is well.
+    fn console(&self) -> Vec<&str> {
+        self.stderr
+            .lines()
+            .filter(|l| l.contains(":CONSOLE") || l.contains("Uncaught"))
+            .collect()
+    }
+}
+
+/// Runs headless Chromium on `url` with a fresh profile, killed (with its process group)
+/// after [`TIMEOUT`].
+fn chromium(work: &Path, name: &str, extra: &[String], url: &str) -> Run {
+    let profile = work.join(format!("profile-{name}"));
+    std::fs::create_dir_all(&profile).unwrap();
+    let (out_path, err_path) = (
+        work.join(format!("{name}.out")),
+        work.join(format!("{name}.err")),
+    );
+    let mut child = Command::new(CHROMIUM)
+        .args([
+            "--headless",
+            "--no-sandbox",
+            "--disable-gpu",
+            "--disable-quic",
+            "--no-first-run",
+            "--disable-background-networking",
+            "--disable-component-update",
+            "--disable-sync",
+            "--enable-logging=stderr",
+            "--v=0",
+        ])
+        .arg(format!("--user-data-dir={}", profile.display()))
+        .args(extra)
+        .arg(url)
+        .stdin(Stdio::null())
+        .stdout(File::create(&out_path).unwrap())
+        .stderr(File::create(&err_path).unwrap())
+        .process_group(0)
+        .spawn()
+        .unwrap_or_else(|e| panic!("cannot start {CHROMIUM}: {e}"));
+    let started = Instant::now();
+    let status = loop {
+        if let Some(status) = child.try_wait().unwrap() {
+            break status;
+        }
+        if started.elapsed() > TIMEOUT {
+            // The launcher is a shell script: end the whole group it started, only ours.
+            let _ = Command::new("kill")
+                .args(["-KILL", "--", &format!("-{}", child.id())])
+                .status();
+            let _ = child.wait();
+            panic!("chromium ({name}) did not finish within {TIMEOUT:?} on {url}");
+        }
+        std::thread::sleep(Duration::from_millis(20));
+    };
+    let run = Run {
+        stdout: read(&out_path),
+        stderr: read(&err_path),
+    };
+    assert!(
+        status.success(),
+        "chromium ({name}) failed with {status} on {url}:\n{}",
+        run.stderr
+    );
+    run
+}
+
+fn dump_dom(work: &Path, name: &str, url: &str, extra: &[&str]) -> Run {
+    let mut args: Vec<String> = extra.iter().map(|s| s.to_string()).collect();
+    args.push("--dump-dom".into());
+    let run = chromium(work, name, &args, url);
+    assert!(
+        run.stdout.trim_end().ends_with("</html>"),
+        "{name}: no DOM dumped:\n{}",
+        run.stderr
+    );
+    assert!(
+        run.console().is_empty(),
+        "{name}: console messages:\n{}",
+        run.console().join("\n")
+    );
+    run
+}
+
+fn screenshot(work: &Path, name: &str, url: &str, size: &str, png: &Path) {
+    let args = vec![
+        format!("--screenshot={}", png.display()),
+        format!("--window-size={size}"),
+        "--hide-scrollbars".into(),
+    ];
+    let run = chromium(work, name, &args, url);
+    assert!(
+        run.console().is_empty(),
+        "{name}: console messages:\n{}",
+        run.console().join("\n")
+    );
+    let bytes = std::fs::read(png).unwrap_or_else(|e| panic!("{}: {e}", png.display()));
+    assert!(
+        bytes.starts_with(b"\x89PNG\r\n\x1a\n") && bytes.len() > 10_000,
+        "{}",
+        png.display()
+    );
+}
+
+/// A test-only page that loads the index and an entry page in frames and reports, as JSON in
+/// its own DOM, what their scripts and styles did (needs --allow-file-access-from-files).
+const CHECK_PAGE: &str = r#"<!DOCTYPE html>
+<html><head><meta charset="utf-8"><title>site check</title></head><body>
+<iframe id="index" src="site/index.html" width="1360" height="900"></iframe>
+<iframe id="entry" src="site/entries/tuned-pid.html" width="1360" height="900"></iframe>
+<pre id="result">pending</pre>
+<script>
+window.addEventListener('load', function () {
+  var out = {};
+  try {
+    var doc = document.getElementById('index').contentDocument;
+    var map = function (list, f) { return Array.prototype.map.call(list, f); };
+    var ids = function () {
+      return map(doc.querySelectorAll('#ranking tbody.rows tr'), function (r) { return r.getAttribute('data-id'); });
+    };
+    var head = function (text) {
+      return Array.prototype.filter.call(doc.querySelectorAll('#ranking thead th'), function (h) {
+        return h.textContent.trim().indexOf(text) === 0;
+      })[0];
+    };
+    out.initial = ids();
+    out.k_total = map(doc.querySelectorAll('#ranking tbody.ranked tr'), function (r) {
+      return parseFloat(r.getAttribute('data-k-total'));
+    });
+    head('K1').click();
+    out.k1_ascending = ids();
+    head('K1').click();
+    out.k1_descending = ids();
+    head('#').click();
+    out.by_rank = ids();
+    out.border_collapse = doc.defaultView.getComputedStyle(doc.getElementById('ranking')).borderCollapse;
+    var entry = document.getElementById('entry').contentDocument;
+    out.plots = map(entry.querySelectorAll('svg.plot'), function (svg) {
+      var band = svg.querySelector('g.band path').getBBox();
+      return { key: svg.getAttribute('data-plot'), width: svg.getBoundingClientRect().width,
+               band_width: band.width, band_height: band.height };
+    });
+  } catch (e) {
+    out.error = String(e);
+  }
+  document.getElementById('result').textContent = JSON.stringify(out);
+});
+</script>
+</body></html>
+"#;
+
+fn skip_or_require_chromium() -> bool {
+    if std::env::var_os("ARMBENCH_SKIP_BROWSER").is_some_and(|v| v == "1") {
+        eprintln!(
+            "note: ARMBENCH_SKIP_BROWSER=1: skipped the browser test of the leaderboard site"
+        );
+        return false;
+    }
+    assert!(
+        Path::new(CHROMIUM).exists(),
+        "{CHROMIUM} is missing: run scripts/install-chromium.sh (as root), or set \
+         ARMBENCH_SKIP_BROWSER=1 to skip the browser test"
+    );
+    true
+}
+
+#[test]
+fn site_works_in_headless_chromium() {
+    if !skip_or_require_chromium() {
+        return;
+    }
+    let started = Instant::now();
+    let batch = TempBatch::new("browser");
+    let summary = render_site(&batch.dir).expect("the site renders");
+    let work = batch.path("chromium");
+    std::fs::create_dir_all(&work).unwrap();
+    std::fs::write(batch.path("check.html"), CHECK_PAGE).unwrap();
+    let shots = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("leaderboard-screenshots");
+    std::fs::create_dir_all(&shots).unwrap();
+
+    let index_url = summary.index_url();
+    let entry_url = file_url(&summary.site_dir.join("entries/tuned-pid.html"));
+    let check_url = file_url(&batch.path("check.html"));
+    let (index, entry, check) = std::thread::scope(|s| {
+        let work = &work;
+        let index = s.spawn(|| dump_dom(work, "index", &index_url, &[]));
+        let entry = s.spawn(|| dump_dom(work, "entry", &entry_url, &[]));
+        let check = s.spawn(|| {
+            dump_dom(
+                work,
+                "check",
+                &check_url,
+                &["--allow-file-access-from-files"],
+            )
+        });
+        s.spawn(|| {
+            screenshot(
+                work,
+                "shot-index",
+                &index_url,
+                "1360,900",
+                &shots.join("index.png"),
+            )
+        });
+        s.spawn(|| {
+            screenshot(
+                work,
+                "shot-entry",
+                &entry_url,
+                "1360,2600",
+                &shots.join("entry.png"),
+            )
+        });
+        (
+            index.join().unwrap(),
+            entry.join().unwrap(),
+            check.join().unwrap(),
+        )
+    });
+
+    // The index, as the browser has it after its script ran: sorted by K_total, ranked first.
+    let lb = &documents().ranked;
+    let ranked = rows_in(&index.stdout, "ranked");
+    let unranked = rows_in(&index.stdout, "unranked");
+    let k: Vec<f64> = ranked
+        .iter()
+        .map(|r| attr(r, "data-k-total").unwrap().parse().unwrap())
+        .collect();
+    assert_eq!(k.len(), 2);
+    assert!(
+        k.windows(2).all(|w| w[0] <= w[1]),
+        "ranked rows not sorted by K_total: {k:?}"
+    );
+    let ids: Vec<&str> = ranked
+        .iter()
+        .chain(&unranked)
+        .map(|r| attr(r, "data-id").unwrap())
+        .collect();
+    let expected: Vec<&str> = lb.entries.iter().map(|r| r.id.as_str()).collect();
+    assert_eq!(ids, expected);
+    // The inline script ran (the CSP hash matched): it made the headings focusable.
+    assert!(
+        index.stdout.contains("tabindex=\"0\""),
+        "the sort script did not run"
+    );
+    // The hostile name is text in the DOM, not an element.
+    assert!(
+        index
+            .stdout
+            .contains("&lt;script&gt;alert(1)&lt;/script&gt;")
+    );
+    assert_eq!(index.stdout.matches("<script").count(), 1);
+
+    // The entry page: all its plots in the DOM.
+    for key in [
+        "nom-z",
+        "nom-u",
+        "m1-z",
+        "m1-u",
+        "m2-z",
+        "m2-u",
+        "margins-z",
+        "margins-u",
+    ] {
+        assert!(
+            entry
+                .stdout
+                .contains(&format!("<svg class=\"plot\" data-plot=\"{key}\"")),
+            "{key}"
+        );
+    }
+
+    // What the check page measured.
+    let dom = &check.stdout;
+    let json = &dom[dom.find("<pre id=\"result\">").expect("a result") + 17..];
+    let json = &json[..json.find("</pre>").unwrap()];
+    let json = json
+        .replace("&quot;", "\"")
+        .replace("&lt;", "<")
+        .replace("&gt;", ">")
+        .replace("&amp;", "&");
+    let out: serde_json::Value =
+        serde_json::from_str(&json).unwrap_or_else(|e| panic!("{e}: {json}"));
+    assert!(out.get("error").is_none(), "check page: {}", out["error"]);
+    let list = |key: &str| -> Vec<String> {
+        out[key]
+            .as_array()
+            .unwrap_or_else(|| panic!("{key}: {out}"))
+            .iter()
+            .map(|v| v.as_str().unwrap().to_string())
+            .collect()
+    };
+    assert_eq!(list("initial"), expected);
+    // K1 ascending within each section (ranked, then unranked with no K1 last), then descending.
+    let k1_of = |id: &str| lb.entries.iter().find(|r| r.id == id).unwrap().k1;
+    let sorted = |desc: bool| -> Vec<String> {
+        let mut ranked: Vec<&str> = lb
+            .entries
+            .iter()
+            .filter(|r| r.rank.is_some())
+            .map(|r| r.id.as_str())
+            .collect();
+        let mut rest: Vec<&str> = lb
+            .entries
+            .iter()
+            .filter(|r| r.rank.is_none())
+            .map(|r| r.id.as_str())
+            .collect();
+        for part in [&mut ranked, &mut rest] {
+            part.sort_by(|a, b| match (k1_of(a), k1_of(b)) {
+                (Some(x), Some(y)) => {
+                    if desc {
+                        y.total_cmp(&x)
+                    } else {
+                        x.total_cmp(&y)
+                    }
+                }
+                (x, y) => y.is_some().cmp(&x.is_some()),
+            });
+        }
+        ranked.into_iter().chain(rest).map(String::from).collect()
+    };
+    assert_eq!(list("k1_ascending"), sorted(false));
+    assert_eq!(list("k1_descending"), sorted(true));
+    assert_eq!(list("by_rank"), expected);
+    assert_eq!(
+        out["border_collapse"], "collapse",
+        "the style sheet did not apply"
+    );
+    let plots = out["plots"].as_array().unwrap();
+    assert_eq!(plots.len(), 8, "{out}");
+    for p in plots {
+        assert!(p["width"].as_f64().unwrap() > 300.0, "{p}");
+        // A band spans the run: nearly the plot area's 588 units.
+        assert!(p["band_width"].as_f64().unwrap() > 550.0, "{p}");
+        assert!(p["band_height"].as_f64().unwrap() > 10.0, "{p}");
+    }
+    eprintln!(
+        "browser test: {:.1} s; screenshots: {} and {}",
+        started.elapsed().as_secs_f64(),
+        shots.join("index.png").display(),
+        shots.join("entry.png").display()
+    );
+    drop(batch);
+}
