@@ -431,6 +431,8 @@ pub struct LeaderboardRow {
     pub name: String,
     pub team: Option<String>,
     pub valid: bool,
+    /// The entry's controller failed or it could not be loaded (it was not judged to the end).
+    pub disqualified: bool,
     pub k_total: Option<f64>,
     pub k_nom: Option<f64>,
     pub k1: Option<f64>,
@@ -468,8 +470,9 @@ pub struct LeaderboardDoc {
 }
 
 impl LeaderboardDoc {
-    /// Ranks judged entries: valid ones by K_total (ties by name, so the order never depends on
-    /// the order of judging), then the rest by name, each with its reasons.
+    /// Ranks judged entries: valid ones by K_total, then those that missed a requirement (by
+    /// K_total), then the disqualified ones; ties by name and id, so the order never depends
+    /// on the order of judging.
     /// `results` holds `(id, result, has_traces)`.
     pub fn rank(results: &[(String, ResultDoc, bool)]) -> LeaderboardDoc {
         let mut rows: Vec<LeaderboardRow> = results
@@ -479,6 +482,7 @@ impl LeaderboardDoc {
                 name: r.entry.name.clone(),
                 team: r.entry.team.clone(),
                 valid: r.valid,
+                disqualified: r.disqualified.is_some(),
                 k_total: r.k_total,
                 k_nom: r.k_nom,
                 k1: r.k1,
@@ -503,16 +507,18 @@ impl LeaderboardDoc {
                     .collect(),
             })
             .collect();
+        let class = |r: &LeaderboardRow| match (r.valid && r.k_total.is_some(), r.disqualified) {
+            (true, _) => 0,
+            (false, false) => 1,
+            (false, true) => 2,
+        };
         rows.sort_by(|a, b| {
-            let key = |r: &LeaderboardRow| (!(r.valid && r.k_total.is_some()), r.valid);
-            key(a)
-                .cmp(&key(b))
+            class(a)
+                .cmp(&class(b))
                 .then_with(|| {
-                    if a.valid && b.valid {
-                        a.k_total.partial_cmp(&b.k_total).unwrap_or(std::cmp::Ordering::Equal)
-                    } else {
-                        std::cmp::Ordering::Equal
-                    }
+                    // NaN never occurs (non-finite runs are not scored); None sorts last.
+                    let k = |r: &LeaderboardRow| r.k_total.unwrap_or(f64::INFINITY);
+                    k(a).total_cmp(&k(b))
                 })
                 .then_with(|| a.name.cmp(&b.name))
                 .then_with(|| a.id.cmp(&b.id))
