@@ -90,18 +90,10 @@ impl Criterion {
         }
     }
 
-    /// The heading the original report printed.
+    /// The heading the original report printed (the key, but for the capitalised ones).
     pub fn heading(self) -> &'static str {
         use Criterion::*;
         match self {
-            E1 => "e1",
-            E2 => "e2",
-            E3 => "e3",
-            E4 => "e4",
-            E5 => "e5",
-            E6 => "e6",
-            E7 => "e7",
-            E8 => "e8",
             Ts1 => "Ts1",
             Ts2 => "Ts2",
             Ts3 => "Ts3",
@@ -109,6 +101,7 @@ impl Criterion {
             TNoise => "T_NOISE",
             TMax => "T_MAX",
             TRms => "T_RMS",
+            _ => self.key(),
         }
     }
 
