@@ -535,3 +535,26 @@ impl LeaderboardDoc {
         }
     }
 }
+
+/// An entry's manifest, `entry.json` in its folder (read by `armbench batch`). The module paths
+/// are relative to the folder and must stay inside it; `r2` left out means R2 is R1.
+///
+/// ```json
+/// {"name": "Notch + PID", "team": "team-x", "r1": "controller.wasm",
+///  "source_url": "https://example.org/team-x/controller"}
+/// ```
+#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct EntryManifest {
+    pub name: String,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub team: Option<String>,
+    /// The module judged as R1 (M_nom), relative to the entry's folder.
+    pub r1: String,
+    /// The module judged as R2 (M_nom, M1, M2); left out, R1 serves as R2.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub r2: Option<String>,
+    /// Where the controller's source can be read (`https://` or `http://`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub source_url: Option<String>,
+}
