@@ -2,8 +2,7 @@
 //! SHA-256 that identifies it in results and leaderboards. This is the file-reading edge of the
 //! judge; the physics never sees a path.
 
-use std::io::Read;
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 
 use sha2::{Digest, Sha256};
 
@@ -51,14 +50,10 @@ pub fn sha256_hex(bytes: &[u8]) -> String {
     Sha256::digest(bytes).iter().map(|b| format!("{b:02x}")).collect()
 }
 
-/// Reads at most `limit + 1` bytes, so a huge or endless file (a pipe, `/dev/zero`) costs
-/// nothing and still fails the size check.
-pub fn read_module_bytes(path: &Path, limit: usize) -> Result<Vec<u8>, ModuleError> {
-    let io = |e: std::io::Error| ModuleError::Io { path: path.to_path_buf(), message: e.to_string() };
-    let file = std::fs::File::open(path).map_err(io)?;
-    let mut bytes = Vec::new();
-    file.take(limit as u64 + 1).read_to_end(&mut bytes).map_err(io)?;
-    Ok(bytes)
+/// Reads a module file, refusing more than `limit` bytes without reading them (a huge or
+/// endless file such as a pipe or `/dev/zero` costs nothing).
+pub fn read_module_bytes(path: &std::path::Path, limit: usize) -> Result<Vec<u8>, ModuleError> {
+    crate::sandbox::read_capped(path, limit)
 }
 
 impl ControllerSource {

@@ -45,3 +45,4 @@ pub use engine::{EPOCH_TICK, WasmEngine};
 pub use inspect::{ExportInfo, ImportInfo, Inspection, inspect, inspect_file};
 pub use limits::{LimitExceeded, SandboxLimits};
 pub use module::{ModuleError, WasmFormat, WasmModule};
+pub(crate) use module::read_capped;
