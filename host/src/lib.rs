@@ -38,3 +38,4 @@ pub mod output;
 pub mod report;
 pub mod submission;
 pub mod exit_code;
+pub mod batch;

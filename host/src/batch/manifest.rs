@@ -1,0 +1,223 @@
+//! `entry.json`, an entry's manifest: read, parsed and checked, with one clear line per problem
+//! that names the file. Everything in an entry folder is the contestant's: sizes are capped,
+//! module paths must stay inside the folder (also through symbolic links), the texts that end
+//! up on the leaderboard page have no control characters, and the link is http(s) only.
+
+use std::io::Read;
+use std::path::{Component, Path, PathBuf};
+
+use crate::output::EntryManifest;
+
+/// The manifest's file name inside an entry folder.
+pub const MANIFEST_FILE: &str = "entry.json";
+/// Largest accepted manifest file.
+pub const MAX_MANIFEST_BYTES: u64 = 64 * 1024;
+/// Longest name or team, in characters.
+pub const MAX_TEXT_CHARS: usize = 100;
+/// Longest `source_url`, in characters.
+pub const MAX_URL_CHARS: usize = 500;
+
+/// A manifest that cannot be used: `<folder>/entry.json: <problem>`, one line.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+#[error("{file}: {problem}")]
+pub struct ManifestError {
+    /// `<folder name>/entry.json`: relative, so results never carry the judge's own paths.
+    pub file: String,
+    pub problem: ManifestProblem,
+}
+
+/// What is wrong with a manifest.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+pub enum ManifestProblem {
+    #[error("missing file (every entry folder needs an entry.json manifest)")]
+    Missing,
+    #[error("cannot read: {0}")]
+    Unreadable(String),
+    #[error("the manifest is {size} bytes, over the limit of {limit} bytes")]
+    TooLarge { size: u64, limit: u64 },
+    /// Not even JSON (serde_json's syntax message, with line and column).
+    #[error("not JSON: {0}")]
+    NotJson(String),
+    /// JSON, but not the manifest's shape: a missing or unknown field, a wrong type.
+    #[error("not a valid manifest: {0}")]
+    Invalid(String),
+    #[error("\"{field}\" is empty")]
+    Empty { field: &'static str },
+    #[error("\"{field}\" is {chars} characters long, over the limit of {limit}")]
+    TooLong { field: &'static str, chars: usize, limit: usize },
+    #[error("\"{field}\" contains a control character")]
+    ControlCharacter { field: &'static str },
+    #[error("\"source_url\" {url:?} is not an https:// or http:// address")]
+    BadUrl { url: String },
+    #[error("\"{field}\" {path:?} escapes the entry folder (give a relative path inside it, without ..)")]
+    PathEscapes { field: &'static str, path: String },
+    #[error("\"{field}\" {path:?} leads out of the entry folder through a symbolic link")]
+    LinkEscapes { field: &'static str, path: String },
+    #[error("\"{field}\": module file {path:?} is missing")]
+    ModuleMissing { field: &'static str, path: String },
+    #[error("\"{field}\": {path:?} is not a file")]
+    NotAFile { field: &'static str, path: String },
+    #[error("\"{field}\": cannot read {path:?}: {message}")]
+    ModuleUnreadable { field: &'static str, path: String, message: String },
+}
+
+/// A module named by a manifest: the path as written there, and where it is.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct ModulePath {
+    /// As written in the manifest (what results show).
+    pub given: String,
+    /// Inside the entry folder.
+    pub path: PathBuf,
+}
+
+/// A checked manifest.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct Manifest {
+    pub doc: EntryManifest,
+    pub r1: ModulePath,
+    /// R1's path again when the manifest leaves `r2` out.
+    pub r2: ModulePath,
+}
+
+/// `<folder name>/entry.json`, the name errors give the manifest of `entry_dir`.
+pub fn manifest_label(entry_dir: &Path) -> String {
+    let folder = entry_dir
+        .file_name()
+        .map_or_else(|| entry_dir.display().to_string(), |n| n.to_string_lossy().into_owned());
+    format!("{folder}/{MANIFEST_FILE}")
+}
+
+/// Reads and checks `entry_dir/entry.json`, module files included.
+pub fn load_manifest(entry_dir: &Path) -> Result<Manifest, ManifestError> {
+    let bytes = read_manifest_bytes(entry_dir)?;
+    check_manifest(entry_dir, &bytes)
+}
+
+/// The manifest's bytes (at most [`MAX_MANIFEST_BYTES`]).
+pub fn read_manifest_bytes(entry_dir: &Path) -> Result<Vec<u8>, ManifestError> {
+    let fail = |problem| ManifestError { file: manifest_label(entry_dir), problem };
+    let path = entry_dir.join(MANIFEST_FILE);
+    let metadata = match std::fs::metadata(&path) {
+        Ok(m) => m,
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Err(fail(ManifestProblem::Missing)),
+        Err(e) => return Err(fail(ManifestProblem::Unreadable(e.to_string()))),
+    };
+    if !metadata.is_file() {
+        return Err(fail(ManifestProblem::Unreadable("not a file".into())));
+    }
+    if metadata.len() > MAX_MANIFEST_BYTES {
+        return Err(fail(ManifestProblem::TooLarge { size: metadata.len(), limit: MAX_MANIFEST_BYTES }));
+    }
+    let mut bytes = Vec::new();
+    std::fs::File::open(&path)
+        .and_then(|f| f.take(MAX_MANIFEST_BYTES + 1).read_to_end(&mut bytes))
+        .map_err(|e| fail(ManifestProblem::Unreadable(e.to_string())))?;
+    if bytes.len() as u64 > MAX_MANIFEST_BYTES {
+        return Err(fail(ManifestProblem::TooLarge { size: bytes.len() as u64, limit: MAX_MANIFEST_BYTES }));
+    }
+    Ok(bytes)
+}
+
+/// Parses and checks manifest bytes; module paths are resolved against `entry_dir`.
+pub fn check_manifest(entry_dir: &Path, bytes: &[u8]) -> Result<Manifest, ManifestError> {
+    let fail = |problem| ManifestError { file: manifest_label(entry_dir), problem };
+    // serde would take a struct from an array too ("name", "team", … by position): no.
+    match serde_json::from_slice::<serde_json::Value>(bytes) {
+        Ok(serde_json::Value::Object(_)) => {}
+        Ok(other) => {
+            let kind = match other {
+                serde_json::Value::Array(_) => "an array",
+                serde_json::Value::String(_) => "a string",
+                serde_json::Value::Number(_) => "a number",
+                serde_json::Value::Bool(_) => "a boolean",
+                _ => "null",
+            };
+            return Err(fail(ManifestProblem::Invalid(format!("expected a JSON object, found {kind}"))));
+        }
+        Err(e) => return Err(fail(ManifestProblem::NotJson(one_line(&e.to_string())))),
+    }
+    let doc: EntryManifest = serde_json::from_slice(bytes).map_err(|e| {
+        let message = one_line(&e.to_string());
+        fail(match e.classify() {
+            serde_json::error::Category::Data => ManifestProblem::Invalid(message),
+            _ => ManifestProblem::NotJson(message),
+        })
+    })?;
+    check_text("name", Some(&doc.name), MAX_TEXT_CHARS).map_err(fail)?;
+    check_text("team", doc.team.as_deref(), MAX_TEXT_CHARS).map_err(fail)?;
+    check_text("source_url", doc.source_url.as_deref(), MAX_URL_CHARS).map_err(fail)?;
+    if let Some(url) = &doc.source_url {
+        let lower = url.to_ascii_lowercase();
+        let rest = lower.strip_prefix("https://").or_else(|| lower.strip_prefix("http://"));
+        if rest.is_none_or(|r| r.is_empty() || r.contains(char::is_whitespace)) {
+            return Err(fail(ManifestProblem::BadUrl { url: url.clone() }));
+        }
+    }
+    let r1 = module_path(entry_dir, "r1", &doc.r1).map_err(fail)?;
+    let r2 = match &doc.r2 {
+        Some(given) => module_path(entry_dir, "r2", given).map_err(fail)?,
+        None => r1.clone(),
+    };
+    Ok(Manifest { doc, r1, r2 })
+}
+
+fn one_line(s: &str) -> String {
+    s.split_whitespace().collect::<Vec<_>>().join(" ")
+}
+
+fn check_text(field: &'static str, value: Option<&str>, limit: usize) -> Result<(), ManifestProblem> {
+    let Some(value) = value else { return Ok(()) };
+    if value.trim().is_empty() {
+        return Err(ManifestProblem::Empty { field });
+    }
+    let chars = value.chars().count();
+    if chars > limit {
+        return Err(ManifestProblem::TooLong { field, chars, limit });
+    }
+    if value.chars().any(char::is_control) {
+        return Err(ManifestProblem::ControlCharacter { field });
+    }
+    Ok(())
+}
+
+fn module_path(entry_dir: &Path, field: &'static str, given: &str) -> Result<ModulePath, ManifestProblem> {
+    if given.is_empty() {
+        return Err(ManifestProblem::Empty { field });
+    }
+    if given.chars().any(char::is_control) {
+        return Err(ManifestProblem::ControlCharacter { field });
+    }
+    let relative = Path::new(given);
+    let plain = relative.components().all(|c| matches!(c, Component::Normal(_) | Component::CurDir));
+    if !plain || relative.is_absolute() {
+        return Err(ManifestProblem::PathEscapes { field, path: given.into() });
+    }
+    let path = entry_dir.join(relative);
+    let metadata = match std::fs::metadata(&path) {
+        Ok(m) => m,
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => {
+            return Err(ManifestProblem::ModuleMissing { field, path: given.into() });
+        }
+        Err(e) => {
+            return Err(ManifestProblem::ModuleUnreadable {
+                field,
+                path: given.into(),
+                message: e.to_string(),
+            });
+        }
+    };
+    if !metadata.is_file() {
+        return Err(ManifestProblem::NotAFile { field, path: given.into() });
+    }
+    let unreadable = |e: std::io::Error| ManifestProblem::ModuleUnreadable {
+        field,
+        path: given.into(),
+        message: e.to_string(),
+    };
+    let folder = entry_dir.canonicalize().map_err(unreadable)?;
+    let target = path.canonicalize().map_err(unreadable)?;
+    if !target.starts_with(&folder) {
+        return Err(ManifestProblem::LinkEscapes { field, path: given.into() });
+    }
+    Ok(ModulePath { given: given.into(), path })
+}
