@@ -6,6 +6,7 @@ use std::process::ExitCode;
 use anyhow::{Context, Result, bail};
 use clap::{Args, Parser, Subcommand};
 
+use armbench::batch::{BatchOptions, ConsoleProgress, run_batch};
 use armbench::evaluation::{DEFAULT_SUBSTEPS, Entry, Judge, JudgeOptions};
 use armbench::exit_code;
 use armbench::output::{EntryDoc, ResultDoc, TracesDoc};
@@ -37,6 +38,35 @@ enum Command {
     },
     /// Print speed figures: one full evaluation natively and as WebAssembly.
     Bench(bench::BenchArgs),
+    /// Judge every entry folder of ENTRIES_DIR (each with an entry.json manifest) into OUT_DIR:
+    /// results/<id>.json, traces/<id>.json and leaderboard.json.
+    ///
+    /// Resumable: a result whose inputs are unchanged (judge version, options, manifest, modules)
+    /// is reused, so a batch killed half-way and run again judges only what is missing.
+    /// Exit code 0: the batch ran to the end, whatever the entries' verdicts; 2: bad arguments,
+    /// or the output could not be written.
+    Batch(BatchArgs),
+}
+
+#[derive(Args)]
+struct BatchArgs {
+    /// A folder of entry folders, each with entry.json and its modules.
+    entries_dir: PathBuf,
+    /// Where results, traces and the leaderboard go (created if missing).
+    #[arg(long, value_name = "OUT_DIR")]
+    out: PathBuf,
+    /// Switch the measurement noise off (the deterministic figures of SPEC §8).
+    #[arg(long)]
+    no_noise: bool,
+    /// Do not write traces/<id>.json (the web page's plots).
+    #[arg(long)]
+    no_traces: bool,
+    /// RK4 sub-steps per 0.5 ms sample.
+    #[arg(long, default_value_t = DEFAULT_SUBSTEPS as u16, value_parser = clap::value_parser!(u16).range(1..=64))]
+    substeps: u16,
+    /// Entries judged at once (default: one per CPU thread).
+    #[arg(long, value_parser = clap::value_parser!(u16).range(1..))]
+    jobs: Option<u16>,
 }
 
 #[derive(Args)]
@@ -156,12 +186,29 @@ fn inspect(module: PathBuf) -> Result<i32> {
     Ok(if inspection.is_valid() { exit_code::VALID } else { exit_code::NOT_JUDGED })
 }
 
+fn batch(args: BatchArgs) -> Result<i32> {
+    use std::io::IsTerminal;
+    let options = BatchOptions {
+        noise: !args.no_noise,
+        substeps: args.substeps as usize,
+        keep_traces: !args.no_traces,
+        jobs: args.jobs.map(usize::from),
+        ..BatchOptions::new(args.entries_dir, args.out)
+    };
+    let console = ConsoleProgress::new(std::io::stderr().is_terminal());
+    let summary = run_batch(&options, &|p| console.report(p));
+    console.finish();
+    println!("{}", summary?);
+    Ok(exit_code::VALID)
+}
+
 fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
         Command::Judge(args) => judge(args),
         Command::Inspect { module } => inspect(module),
         Command::Bench(args) => bench::run(args),
+        Command::Batch(args) => batch(args),
     };
     match result {
         Ok(code) => ExitCode::from(code as u8),
