@@ -18,6 +18,41 @@ pub struct BenchArgs {
     /// Repetitions; the figure printed is the median.
     #[arg(long, default_value_t = 7)]
     pub repeat: usize,
+    /// Entries in the batch figure: N copies of the example PID (its WAT, or `--wasm`) judged
+    /// as `armbench batch` does (noise, traces kept) into a temporary folder; 0 skips it.
+    #[arg(long, default_value_t = 8, value_name = "N")]
+    pub batch: usize,
+}
+
+/// The example PID in WebAssembly text, for the batch figure without a built module.
+const PID_WAT: &str = include_str!("../../sample-controllers/pid-wat/pid.wat");
+
+/// Entries judged per second by `armbench::batch` on `n` copies of one module.
+fn batch_figure(n: usize, wasm: Option<&PathBuf>) -> Result<()> {
+    let (file, bytes) = match wasm {
+        Some(path) => {
+            ("controller.wasm", std::fs::read(path).with_context(|| format!("reading {}", path.display()))?)
+        }
+        None => ("controller.wat", PID_WAT.as_bytes().to_vec()),
+    };
+    let tmp = tempfile::tempdir().context("making a temporary folder")?;
+    let entries = tmp.path().join("entries");
+    for i in 0..n {
+        let dir = entries.join(format!("pid-{i:04}"));
+        std::fs::create_dir_all(&dir)?;
+        std::fs::write(dir.join(file), &bytes)?;
+        let manifest = format!(r#"{{"name": "pid {i}", "team": "bench", "r1": "{file}"}}"#);
+        std::fs::write(dir.join(armbench::batch::MANIFEST_FILE), manifest)?;
+    }
+    let options = armbench::batch::BatchOptions::new(&entries, tmp.path().join("out"));
+    let summary = armbench::batch::run_batch(&options, &|_| {})?;
+    println!(
+        "batch of {n} copies of the example PID ({file}, noise, traces kept, {} lanes): {:.2} entries/s, {:.0} ms per entry (wall / entries)",
+        rayon::current_num_threads(),
+        summary.entries_per_second(),
+        summary.elapsed.as_secs_f64() * 1e3 / n.max(1) as f64
+    );
+    Ok(())
 }
 
 fn median(mut v: Vec<Duration>) -> Duration {
@@ -70,6 +105,9 @@ pub fn run(args: BenchArgs) -> Result<i32> {
             wasm.as_secs_f64() * 1e9 / samples
         );
         println!("wasm / native wall-time ratio: {:.3}", wasm.as_secs_f64() / native.as_secs_f64());
+    }
+    if args.batch > 0 {
+        batch_figure(args.batch, args.wasm.as_ref())?;
     }
     Ok(armbench::exit_code::VALID)
 }
