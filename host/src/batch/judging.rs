@@ -194,7 +194,15 @@ fn reused(files: &EntryFiles, key: &InputKey) -> Option<Outcome> {
     Some(Outcome::Reused { result, has_traces })
 }
 
+/// Entry ids whose judging panics (to test the last line of defence; nothing else can panic).
+#[cfg(test)]
+pub(crate) static PANIC_FOR: std::sync::Mutex<Vec<String>> = std::sync::Mutex::new(Vec::new());
+
 fn judge_entry(ctx: &Context<'_>, folder: &EntryFolder, files: &EntryFiles) -> Outcome {
+    #[cfg(test)]
+    if PANIC_FOR.lock().unwrap().contains(&folder.id) {
+        panic!("injected for {}", folder.id);
+    }
     let options = ctx.options();
     let manifest_bytes = read_manifest_bytes(&folder.path);
     let manifest_sha = manifest_bytes.as_ref().ok().map(|b| sha256_hex(b));

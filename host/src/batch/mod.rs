@@ -340,3 +340,35 @@ pub fn run_batch(
     write_atomic(&leaderboard_path, &bytes).map_err(|e| out_error(&leaderboard_path, e))?;
     Ok(BatchSummary { reports, elapsed: start.elapsed(), leaderboard: leaderboard_path })
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_panic_while_judging_is_that_entry_s_internal_error_and_is_judged_again_next_time() {
+        let tmp = tempfile::tempdir().unwrap();
+        let entries = tmp.path().join("entries");
+        for name in ["panics-0a1b", "fine"] {
+            std::fs::create_dir_all(entries.join(name)).unwrap();
+        }
+        judging::PANIC_FOR.lock().unwrap().push("panics-0a1b".into());
+        let options = BatchOptions::new(&entries, tmp.path().join("out"));
+        let summary = run_batch(&options, &|_| {}).expect("the batch goes on");
+        let verdict = |id: &str| summary.reports.iter().find(|r| r.id == id).unwrap().verdict.clone();
+        assert_eq!(
+            verdict("panics-0a1b"),
+            Verdict::NotJudged { reason: "internal error: injected for panics-0a1b".into() }
+        );
+        assert!(matches!(verdict("fine"), Verdict::NotJudged { reason } if reason.contains("missing file")));
+        let results = tmp.path().join("out/results");
+        assert!(results.join("panics-0a1b.json").is_file() && !results.join("panics-0a1b.key").exists());
+        let board: LeaderboardDoc =
+            serde_json::from_slice(&std::fs::read(&summary.leaderboard).unwrap()).unwrap();
+        assert_eq!(board.entries.len(), 2);
+
+        judging::PANIC_FOR.lock().unwrap().clear();
+        let again = run_batch(&options, &|_| {}).unwrap();
+        assert_eq!((again.judged(), again.reused()), (1, 1), "the internal error is not reused");
+    }
+}
