@@ -418,7 +418,10 @@ fn a_batch_killed_half_way_resumes_without_judging_twice_and_ends_with_the_same_
     single(&entries, "import", IMPORT_WAT);
     entry(&entries, "random", r#"{"name": "random", "r1": "m.wasm"}"#, &[("m.wasm", &random_bytes())]);
     entry(&entries, "bad manifest", r#"{"name": "x", "r1": "m.wasm", "extra": 1}"#, &[]);
-    let total = 12;
+    entry(&entries, "later", r#"{"name": "later", "r1": "m.wat"}"#, &[]); // its module comes later
+    let total = 13;
+    // Entries whose manifest is unusable have no key: they are checked again every time.
+    let keyless = 2;
     let e = entries.as_os_str();
     let (a, b) = (tmp.path().join("a"), tmp.path().join("b"));
     let os = |s: &'static str| std::ffi::OsStr::new(s);
@@ -475,9 +478,14 @@ fn a_batch_killed_half_way_resumes_without_judging_twice_and_ends_with_the_same_
     }
     assert_ranked(&read_leaderboard(&b), kds.len());
 
-    // Nothing changed: nothing judged. A changed manifest: that entry alone.
+    // Nothing changed: nothing judged again but the keyless entries.
     let summary = run_ok(&[os("batch"), e, os("--out"), b.as_os_str()]);
-    assert!(summary.contains(&format!("{total} entries, 0 judged, {total} reused")), "{summary}");
+    assert!(
+        summary.contains(&format!("{total} entries, {keyless} judged, {} reused", total - keyless)),
+        "{summary}"
+    );
+    // A changed manifest, and a module that was missing is there: those are judged again.
+    std::fs::write(entries.join("later/m.wat"), IMPORT_WAT).unwrap();
     let manifest = entries.join("pid-3/entry.json");
     std::fs::write(
         &manifest,
@@ -485,9 +493,14 @@ fn a_batch_killed_half_way_resumes_without_judging_twice_and_ends_with_the_same_
     )
     .unwrap();
     let summary = run_ok(&[os("batch"), e, os("--out"), b.as_os_str()]);
-    assert!(summary.contains(&format!("1 judged, {} reused", total - 1)), "{summary}");
+    assert!(
+        summary.contains(&format!("{} judged, {} reused", keyless + 1, total - keyless - 1)),
+        "{summary}"
+    );
     let board = read_leaderboard(&b);
     assert!(board.entries.iter().any(|r| r.id == "pid-3" && r.team.as_deref() == Some("renamed")));
+    let later = board.entries.iter().find(|r| r.id == "later").unwrap();
+    assert!(later.reasons[0].contains("R1=R2 m.wat: imports are not allowed"), "{:?}", later.reasons);
 }
 
 #[test]

@@ -213,10 +213,8 @@ fn judge_entry(ctx: &Context<'_>, folder: &EntryFolder, files: &EntryFiles) -> O
     let manifest = match checked {
         Ok(m) => m,
         Err(e) => {
-            let key = InputKey { options, manifest: manifest_sha, r1: None, r2: None };
-            if let Some(outcome) = reused(files, &key) {
-                return outcome;
-            }
+            // Not reused: the reason may depend on more than the manifest's bytes (a module
+            // file that is missing now may be there next time), and checking again is cheap.
             let parsed = manifest_bytes.ok().and_then(|b| serde_json::from_slice::<EntryManifest>(&b).ok());
             return Outcome::Fresh {
                 result: ResultDoc::not_judged(
@@ -225,7 +223,7 @@ fn judge_entry(ctx: &Context<'_>, folder: &EntryFolder, files: &EntryFiles) -> O
                     e.to_string(),
                 ),
                 traces: None,
-                key: Some(key),
+                key: None,
             };
         }
     };
@@ -235,7 +233,9 @@ fn judge_entry(ctx: &Context<'_>, folder: &EntryFolder, files: &EntryFiles) -> O
     let r2 = if same_file { r1.clone() } else { read_module(ctx.engine, &manifest.r2) };
     let sha = |m: &Result<ModuleBytes, String>| m.as_ref().ok().map(|m| m.sha256.clone());
     let key = InputKey { options, manifest: manifest_sha, r1: sha(&r1), r2: sha(&r2) };
-    if let Some(outcome) = reused(files, &key) {
+    // Reused only when every input is hashed: an unreadable module is looked at again.
+    let hashed = r1.is_ok() && r2.is_ok();
+    if hashed && let Some(outcome) = reused(files, &key) {
         return outcome;
     }
 
@@ -252,7 +252,7 @@ fn judge_entry(ctx: &Context<'_>, folder: &EntryFolder, files: &EntryFiles) -> O
     let not_judged = |entry_doc: EntryDoc, reason: String| Outcome::Fresh {
         result: ResultDoc::not_judged(entry_doc, ctx.options_doc(), reason),
         traces: None,
-        key: Some(key.clone()),
+        key: hashed.then(|| key.clone()),
     };
     let load = |role: &str, path: &ModulePath, bytes: &Result<ModuleBytes, String>| {
         let bytes = bytes.as_ref().map_err(|reason| format!("{role} {}: {reason}", path.given))?;

@@ -14,8 +14,10 @@
 //! Nothing is lost and nothing is done twice: every file is written atomically, and a result
 //! whose key matches (judge version, judging options, the manifest's bytes, both modules'
 //! SHA-256) is reused, so a batch killed half-way and started again judges only what is
-//! missing and ends with the same leaderboard, byte for byte. A result's bytes depend only on
-//! its entry: not on the thread count, the folders' locations, or the other entries.
+//! missing and ends with the same leaderboard, byte for byte. (An entry whose manifest or
+//! module files cannot be read, and an internal error, have no key: they are looked at again
+//! every time, which costs next to nothing.) A result's bytes depend only on its entry: not
+//! on the thread count, the folders' locations, or the other entries.
 //!
 //! Entries are judged by `jobs` lanes (default: rayon's thread count), each taking the next
 //! entry and evaluating it, the evaluation's runs in parallel in rayon's pool: the pool stays
@@ -351,6 +353,9 @@ mod tests {
         let entries = tmp.path().join("entries");
         for name in ["panics-0a1b", "fine"] {
             std::fs::create_dir_all(entries.join(name)).unwrap();
+            std::fs::write(entries.join(name).join("m.wasm"), b"\xffnot wasm").unwrap();
+            std::fs::write(entries.join(name).join(MANIFEST_FILE), r#"{"name": "n", "r1": "m.wasm"}"#)
+                .unwrap();
         }
         judging::PANIC_FOR.lock().unwrap().push("panics-0a1b".into());
         let options = BatchOptions::new(&entries, tmp.path().join("out"));
@@ -360,7 +365,9 @@ mod tests {
             verdict("panics-0a1b"),
             Verdict::NotJudged { reason: "internal error: injected for panics-0a1b".into() }
         );
-        assert!(matches!(verdict("fine"), Verdict::NotJudged { reason } if reason.contains("missing file")));
+        assert!(
+            matches!(verdict("fine"), Verdict::NotJudged { reason } if reason.contains("not a WebAssembly module"))
+        );
         let results = tmp.path().join("out/results");
         assert!(results.join("panics-0a1b.json").is_file() && !results.join("panics-0a1b.key").exists());
         let board: LeaderboardDoc =
