@@ -523,10 +523,8 @@ impl LeaderboardDoc {
                 .then_with(|| a.name.cmp(&b.name))
                 .then_with(|| a.id.cmp(&b.id))
         });
-        let mut next = 1;
-        for row in rows.iter_mut().filter(|r| r.valid && r.k_total.is_some()) {
-            row.rank = Some(next);
-            next += 1;
+        for (i, row) in rows.iter_mut().filter(|r| class(r) == 0).enumerate() {
+            row.rank = Some(i + 1);
         }
         LeaderboardDoc {
             schema: LEADERBOARD_SCHEMA.into(),

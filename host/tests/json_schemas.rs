@@ -44,15 +44,11 @@ fn validate(root: &Value, schema: &Value, v: &Value, path: &str, errors: &mut Ve
         }
         return;
     }
-    if let Some(c) = schema.get("const") {
-        if c != v {
-            errors.push(format!("{path}: expected {c}, found {v}"));
-        }
+    if let Some(c) = schema.get("const").filter(|c| *c != v) {
+        errors.push(format!("{path}: expected {c}, found {v}"));
     }
-    if let Some(e) = schema.get("enum").and_then(Value::as_array) {
-        if !e.contains(v) {
-            errors.push(format!("{path}: {v} not in {e:?}"));
-        }
+    if let Some(e) = schema.get("enum").and_then(Value::as_array).filter(|e| !e.contains(v)) {
+        errors.push(format!("{path}: {v} not in {e:?}"));
     }
     if let Some(t) = schema.get("type") {
         let ok = match t {
@@ -116,6 +112,24 @@ fn result_traces_and_leaderboard_documents_match_their_schemas() {
     assert_eq!(board.entries[0].rank, Some(1));
     assert_eq!(board.entries[1].rank, None);
     assert_valid("leaderboard-v1.json", &serde_json::to_value(&board).unwrap());
+}
+
+#[test]
+fn the_entry_manifest_schema_matches_what_the_batch_reads() {
+    use armbench::output::EntryManifest;
+    let full = EntryManifest {
+        name: "PID".into(),
+        team: Some("t".into()),
+        r1: "a.wasm".into(),
+        r2: Some("b.wasm".into()),
+        source_url: Some("https://example.org".into()),
+    };
+    let minimal = EntryManifest { name: "PID".into(), team: None, r1: "a.wasm".into(), r2: None, source_url: None };
+    for m in [full, minimal] {
+        let v = serde_json::to_value(&m).unwrap();
+        assert_valid("entry-manifest-v1.json", &v);
+        assert_eq!(serde_json::from_value::<EntryManifest>(v).unwrap(), m);
+    }
 }
 
 #[test]
