@@ -55,6 +55,43 @@ fn batch_figure(n: usize, wasm: Option<&PathBuf>) -> Result<()> {
     Ok(())
 }
 
+/// The sandbox's own cost: `try_step` on a module whose `step` returns its input, so nearly
+/// all the time is the host-to-wasm call, the fuel refill and the bookkeeping.
+fn sandbox_overhead_figure() -> Result<()> {
+    use armbench::controller::FallibleController;
+    let engine = armbench::sandbox::WasmEngine::new().context("starting the WebAssembly engine")?;
+    let wat = r#"(module
+        (func (export "armbench_abi_version") (result i32) (i32.const 1))
+        (func (export "step") (param f64) (result f64) (local.get 0)))"#;
+    let module = armbench::sandbox::WasmModule::from_bytes(&engine, wat.as_bytes())
+        .map_err(|e| anyhow::anyhow!("the identity module: {e}"))?;
+    let mut controller = module.instantiate_controller().map_err(|e| anyhow::anyhow!("{e}"))?;
+    let n = 2_000_000;
+    let per_step = (0..5)
+        .map(|_| {
+            let t = Instant::now();
+            let mut acc = 0.0;
+            for k in 0..n {
+                acc += controller.try_step(std::hint::black_box(k as f64)).unwrap_or(0.0);
+            }
+            std::hint::black_box(acc);
+            t.elapsed()
+        })
+        .min()
+        .unwrap_or_default();
+    let t = Instant::now();
+    let instances = 1000;
+    for _ in 0..instances {
+        std::hint::black_box(module.instantiate_controller().map_err(|e| anyhow::anyhow!("{e}"))?);
+    }
+    println!(
+        "sandbox: {:.1} ns per step of an identity module (best of 5 x {n}), {:.1} us per fresh instance",
+        per_step.as_secs_f64() * 1e9 / n as f64,
+        t.elapsed().as_secs_f64() * 1e6 / instances as f64
+    );
+    Ok(())
+}
+
 fn median(mut v: Vec<Duration>) -> Duration {
     v.sort();
     v[v.len() / 2]
@@ -106,6 +143,7 @@ pub fn run(args: BenchArgs) -> Result<i32> {
         );
         println!("wasm / native wall-time ratio: {:.3}", wasm.as_secs_f64() / native.as_secs_f64());
     }
+    sandbox_overhead_figure()?;
     if args.batch > 0 {
         batch_figure(args.batch, args.wasm.as_ref())?;
     }

@@ -749,6 +749,18 @@ mod end_to_end {
     }
 
     #[test]
+    fn an_infinite_torque_is_a_non_finite_output_too() {
+        let wat = r#"(module
+            (func (export "armbench_abi_version") (result i32) (i32.const 1))
+            (func (export "step") (param f64) (result f64) (f64.div (f64.const 1) (f64.const 0))))"#;
+        let module = WasmModule::from_bytes(&ENGINE, wat.as_bytes()).unwrap();
+        let d = disqualification(Entry::single(&module));
+        assert_eq!(d.sample, Some(0));
+        assert_eq!(d.fault, ControllerFault::NonFiniteOutput { value: f64::INFINITY });
+        assert!(d.to_string().contains("non-finite torque (inf)"), "{d}");
+    }
+
+    #[test]
     fn the_memory_cap_is_named_by_the_evaluation() {
         let module = load_ok("memory_grow_loop.wat");
         let d = disqualification(Entry::single(&module));
@@ -761,48 +773,4 @@ mod end_to_end {
         );
         assert!(d.to_string().contains("memory grew past the cap"), "{d}");
     }
-}
-
-// ---------------------------------------------------------------------------------------------
-// Cost of the sandbox itself.
-
-/// Per-step overhead of the sandbox: `try_step` on a module whose `step` returns its input, so
-/// nearly all the time is the host-to-wasm call, the fuel refill and the bookkeeping. Ignored
-/// by default (timing depends on the machine); run with
-/// `cargo test -p armbench --test hostile_modules step_overhead -- --ignored --nocapture`.
-#[test]
-#[ignore]
-fn step_overhead() {
-    let wat = r#"(module
-        (func (export "armbench_abi_version") (result i32) (i32.const 1))
-        (func (export "step") (param f64) (result f64) (local.get 0)))"#;
-    let module = WasmModule::from_bytes(&ENGINE, wat.as_bytes()).unwrap();
-    let mut c = module.instantiate_controller().unwrap();
-    let n = 2_000_000;
-    let mut best = f64::INFINITY;
-    for _ in 0..5 {
-        let started = Instant::now();
-        let mut acc = 0.0;
-        for k in 0..n {
-            acc += c.try_step(std::hint::black_box(k as f64)).unwrap();
-        }
-        std::hint::black_box(acc);
-        best = best.min(started.elapsed().as_secs_f64() / n as f64);
-    }
-    let instantiations = 1000;
-    let started = Instant::now();
-    for _ in 0..instantiations {
-        std::hint::black_box(module.instantiate_controller().unwrap());
-    }
-    let per_instance = started.elapsed().as_secs_f64() / instantiations as f64;
-    println!(
-        "try_step: {:.1} ns per step (best of 5 x {n}); {:.0} fuel per step; instantiate: {:.1} us",
-        best * 1e9,
-        c.step_cost().unwrap().mean_fuel(),
-        per_instance * 1e6
-    );
-    assert!(
-        best < 1e-6,
-        "a step of an identity module should cost well under a microsecond"
-    );
 }
