@@ -31,6 +31,7 @@ JSON
 }
 make_entry pid-rust "Example PID (Rust, armbench SDK)" sample_pid.wasm
 make_entry pid-wat "Example PID (hand-written WAT)" pid.wat
+make_entry filtered-pid "Filtered PID (Rust, armbench SDK)" sample_filtered_pid.wasm
 
 echo "== the Rust sample PID, judged alone =="
 "$armbench" judge "$modules/sample_pid.wasm" || true
