@@ -126,12 +126,13 @@ fn judge(args: JudgeArgs) -> Result<i32> {
         })
     };
     let r1 = load("R1", &r1_source)?;
-    let same = r1_source == r2_source
-        || (r1.doc.sha256.is_some() && {
-            let r2 = load("R2", &r2_source)?;
-            r2.doc.sha256 == r1.doc.sha256
-        });
-    let r2 = if same { None } else { Some(load("R2", &r2_source)?) };
+    // Two paths to the same bytes are one controller: its shared runs are done once.
+    let r2 = if r1_source == r2_source {
+        None
+    } else {
+        Some(load("R2", &r2_source)?).filter(|r2| r1.doc.sha256.is_none() || r2.doc.sha256 != r1.doc.sha256)
+    };
+    let same = r2.is_none();
 
     let options = JudgeOptions {
         noise: !args.no_noise,
