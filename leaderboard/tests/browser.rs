@@ -282,16 +282,7 @@ fn site_works_in_headless_chromium() {
     assert_eq!(index.stdout.matches("<script").count(), 1);
 
     // The entry page: all its plots in the DOM.
-    for key in [
-        "nom-z",
-        "nom-u",
-        "m1-z",
-        "m1-u",
-        "m2-z",
-        "m2-u",
-        "margins-z",
-        "margins-u",
-    ] {
+    for key in common::PLOT_KEYS {
         assert!(
             entry
                 .stdout

@@ -8,19 +8,8 @@ use std::process::Command;
 
 use armbench_leaderboard::{SiteSummary, render_site};
 use common::{
-    QUOTED_TEAM, TempBatch, XSS_NAME, XSS_REASON, XSS_TEAM, attr, documents, read, rows_in,
+    PLOT_KEYS, QUOTED_TEAM, TempBatch, XSS_NAME, XSS_REASON, XSS_TEAM, attr, documents, read, rows_in,
 };
-
-const PLOT_KEYS: [&str; 8] = [
-    "nom-z",
-    "nom-u",
-    "m1-z",
-    "m1-u",
-    "m2-z",
-    "m2-u",
-    "margins-z",
-    "margins-u",
-];
 
 fn rendered(tag: &str) -> (TempBatch, SiteSummary) {
     let batch = TempBatch::new(tag);

@@ -274,3 +274,8 @@ pub fn rows_in(html: &str, class: &str) -> Vec<String> {
 pub fn read(path: &Path) -> String {
     std::fs::read_to_string(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()))
 }
+
+/// The `data-plot` keys every judged entry's page carries.
+#[allow(dead_code)] // each test file uses its own part of this module
+pub const PLOT_KEYS: [&str; 8] =
+    ["nom-z", "nom-u", "m1-z", "m1-u", "m2-z", "m2-u", "margins-z", "margins-u"];
