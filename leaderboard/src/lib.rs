@@ -13,6 +13,36 @@
 //! network (a Content-Security-Policy forbids it) and the only script is the ranking's column
 //! sort, allowed by its hash. Entries are untrusted: every string from the documents is
 //! escaped, and only `http(s)` source links are linked.
+//!
+//! `armbench batch` writes such a folder; here one is made by hand from a single evaluation:
+//!
+//! ```
+//! use armbench::evaluation::{Entry, Judge, JudgeOptions};
+//! use armbench::output::{EntryDoc, LeaderboardDoc, ModuleDoc, ResultDoc, TracesDoc};
+//!
+//! let out = std::env::temp_dir().join(format!("armbench-site-doc-{}", std::process::id()));
+//! std::fs::create_dir_all(out.join("results"))?;
+//! std::fs::create_dir_all(out.join("traces"))?;
+//!
+//! let judge = Judge::new(JudgeOptions { keep_traces: true, ..Default::default() });
+//! let evaluation = judge.evaluate(Entry::single(&armbench_sdk::ExamplePid::new));
+//! let module = ModuleDoc { source: "builtin:pid".into(), sha256: None };
+//! let entry = EntryDoc {
+//!     name: "Example PID".into(), team: None, source_url: None,
+//!     r1: module.clone(), r2: module, same_controller: true,
+//! };
+//! let result = ResultDoc::new(entry, &evaluation);
+//! std::fs::write(out.join("results/pid.json"), serde_json::to_string(&result)?)?;
+//! std::fs::write(out.join("traces/pid.json"), serde_json::to_string(&TracesDoc::new(&evaluation))?)?;
+//! let board = LeaderboardDoc::rank(&[("pid".into(), result, true)]);
+//! std::fs::write(out.join("leaderboard.json"), serde_json::to_string(&board)?)?;
+//!
+//! let site = armbench_leaderboard::render_site(&out)?;
+//! assert_eq!(site.ranked, 1);
+//! assert!(site.index.ends_with("site/index.html"));
+//! # std::fs::remove_dir_all(&out)?;
+//! # Ok::<(), anyhow::Error>(())
+//! ```
 
 use std::path::{Path, PathBuf};
 
