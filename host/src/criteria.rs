@@ -121,7 +121,7 @@ impl Criterion {
 
 /// Peak-to-peak windows of the tool position, `[a, b)` in s (e8's "[43, 55]" also ends at the
 /// last sample before 55 s, as the original evaluated it).
-const PEAK_TO_PEAK_WINDOWS_S: [(Criterion, f64, f64); 8] = [
+pub const PEAK_TO_PEAK_WINDOWS_S: [(Criterion, f64, f64); 8] = [
     (Criterion::E1, 0.0, 5.0),
     (Criterion::E2, 5.0, 10.5),
     (Criterion::E3, 10.5, 16.5),

@@ -4,24 +4,17 @@
 
 use std::fmt::Write as _;
 
+use armbench::criteria::Criterion;
+
 use crate::html::esc;
 
 /// The run length, s.
-pub const T_END_S: f64 = 55.0;
+pub const T_END_S: f64 = armbench::scenario::DURATION_S;
 
 /// The scoring windows of the peak-to-peak criteria (SPEC §5), for the marks above the plot.
-const WINDOWS: [(&str, f64, f64); 8] = [
-    ("e1", 0.0, 5.0),
-    ("e2", 5.0, 10.5),
-    ("e3", 10.5, 16.5),
-    ("e4", 16.5, 25.0),
-    ("e5", 27.0, 32.0),
-    ("e6", 32.0, 37.0),
-    ("e7", 37.0, 43.0),
-    ("e8", 43.0, 55.0),
-];
-/// Not scored.
-const GAP: (f64, f64) = (25.0, 27.0);
+const WINDOWS: [(Criterion, f64, f64); 8] = armbench::criteria::PEAK_TO_PEAK_WINDOWS_S;
+/// Not scored: between e4's window and e5's.
+const GAP: (f64, f64) = (WINDOWS[3].2, WINDOWS[4].1);
 
 const WIDTH: f64 = 660.0;
 const HEIGHT: f64 = 250.0;
@@ -215,7 +208,7 @@ pub fn render(plot: &Plot) -> Option<String> {
         "\" height=\"{ih}\"><title>25–27 s: not scored</title></rect>"
     );
     s.push_str("<g class=\"windows\">");
-    for (i, (name, a, b)) in WINDOWS.iter().enumerate() {
+    for (i, (criterion, a, b)) in WINDOWS.iter().enumerate() {
         if i > 0 {
             s.push_str("<line x1=\"");
             px(&mut s, x_of(*a));
@@ -225,7 +218,7 @@ pub fn render(plot: &Plot) -> Option<String> {
         }
         s.push_str("<text x=\"");
         px(&mut s, x_of((a + b) / 2.0));
-        let _ = write!(s, "\" y=\"{}\">{name}</text>", TOP - 3.0);
+        let _ = write!(s, "\" y=\"{}\">{}</text>", TOP - 3.0, criterion.key());
     }
     s.push_str("</g>");
     // Horizontal grid and y ticks.
