@@ -7,7 +7,7 @@
 
 use serde::{Deserialize, Serialize};
 
-use crate::criteria::{Criteria, Criterion};
+use crate::criteria::Criteria;
 use crate::evaluation::{Evaluation, Requirement, RunResult, SetScore};
 use crate::closed_loop::{RunEnd, Trace};
 use crate::controller::StepCost;
@@ -66,16 +66,12 @@ impl From<&Criteria> for CriteriaDoc {
 }
 
 impl CriteriaDoc {
-    /// The values in [`Criterion::ALL`] order.
+    /// The values in [`Criterion::ALL`](crate::criteria::Criterion::ALL) order.
     pub fn values(&self) -> [f64; 15] {
         [
             self.e1, self.e2, self.e3, self.e4, self.e5, self.e6, self.e7, self.e8, self.ts1,
             self.ts2, self.ts3, self.ts4, self.t_noise, self.t_max, self.t_rms,
         ]
-    }
-
-    pub fn get(&self, c: Criterion) -> f64 {
-        self.values()[Criterion::ALL.iter().position(|&x| x == c).expect("a criterion")]
     }
 }
 

@@ -2,9 +2,9 @@
 //!
 //! Between two samples the controller torque is held (zero-order hold) while the disturbances
 //! keep changing (chirps), and the gear spring can change segment mid-sample, so the judge
-//! integrates with classic fixed-step Runge–Kutta (RK4) on a sub-grid of the sample time. Four
-//! sub-steps per 0.5 ms sample are converged: halving the step changes no deterministic
-//! criterion by more than the test in `tests/benchmark_core.rs` allows.
+//! integrates with classic fixed-step Runge–Kutta (RK4) on a sub-grid of the sample time
+//! (`evaluation::DEFAULT_SUBSTEPS` per 0.5 ms sample). That is converged: halving the step
+//! changes no deterministic criterion by more than about 1e-6 (`tests/benchmark_core.rs`).
 
 use nalgebra::SVector;
 

@@ -31,7 +31,7 @@ fn name_hash(name: &OsStr) -> String {
 
 /// The id of a folder name alone: the name itself when it is already a plain file name (the
 /// usual case), otherwise its disallowed characters replaced by `_`, cut to
-/// [`MAX_ID_BASE_CHARS`], plus `-` and 8 hex digits of the name's SHA-256 so that two names
+/// `MAX_ID_BASE_CHARS` (120), plus `-` and 8 hex digits of the name's SHA-256 so that two names
 /// that sanitise alike still differ. It does not depend on the other entries.
 pub fn entry_id(name: &OsStr) -> String {
     let raw = name.to_string_lossy();
