@@ -63,13 +63,7 @@ fn index_lists_ranked_rows_by_k_total_then_the_rest() {
     assert_eq!(ranks, ["1", "2"]);
     // The same order as the leaderboard document, whose K_total values the rows carry exactly.
     let lb = &documents().ranked;
-    let ids: Vec<&str> = ranked
-        .iter()
-        .chain(&unranked)
-        .map(|r| attr(r, "data-id").unwrap())
-        .collect();
-    let expected: Vec<&str> = lb.entries.iter().map(|r| r.id.as_str()).collect();
-    assert_eq!(ids, expected);
+    common::assert_rows_in_leaderboard_order(&ranked, &unranked, lb);
     for (row, doc) in ranked.iter().zip(&lb.entries) {
         assert_eq!(
             attr(row, "data-k-total").unwrap().parse::<f64>().unwrap(),

@@ -249,6 +249,15 @@ pub fn attr<'a>(tag: &'a str, name: &str) -> Option<&'a str> {
     Some(&tag[start..start + tag[start..].find('"')?])
 }
 
+/// Asserts that the page lists the rows (ranked, then the rest) in the leaderboard's order.
+#[allow(dead_code)] // each test file uses its own part of this module
+pub fn assert_rows_in_leaderboard_order(ranked: &[String], unranked: &[String], lb: &LeaderboardDoc) {
+    let ids: Vec<&str> =
+        ranked.iter().chain(unranked).map(|r| attr(r, "data-id").unwrap()).collect();
+    let expected: Vec<&str> = lb.entries.iter().map(|r| r.id.as_str()).collect();
+    assert_eq!(ids, expected);
+}
+
 /// The opening tags of the rows of `<tbody class="…">` sections whose class contains `class`,
 /// in document order.
 pub fn rows_in(html: &str, class: &str) -> Vec<String> {
