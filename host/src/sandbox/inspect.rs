@@ -11,8 +11,8 @@ use wasmtime::Linker;
 use super::controller::StoreState;
 use super::engine::WasmEngine;
 use super::module::{
-    ModuleError, WasmFormat, check_interface, compile, describe_extern, detect_format,
-    read_abi_version,
+    ModuleError, NanCanonicalisation, Rewrite, WasmFormat, check_interface, compile,
+    describe_extern, detect_format, read_abi_version,
 };
 
 /// One export of the module.
@@ -42,6 +42,8 @@ pub struct Inspection {
     /// What `armbench_abi_version` returned, if it could be called (well typed, no imports,
     /// and the trial instance came up).
     pub abi_version: Option<i32>,
+    /// How the judge makes the module's NaNs canonical, if it compiled.
+    pub nan_canonicalisation: Option<NanCanonicalisation>,
     /// Every reason the judge would refuse the module; empty when it would accept it.
     pub problems: Vec<ModuleError>,
 }
@@ -61,6 +63,7 @@ pub fn inspect(engine: &WasmEngine, bytes: &[u8]) -> Inspection {
         imports: Vec::new(),
         exports: Vec::new(),
         abi_version: None,
+        nan_canonicalisation: None,
         problems: Vec::new(),
     };
     let limit = engine.limits().max_module_bytes;
@@ -74,13 +77,15 @@ pub fn inspect(engine: &WasmEngine, bytes: &[u8]) -> Inspection {
             return inspection;
         }
     }
-    let module = match compile(engine, bytes) {
-        Ok(module) => module,
+    let compiled = match compile(engine, bytes, Rewrite::Allowed) {
+        Ok(compiled) => compiled,
         Err(error) => {
             inspection.problems.push(error);
             return inspection;
         }
     };
+    let module = &compiled.module;
+    inspection.nan_canonicalisation = Some(compiled.canonicalisation);
     inspection.imports = module
         .imports()
         .map(|i| ImportInfo {
@@ -96,7 +101,7 @@ pub fn inspect(engine: &WasmEngine, bytes: &[u8]) -> Inspection {
             ty: describe_extern(&e.ty()),
         })
         .collect();
-    let interface = check_interface(&module);
+    let interface = check_interface(module);
     // The version can be read only from an instance, which needs no imports and a well-typed
     // version export; the other exports do not matter for reading it.
     let can_instantiate = !interface.iter().any(|p| {
@@ -106,11 +111,11 @@ pub fn inspect(engine: &WasmEngine, bytes: &[u8]) -> Inspection {
     });
     inspection.problems.extend(interface);
     if can_instantiate {
-        match Linker::<StoreState>::new(engine.engine()).instantiate_pre(&module) {
+        match Linker::<StoreState>::new(module.engine()).instantiate_pre(module) {
             Err(e) => inspection.problems.push(ModuleError::Invalid {
                 reason: e.to_string(),
             }),
-            Ok(pre) => match read_abi_version(engine, &pre) {
+            Ok(pre) => match read_abi_version(engine, &pre, &compiled.offsets) {
                 Ok(version) => {
                     inspection.abi_version = Some(version);
                     if version != ABI_VERSION {
@@ -144,6 +149,7 @@ pub fn inspect_file(engine: &WasmEngine, path: impl AsRef<Path>) -> Inspection {
             imports: Vec::new(),
             exports: Vec::new(),
             abi_version: None,
+            nan_canonicalisation: None,
             problems: vec![error],
         },
     }
@@ -171,6 +177,9 @@ impl fmt::Display for Inspection {
         match self.abi_version {
             Some(version) => writeln!(f, "ABI version: {version}")?,
             None => writeln!(f, "ABI version: unknown")?,
+        }
+        if let Some(canonicalisation) = self.nan_canonicalisation {
+            writeln!(f, "NaN canonicalisation: {canonicalisation}")?;
         }
         if self.problems.is_empty() {
             writeln!(f, "verdict: accepted (ABI version {ABI_VERSION})")

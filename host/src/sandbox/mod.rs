@@ -6,13 +6,16 @@
 //! calls `step` 110 001 times a run and some two dozen runs an entry, so the design splits
 //! the work by how often it happens:
 //!
-//! - **once per process**: a [`WasmEngine`], the wasmtime engine with every setting that makes
+//! - **once per process**: a [`WasmEngine`], the wasmtime engines with every setting that makes
 //!   execution deterministic and bounded (fuel, epoch interruption, NaN canonicalisation, ...;
 //!   see its docs for why each), and a ticker thread that is the wall clock.
 //! - **once per entry**: [`WasmModule::from_bytes`] / [`WasmModule::from_file`] reject what can
 //!   be rejected before running anything (size, format, validity, imports, export types, the
 //!   ABI version) with a [`ModuleError`]; they compile once and resolve imports once
-//!   (`InstancePre`), so nothing of that is repeated per run.
+//!   (`InstancePre`), so nothing of that is repeated per run. A module without SIMD is compiled
+//!   rewritten by [`nan_canonicalisation`], which canonicalises NaNs only where their bits can
+//!   be observed instead of after every float instruction (same results, same fuel, a third
+//!   less time per step for a PID).
 //! - **once per run**: [`WasmModule`] is a [`ControllerFactory`]; each `instantiate()` makes a
 //!   new `Store` (so no global, memory or limiter state survives from one run to the next),
 //!   runs the start function and `armbench_init` under one setup fuel budget, and arms the
@@ -37,6 +40,7 @@ mod engine;
 mod inspect;
 mod limits;
 mod module;
+pub mod nan_canonicalisation;
 
 pub use controller::{
     PHASE_ABI_VERSION, PHASE_INIT, PHASE_INSTANTIATION, PHASE_STEP, WasmController,
@@ -44,5 +48,6 @@ pub use controller::{
 pub use engine::{EPOCH_TICK, WasmEngine};
 pub use inspect::{ExportInfo, ImportInfo, Inspection, inspect, inspect_file};
 pub use limits::{LimitExceeded, SandboxLimits};
-pub use module::{ModuleError, WasmFormat, WasmModule};
+pub use module::{ModuleError, NanCanonicalisation, WasmFormat, WasmModule};
+pub use nan_canonicalisation::{CANONICAL_NAN_F32, CANONICAL_NAN_F64, OffsetMap};
 pub(crate) use module::read_capped;

@@ -1,0 +1,486 @@
+//! NaN canonicalisation at the points where a module can observe a NaN's bits, instead of
+//! after every floating-point instruction.
+//!
+//! WebAssembly leaves the sign and payload of a NaN produced by arithmetic to the CPU (x86
+//! makes `0/0` negative, Arm positive, and the two propagate payloads differently). A module
+//! that looks at those bits would behave differently on different machines, so the judge must
+//! hide them. Cranelift's `nan_canonicalization` does that by rewriting the result of *every*
+//! float operation; on a small controller that is most of the time spent inside the module
+//! (15 ns of a PID's 33 ns per step on this project's bench machine), because each rewrite sits
+//! on the dependency chain from `y` to `u`.
+//!
+//! But a NaN's bits only matter where they leave the floating-point domain. Without SIMD a
+//! core module can observe them in exactly four ways:
+//!
+//! - `i64.reinterpret_f64` / `i32.reinterpret_f32`;
+//! - `f64.store` / `f32.store`, after which integer loads read the bytes;
+//! - the sign operand of `f64.copysign` / `f32.copysign`, whose sign bit lands in a result
+//!   that need not be a NaN;
+//! - the value `step` returns, which the host canonicalises itself.
+//!
+//! Everything else either does not look at a NaN's bits (comparisons are false, `trunc_sat`
+//! gives 0, the trapping conversions trap), or yields another NaN whose bits are only
+//! observable through one of those points later (arithmetic, `neg`, `abs`, `promote`, locals,
+//! globals, parameters). So [`instrument`] rewrites the module to replace a NaN by the
+//! canonical one (`0x7ff8_0000_0000_0000`, `0x7fc0_0000`) just before each of the first three
+//! points, and such modules are compiled without engine-wide canonicalisation. The guarantee
+//! is "every NaN a module can observe as bits is canonical", which is what reproducibility
+//! needs; the stores are off the critical path, so it costs almost nothing.
+//!
+//! Modules that use SIMD are left alone (`instrument` returns `None`): lanes can be
+//! reinterpreted by dozens of vector instructions, and those modules go to the engine that
+//! canonicalises everything. So does anything this pass does not understand.
+//!
+//! **Fuel does not change.** The rewrite is built only from `local.get`/`local.tee` and SIMD
+//! instructions, which cost nothing in the instrumenting engine ([`operator_cost`]): the
+//! module had no SIMD instruction of its own (it would not have been instrumented), and each
+//! of its own `local.get`/`local.tee` is followed by an inserted `i32.const 0; drop`, which
+//! costs the one unit the local access no longer does and compiles to no code at all. The
+//! fuel of every basic block is therefore the same as the original's, and so are the per-step
+//! fuel figures and the point where a step runs out (a test checks both engines agree).
+//!
+//! **Trap locations** refer to the instrumented binary; [`OffsetMap`] translates them back to
+//! the contestant's file.
+
+use std::ops::Range;
+
+use wasm_encoder::{Encode, Instruction};
+use wasmparser::{
+    CompositeInnerType, FunctionBody, Operator, Parser, Payload, Validator, WasmFeatures,
+};
+
+/// The canonical NaNs, as the WebAssembly spec names them (positive, quiet bit only).
+pub const CANONICAL_NAN_F64: u64 = 0x7ff8_0000_0000_0000;
+pub const CANONICAL_NAN_F32: u32 = 0x7fc0_0000;
+
+/// The code section's id in the binary format.
+const CODE_SECTION_ID: u8 = 10;
+
+/// A module rewritten by [`instrument`], with the way back to the original's offsets.
+#[derive(Debug, Clone)]
+pub(crate) struct Instrumented {
+    pub bytes: Vec<u8>,
+    pub offsets: OffsetMap,
+}
+
+/// Maps code offsets of an instrumented binary to the offsets of the binary it was made from.
+/// The identity for modules that were not instrumented.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct OffsetMap {
+    /// Where each stretch of the instrumented code starts, sorted by that offset.
+    segments: Vec<Segment>,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Segment {
+    /// Offset in the instrumented binary.
+    instrumented: usize,
+    /// Offset of the original instruction the stretch is, or serves.
+    original: usize,
+    /// The stretch is the original instruction's bytes (so offsets inside it map one to one),
+    /// not inserted code (which maps to the instruction's start).
+    copied: bool,
+}
+
+impl OffsetMap {
+    /// The identity map (a module compiled as submitted).
+    pub fn identity() -> Self {
+        OffsetMap::default()
+    }
+
+    /// The offset in the submitted binary of the instruction at `offset` in the compiled one.
+    /// An offset inside an inserted sequence maps to the instruction the sequence serves.
+    pub fn original(&self, offset: usize) -> usize {
+        match self.segments.partition_point(|s| s.instrumented <= offset) {
+            0 => offset,
+            i => {
+                let segment = self.segments[i - 1];
+                if segment.copied {
+                    segment.original + (offset - segment.instrumented)
+                } else {
+                    segment.original
+                }
+            }
+        }
+    }
+}
+
+/// Fuel costs for the instrumenting engine: the instructions the rewrite inserts are free, and
+/// the module's own `local.get`/`local.tee` pay through the `i32.const` inserted after them.
+pub(crate) fn operator_cost() -> wasmtime::OperatorCost {
+    let mut cost = wasmtime::OperatorCost::new();
+    cost.LocalGet = 0;
+    cost.LocalTee = 0;
+    cost.V128Const = 0;
+    cost.F64x2Splat = 0;
+    cost.F32x4Splat = 0;
+    cost.F64x2Le = 0;
+    cost.F32x4Le = 0;
+    cost.V128Bitselect = 0;
+    cost.F64x2ExtractLane = 0;
+    cost.F32x4ExtractLane = 0;
+    cost
+}
+
+/// The features a module may use to be instrumented: wasmparser's defaults without SIMD, and
+/// without what the judge's engine turns off anyway.
+fn scalar_features() -> WasmFeatures {
+    let mut features = WasmFeatures::default();
+    features.remove(WasmFeatures::SIMD);
+    features.remove(WasmFeatures::RELAXED_SIMD);
+    features.remove(WasmFeatures::THREADS);
+    features.remove(WasmFeatures::SHARED_EVERYTHING_THREADS);
+    features.remove(WasmFeatures::MULTI_MEMORY);
+    features.remove(WasmFeatures::MEMORY64);
+    features
+}
+
+/// The module rewritten with NaN canonicalisation at every observation point, or `None` if it
+/// is not a valid scalar core module (it uses SIMD, is invalid, is a component, ...). `None` is
+/// never an error: the caller compiles the original with engine-wide canonicalisation, which
+/// also reports whatever is wrong with it.
+pub(crate) fn instrument(binary: &[u8]) -> Option<Instrumented> {
+    Validator::new_with_features(scalar_features())
+        .validate_all(binary)
+        .ok()?;
+    rewrite(binary).ok()
+}
+
+#[derive(Clone, Copy)]
+enum Float {
+    F32,
+    F64,
+}
+
+/// Why a rewrite was abandoned; only ever turned into "not instrumented".
+#[derive(Debug)]
+struct Unsupported;
+
+impl From<wasmparser::BinaryReaderError> for Unsupported {
+    fn from(_: wasmparser::BinaryReaderError) -> Self {
+        Unsupported
+    }
+}
+
+fn rewrite(binary: &[u8]) -> Result<Instrumented, Unsupported> {
+    let mut out = Vec::with_capacity(binary.len() + binary.len() / 4);
+    let mut segments = Vec::new();
+    // Parameter count of every type, `None` for non-function types.
+    let mut type_params: Vec<Option<u32>> = Vec::new();
+    let mut function_types: Vec<u32> = Vec::new();
+    let mut code: Option<CodeSection> = None;
+
+    for payload in Parser::new(0).parse_all(binary) {
+        let payload = payload?;
+        match &payload {
+            Payload::Version { range, encoding, .. } => {
+                if *encoding != wasmparser::Encoding::Module {
+                    return Err(Unsupported);
+                }
+                out.extend_from_slice(&binary[range.clone()]);
+                continue;
+            }
+            Payload::TypeSection(reader) => {
+                for group in reader.clone() {
+                    for sub in group?.into_types() {
+                        type_params.push(match &sub.composite_type.inner {
+                            CompositeInnerType::Func(f) => Some(f.params().len() as u32),
+                            _ => None,
+                        });
+                    }
+                }
+            }
+            Payload::FunctionSection(reader) => {
+                for ty in reader.clone() {
+                    function_types.push(ty?);
+                }
+            }
+            Payload::CodeSectionStart { count, .. } => {
+                code = Some(CodeSection {
+                    count: *count,
+                    contents: Vec::new(),
+                    segments: Vec::new(),
+                    index: 0,
+                });
+                continue;
+            }
+            Payload::CodeSectionEntry(body) => {
+                let section = code.as_mut().ok_or(Unsupported)?;
+                let ty = *function_types.get(section.index).ok_or(Unsupported)?;
+                let params = type_params
+                    .get(ty as usize)
+                    .copied()
+                    .flatten()
+                    .ok_or(Unsupported)?;
+                section.index += 1;
+                rewrite_body(body, params, binary, section)?;
+                if section.index == section.count as usize {
+                    // The last body: emit the section, now that its size is known.
+                    let section = code.take().ok_or(Unsupported)?;
+                    let mut contents = Vec::new();
+                    section.count.encode(&mut contents);
+                    let prefix = contents.len();
+                    contents.extend_from_slice(&section.contents);
+                    out.push(CODE_SECTION_ID);
+                    (contents.len() as u32).encode(&mut out);
+                    let base = out.len() + prefix;
+                    segments.extend(section.segments.iter().map(|s| Segment {
+                        instrumented: base + s.instrumented,
+                        ..*s
+                    }));
+                    out.extend_from_slice(&contents);
+                }
+                continue;
+            }
+            Payload::End(_) => break,
+            _ => {}
+        }
+        match payload.as_section() {
+            Some((id, range)) => copy_section(&mut out, id, &binary[range]),
+            // Only components have payloads without a section range.
+            None => return Err(Unsupported),
+        }
+    }
+    if code.is_some() {
+        return Err(Unsupported);
+    }
+    Ok(Instrumented {
+        bytes: out,
+        offsets: OffsetMap { segments },
+    })
+}
+
+/// The code section while it is being rebuilt.
+struct CodeSection {
+    count: u32,
+    /// The section's contents after the function count.
+    contents: Vec<u8>,
+    /// The segments, with offsets relative to `contents`.
+    segments: Vec<Segment>,
+    index: usize,
+}
+
+fn copy_section(out: &mut Vec<u8>, id: u8, contents: &[u8]) {
+    out.push(id);
+    (contents.len() as u32).encode(out);
+    out.extend_from_slice(contents);
+}
+
+fn rewrite_body(
+    body: &FunctionBody<'_>,
+    params: u32,
+    binary: &[u8],
+    section: &mut CodeSection,
+) -> Result<(), Unsupported> {
+    let range: Range<usize> = body.range();
+    let mut locals = body.get_locals_reader()?;
+    let groups = locals.get_count();
+    let mut declared: u64 = 0;
+    for _ in 0..groups {
+        declared += u64::from(locals.read()?.0);
+    }
+    let groups_start = leb_u32_len(binary, range.start).ok_or(Unsupported)?;
+    let mut ops = body.get_operators_reader()?;
+    let ops_start = ops.original_position();
+    // The one scratch local every inserted sequence uses: a v128 after all the others.
+    let scratch = u32::try_from(u64::from(params) + declared).map_err(|_| Unsupported)?;
+
+    let mut new_body = Vec::with_capacity(range.len() + range.len() / 4 + 8);
+    (groups.checked_add(1).ok_or(Unsupported)?).encode(&mut new_body);
+    new_body.extend_from_slice(&binary[range.start + groups_start..ops_start]);
+    1u32.encode(&mut new_body);
+    wasm_encoder::ValType::V128.encode(&mut new_body);
+
+    let mut segments = Vec::new();
+    let mut segment = |at: usize, original: usize, copied: bool| {
+        segments.push(Segment { instrumented: at, original, copied });
+    };
+    while !ops.eof() {
+        let (op, offset) = ops.read_with_offset()?;
+        let end = ops.original_position();
+        let observed = match op {
+            Operator::F64Store { .. } | Operator::I64ReinterpretF64 | Operator::F64Copysign => {
+                Some(Float::F64)
+            }
+            Operator::F32Store { .. } | Operator::I32ReinterpretF32 | Operator::F32Copysign => {
+                Some(Float::F32)
+            }
+            _ => None,
+        };
+        if let Some(float) = observed {
+            segment(new_body.len(), offset, false);
+            canonicalise_top(float, scratch, &mut new_body);
+        }
+        segment(new_body.len(), offset, true);
+        new_body.extend_from_slice(&binary[offset..end]);
+        if matches!(op, Operator::LocalGet { .. } | Operator::LocalTee { .. }) {
+            segment(new_body.len(), offset, false);
+            // The unit of fuel the local access no longer costs; no code is generated for it.
+            Instruction::I32Const(0).encode(&mut new_body);
+            Instruction::Drop.encode(&mut new_body);
+        }
+    }
+
+    let base = section.contents.len();
+    (new_body.len() as u32).encode(&mut section.contents);
+    let base = base + (section.contents.len() - base);
+    section.segments.extend(segments.into_iter().map(|s| Segment {
+        instrumented: base + s.instrumented,
+        ..s
+    }));
+    section.contents.extend_from_slice(&new_body);
+    Ok(())
+}
+
+/// Replaces the float on top of the stack by the canonical NaN if it is a NaN, leaving any
+/// other value bit for bit as it was: `bitselect(v, NaN, v <= +inf)` on a splat, lane 0.
+fn canonicalise_top(float: Float, scratch: u32, out: &mut Vec<u8>) {
+    let (splat, le, lane, nan, inf) = match float {
+        Float::F64 => (
+            Instruction::F64x2Splat,
+            Instruction::F64x2Le,
+            Instruction::F64x2ExtractLane(0),
+            splat_u64(CANONICAL_NAN_F64),
+            splat_u64(f64::INFINITY.to_bits()),
+        ),
+        Float::F32 => (
+            Instruction::F32x4Splat,
+            Instruction::F32x4Le,
+            Instruction::F32x4ExtractLane(0),
+            splat_u32(CANONICAL_NAN_F32),
+            splat_u32(f32::INFINITY.to_bits()),
+        ),
+    };
+    for instruction in [
+        splat,
+        Instruction::LocalTee(scratch),
+        Instruction::V128Const(nan),
+        Instruction::LocalGet(scratch),
+        Instruction::V128Const(inf),
+        le,
+        Instruction::V128Bitselect,
+        lane,
+    ] {
+        instruction.encode(out);
+    }
+}
+
+fn splat_u64(bits: u64) -> i128 {
+    let lane = u128::from(bits);
+    ((lane << 64) | lane) as i128
+}
+
+fn splat_u32(bits: u32) -> i128 {
+    let lane = u128::from(bits);
+    ((lane << 96) | (lane << 64) | (lane << 32) | lane) as i128
+}
+
+/// The length of the LEB128 `u32` at `at`, if there is one.
+fn leb_u32_len(bytes: &[u8], at: usize) -> Option<usize> {
+    bytes
+        .get(at..)?
+        .iter()
+        .take(5)
+        .position(|b| b & 0x80 == 0)
+        .map(|i| i + 1)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn wat(text: &str) -> Vec<u8> {
+        wat::parse_str(text).unwrap()
+    }
+
+    #[test]
+    fn a_scalar_module_is_instrumented_and_still_valid() {
+        let original = wat(r#"(module (memory 1)
+            (func (export "step") (param f64) (result f64)
+              (f64.store (i32.const 8) (local.get 0))
+              (f64.copysign (f64.const 1) (local.get 0))
+              (i64.reinterpret_f64 (local.get 0)) drop))"#);
+        let instrumented = instrument(&original).expect("a scalar module");
+        assert!(instrumented.bytes.len() > original.len());
+        let mut features = WasmFeatures::default();
+        features.insert(WasmFeatures::SIMD);
+        Validator::new_with_features(features)
+            .validate_all(&instrumented.bytes)
+            .expect("the rewrite validates");
+    }
+
+    #[test]
+    fn a_module_using_simd_is_left_to_the_engine() {
+        let simd = wat(r#"(module (func (export "step") (param f64) (result f64)
+              (f64x2.extract_lane 0 (f64x2.splat (local.get 0)))))"#);
+        assert!(instrument(&simd).is_none());
+        let v128_global = wat(r#"(module (global v128 (v128.const i64x2 0 0)))"#);
+        assert!(instrument(&v128_global).is_none());
+    }
+
+    #[test]
+    fn invalid_bytes_and_components_are_not_instrumented() {
+        assert!(instrument(b"\0asm\x01\0\0\0\x0a").is_none());
+        assert!(instrument(b"not wasm").is_none());
+        assert!(instrument(&wat("(component)")).is_none());
+    }
+
+    #[test]
+    fn every_original_instruction_maps_back_to_its_offset() {
+        let original = wat(r#"(module (memory 1)
+            (func (param f64) (result f64) (local i32)
+              (f64.store (i32.const 8) (local.get 0))
+              (f32.store (i32.const 4) (f32.demote_f64 (local.get 0)))
+              (local.get 0))
+            (func (export "step") (param f64) (result f64) (call 0 (local.get 0))))"#);
+        let instrumented = instrument(&original).unwrap();
+        let mut sequence = Vec::new();
+        canonicalise_top(Float::F64, 0, &mut sequence);
+        let inserted = sequence.len();
+        let mut original_ops = Vec::new();
+        for body in code_bodies(&original) {
+            let mut ops = body.get_operators_reader().unwrap();
+            while !ops.eof() {
+                let (_, offset) = ops.read_with_offset().unwrap();
+                original_ops.push((offset, ops.original_position()));
+            }
+        }
+        let segments = &instrumented.offsets.segments;
+        let copied: Vec<_> = segments.iter().filter(|s| s.copied).collect();
+        assert_eq!(copied.len(), original_ops.len());
+        for (segment, &(start, end)) in copied.into_iter().zip(&original_ops) {
+            assert_eq!(segment.original, start);
+            let bytes = &original[start..end];
+            let at = segment.instrumented;
+            assert!(instrumented.bytes[at..].starts_with(bytes), "instruction at {start:#x}");
+            let map = &instrumented.offsets;
+            assert_eq!(map.original(at), start);
+            assert_eq!(map.original(at + bytes.len() - 1), end - 1);
+        }
+        // Inserted code maps to the instruction it serves: each store's canonicalisation to
+        // the store, each `i32.const 0; drop` to the `local.get` before it.
+        let inserted_at: Vec<_> = segments.iter().filter(|s| !s.copied).collect();
+        assert_eq!(inserted_at.len(), 2 + 4);
+        for segment in inserted_at {
+            let map = &instrumented.offsets;
+            assert_eq!(map.original(segment.instrumented), segment.original);
+            assert_eq!(map.original(segment.instrumented + 2), segment.original);
+        }
+        assert!(sequence.len() > 2 && inserted > 2);
+    }
+
+    fn code_bodies(binary: &[u8]) -> Vec<FunctionBody<'_>> {
+        Parser::new(0)
+            .parse_all(binary)
+            .filter_map(|p| match p.unwrap() {
+                Payload::CodeSectionEntry(body) => Some(body),
+                _ => None,
+            })
+            .collect()
+    }
+
+    #[test]
+    fn the_identity_map_changes_nothing() {
+        assert_eq!(OffsetMap::identity().original(0x2f), 0x2f);
+    }
+}
