@@ -8,6 +8,7 @@ use anyhow::{Context, Result};
 use clap::Args;
 
 use armbench::evaluation::{Entry, Judge, JudgeOptions};
+use armbench::sandbox::WasmModule;
 use armbench::scenario::SAMPLES;
 
 #[derive(Args)]
@@ -97,18 +98,20 @@ fn median(mut v: Vec<Duration>) -> Duration {
     v[v.len() / 2]
 }
 
-fn time_evaluations(judge: &Judge, entry: Entry<'_>, repeat: usize) -> Duration {
-    median(
-        (0..repeat.max(1))
-            .map(|_| {
-                let t = Instant::now();
-                let e = judge.evaluate(entry);
-                let elapsed = t.elapsed();
-                std::hint::black_box(e);
-                elapsed
-            })
-            .collect(),
-    )
+/// Median wall time of a full evaluation of each entry. The entries take turns, round after
+/// round, so a change in the machine's speed during the run (frequency, a neighbour's load)
+/// falls on all of them alike and the ratios stay fair.
+fn time_evaluations(judge: &Judge, entries: &[Entry<'_>], repeat: usize) -> Vec<Duration> {
+    let mut times = vec![Vec::new(); entries.len()];
+    for _ in 0..repeat.max(1) {
+        for (entry, times) in entries.iter().zip(&mut times) {
+            let t = Instant::now();
+            let e = judge.evaluate(*entry);
+            times.push(t.elapsed());
+            std::hint::black_box(e);
+        }
+    }
+    times.into_iter().map(median).collect()
 }
 
 pub fn run(args: BenchArgs) -> Result<i32> {
@@ -122,26 +125,52 @@ pub fn run(args: BenchArgs) -> Result<i32> {
         rayon::current_num_threads()
     );
 
-    let native = time_evaluations(&judge, Entry::single(&armbench_sdk::ExamplePid::new), args.repeat);
+    let native_pid = armbench_sdk::ExamplePid::new;
+    let mut entries = vec![Entry::single(&native_pid)];
+    let modules = match &args.wasm {
+        Some(path) => {
+            let engine =
+                armbench::sandbox::WasmEngine::new().context("starting the WebAssembly engine")?;
+            let bytes = std::fs::read(path).with_context(|| format!("reading {}", path.display()))?;
+            let load = |m: Result<WasmModule, armbench::sandbox::ModuleError>| {
+                m.map_err(|e| anyhow::anyhow!("{}: {e}", path.display()))
+            };
+            // As the judge loads it, and as the engine that canonicalises after every float
+            // instruction would run it (as it runs modules that use SIMD).
+            Some((
+                load(WasmModule::from_bytes(&engine, &bytes))?,
+                load(WasmModule::from_bytes_canonicalising_everywhere(&engine, &bytes))?,
+            ))
+        }
+        None => None,
+    };
+    if let Some((judged, everywhere)) = &modules {
+        entries.push(Entry::single(judged));
+        entries.push(Entry::single(everywhere));
+    }
+    let times = time_evaluations(&judge, &entries, args.repeat);
+    let native = times[0];
     println!(
         "native PID: full evaluation {:.1} ms (median of {}), {:.1} ns per simulated sample (wall / samples)",
         native.as_secs_f64() * 1e3,
         args.repeat,
         native.as_secs_f64() * 1e9 / samples
     );
-
-    if let Some(path) = &args.wasm {
-        let engine = armbench::sandbox::WasmEngine::new().context("starting the WebAssembly engine")?;
-        let module = armbench::sandbox::WasmModule::from_file(&engine, path)
-            .map_err(|e| anyhow::anyhow!("{}: {e}", path.display()))?;
-        let wasm = time_evaluations(&judge, Entry::single(&module), args.repeat);
+    if let (Some((judged, _)), Some(path)) = (&modules, &args.wasm) {
+        let (wasm, everywhere) = (times[1], times[2]);
         println!(
-            "wasm PID ({}): full evaluation {:.1} ms, {:.1} ns per simulated sample",
+            "wasm PID ({}, NaN canonicalisation {}): full evaluation {:.1} ms, {:.1} ns per simulated sample",
             path.display(),
+            judged.nan_canonicalisation(),
             wasm.as_secs_f64() * 1e3,
             wasm.as_secs_f64() * 1e9 / samples
         );
         println!("wasm / native wall-time ratio: {:.3}", wasm.as_secs_f64() / native.as_secs_f64());
+        println!(
+            "for comparison, the same module with NaNs canonicalised after every float instruction (how SIMD modules run): {:.1} ms, ratio {:.3}",
+            everywhere.as_secs_f64() * 1e3,
+            everywhere.as_secs_f64() / native.as_secs_f64()
+        );
     }
     sandbox_overhead_figure()?;
     if args.batch > 0 {
