@@ -195,7 +195,8 @@ fn rewrite(binary: &[u8]) -> Result<Instrumented, Unsupported> {
                     function_types.push(ty?);
                 }
             }
-            Payload::CodeSectionStart { count, .. } => {
+            // An empty code section (allowed, if odd) is copied like any other.
+            Payload::CodeSectionStart { count, .. } if *count > 0 => {
                 code = Some(CodeSection {
                     count: *count,
                     contents: Vec::new(),
@@ -285,11 +286,23 @@ fn rewrite_body(
     // The one scratch local every inserted sequence uses: a v128 after all the others.
     let scratch = u32::try_from(u64::from(params) + declared).map_err(|_| Unsupported)?;
 
+    // Only a function with an observation point gets the scratch local, so that the others'
+    // frames stay exactly as they were.
+    let mut has_sites = false;
+    let mut scan = body.get_operators_reader()?;
+    while !scan.eof() {
+        has_sites |= observation_point(&scan.read()?).is_some();
+    }
+
     let mut new_body = Vec::with_capacity(range.len() + range.len() / 4 + 8);
-    (groups.checked_add(1).ok_or(Unsupported)?).encode(&mut new_body);
-    new_body.extend_from_slice(&binary[range.start + groups_start..ops_start]);
-    1u32.encode(&mut new_body);
-    wasm_encoder::ValType::V128.encode(&mut new_body);
+    if has_sites {
+        (groups.checked_add(1).ok_or(Unsupported)?).encode(&mut new_body);
+        new_body.extend_from_slice(&binary[range.start + groups_start..ops_start]);
+        1u32.encode(&mut new_body);
+        wasm_encoder::ValType::V128.encode(&mut new_body);
+    } else {
+        new_body.extend_from_slice(&binary[range.start..ops_start]);
+    }
 
     let mut segments = Vec::new();
     let mut segment = |at: usize, original: usize, copied: bool| {
@@ -298,16 +311,7 @@ fn rewrite_body(
     while !ops.eof() {
         let (op, offset) = ops.read_with_offset()?;
         let end = ops.original_position();
-        let observed = match op {
-            Operator::F64Store { .. } | Operator::I64ReinterpretF64 | Operator::F64Copysign => {
-                Some(Float::F64)
-            }
-            Operator::F32Store { .. } | Operator::I32ReinterpretF32 | Operator::F32Copysign => {
-                Some(Float::F32)
-            }
-            _ => None,
-        };
-        if let Some(float) = observed {
+        if let Some(float) = observation_point(&op) {
             segment(new_body.len(), offset, false);
             canonicalise_top(float, scratch, &mut new_body);
         }
@@ -330,6 +334,19 @@ fn rewrite_body(
     }));
     section.contents.extend_from_slice(&new_body);
     Ok(())
+}
+
+/// Whether `op` can observe the bits of a NaN on top of the stack, and of which width.
+fn observation_point(op: &Operator<'_>) -> Option<Float> {
+    match op {
+        Operator::F64Store { .. } | Operator::I64ReinterpretF64 | Operator::F64Copysign => {
+            Some(Float::F64)
+        }
+        Operator::F32Store { .. } | Operator::I32ReinterpretF32 | Operator::F32Copysign => {
+            Some(Float::F32)
+        }
+        _ => None,
+    }
 }
 
 /// Replaces the float on top of the stack by the canonical NaN if it is a NaN, leaving any
@@ -419,6 +436,14 @@ mod tests {
     }
 
     #[test]
+    fn an_empty_code_section_is_copied() {
+        // type section (no types), function section (no functions), code section (none)
+        let module = b"\0asm\x01\0\0\0\x01\x01\x00\x03\x01\x00\x0a\x01\x00";
+        Validator::new().validate_all(module).unwrap();
+        assert_eq!(instrument(module).unwrap().bytes, module.to_vec());
+    }
+
+    #[test]
     fn invalid_bytes_and_components_are_not_instrumented() {
         assert!(instrument(b"\0asm\x01\0\0\0\x0a").is_none());
         assert!(instrument(b"not wasm").is_none());
@@ -477,6 +502,139 @@ mod tests {
                 _ => None,
             })
             .collect()
+    }
+
+    /// Random valid modules without SIMD (wasm-smith: every instruction kind the judge's
+    /// engine accepts, blocks with params, `br_table`, non-minimal LEB128s, custom sections),
+    /// rewritten, compiled and run on both engines: the rewrite must always apply, always
+    /// validate and compile, and every exported function must trap or return alike and use
+    /// the same fuel. Results are compared bit for bit except NaN payloads, which the two
+    /// engines are free to differ in where the module flips a NaN's sign itself (`neg`,
+    /// `abs`, `copysign` of a NaN), and so are control flow and fuel *after* such a
+    /// difference; the comparison stops at the first one. It also stops at a stack overflow,
+    /// which both must report but not necessarily at the same depth: a function with an
+    /// observation point has one more local, and frame sizes are the compiler's business
+    /// (the stack cap is a backstop, like the wall clock, not a metered budget).
+    #[test]
+    fn random_scalar_modules_are_rewritten_and_metered_alike() {
+        use wasmtime::{Linker, Store, Val};
+        let engine = crate::sandbox::WasmEngine::new().unwrap();
+        let mut state = 0x2004_u64;
+        let mut next = || {
+            // SplitMix64, so the test's modules are the same on every run.
+            state = state.wrapping_add(0x9e37_79b9_7f4a_7c15);
+            let mut z = state;
+            z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
+            z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
+            z ^ (z >> 31)
+        };
+        let (mut modules, mut calls, mut float_ops, mut compared) = (0, 0, 0, 0);
+        for _ in 0..600 {
+            let seed: Vec<u8> = (0..4096).flat_map(|_| next().to_le_bytes()).collect();
+            let mut u = arbitrary::Unstructured::new(&seed);
+            let config = wasm_smith::Config {
+                simd_enabled: false,
+                relaxed_simd_enabled: false,
+                threads_enabled: false,
+                shared_everything_threads_enabled: false,
+                memory64_enabled: false,
+                gc_enabled: false,
+                // externref needs wasmtime's GC, which the judge is built without
+                reference_types_enabled: false,
+                exceptions_enabled: false,
+                custom_descriptors_enabled: false,
+                custom_page_sizes_enabled: false,
+                wide_arithmetic_enabled: false,
+                max_memories: 1,
+                max_imports: 0,
+                export_everything: true,
+                canonicalize_nans: false,
+                min_uleb_size: (next() % 3) as u8,
+                // Functions that run to the end exercise more of the rewrite than traps do.
+                disallow_traps: next() % 4 != 0,
+                allow_start_export: false,
+                min_funcs: 2,
+                ..wasm_smith::Config::default()
+            };
+            let Ok(module) = wasm_smith::Module::new(config, &mut u) else { continue };
+            let original = module.to_bytes();
+            let Ok(compiled) = wasmtime::Module::new(engine.engine(), &original) else {
+                continue; // a feature the judge's engine has off
+            };
+            let rewritten = instrument(&original).expect("a valid scalar module is rewritten");
+            let rewritten_compiled =
+                wasmtime::Module::new(engine.instrumented_engine(), &rewritten.bytes)
+                    .expect("the rewrite compiles");
+            modules += 1;
+            float_ops += rewritten.bytes.len() - original.len();
+
+            let run = |module: &wasmtime::Module| {
+                let mut store = Store::new(module.engine(), ());
+                store.set_fuel(1_000_000).unwrap();
+                // The engines interrupt at the epoch deadline, which starts at "now".
+                store.set_epoch_deadline(1 << 40);
+                let mut outcomes = Vec::new();
+                let instance = match Linker::new(module.engine()).instantiate(&mut store, module) {
+                    Ok(instance) => instance,
+                    Err(e) => return vec![format!("instantiation: {}", e.downcast_ref::<wasmtime::Trap>().map_or("error".into(), |t| t.to_string()))],
+                };
+                let exports: Vec<_> = instance
+                    .exports(&mut store)
+                    .filter_map(|e| e.into_func())
+                    .collect();
+                for func in exports {
+                    let ty = func.ty(&store);
+                    let Some(params) = ty
+                        .params()
+                        .map(|p| Val::default_for_ty(&p))
+                        .collect::<Option<Vec<_>>>()
+                    else {
+                        continue;
+                    };
+                    let mut results: Vec<Val> = ty.results().map(|_| Val::I32(0)).collect();
+                    store.set_fuel(100_000).unwrap();
+                    let outcome = match func.call(&mut store, &params, &mut results) {
+                        Ok(()) => results
+                            .iter()
+                            .map(|v| match v {
+                                Val::I32(x) => format!("i32 {x}"),
+                                Val::I64(x) => format!("i64 {x}"),
+                                Val::F32(b) if f32::from_bits(*b).is_nan() => "f32 NaN".into(),
+                                Val::F64(b) if f64::from_bits(*b).is_nan() => "f64 NaN".into(),
+                                Val::F32(b) => format!("f32 {b:#x}"),
+                                Val::F64(b) => format!("f64 {b:#x}"),
+                                other => format!("{other:?}").chars().take(8).collect(),
+                            })
+                            .collect::<Vec<_>>()
+                            .join(", "),
+                        Err(e) => format!(
+                            "trap {}",
+                            e.downcast_ref::<wasmtime::Trap>().map_or("error".into(), |t| t.to_string())
+                        ),
+                    };
+                    let fuel = 100_000 - store.get_fuel().unwrap();
+                    outcomes.push(format!("{outcome} (fuel {fuel})"));
+                }
+                outcomes
+            };
+            let (a, b) = (run(&compiled), run(&rewritten_compiled));
+            calls += a.len();
+            assert_eq!(a.len(), b.len());
+            for (x, y) in a.iter().zip(&b) {
+                let overflow = "call stack exhausted";
+                if x.contains(overflow) && y.contains(overflow) {
+                    break; // see the test's doc
+                }
+                if x != y && (x.contains("NaN") || y.contains("NaN")) {
+                    break; // see the test's doc
+                }
+                assert_eq!(x, y, "module {modules}: {original:?}");
+                compared += 1;
+            }
+        }
+        eprintln!("{modules} modules, {calls} calls, {compared} compared to the end");
+        assert!(modules > 200 && calls > 300, "{modules} modules, {calls} calls");
+        assert!(float_ops > 0);
     }
 
     #[test]
