@@ -49,5 +49,5 @@ pub use engine::{EPOCH_TICK, WasmEngine};
 pub use inspect::{ExportInfo, ImportInfo, Inspection, inspect, inspect_file};
 pub use limits::{LimitExceeded, SandboxLimits};
 pub use module::{ModuleError, NanCanonicalisation, WasmFormat, WasmModule};
-pub use nan_canonicalisation::{CANONICAL_NAN_F32, CANONICAL_NAN_F64, OffsetMap};
+pub use nan_canonicalisation::{CANONICAL_NAN_F32, CANONICAL_NAN_F64};
 pub(crate) use module::read_capped;

@@ -21,7 +21,7 @@
 //! Everything else either does not look at a NaN's bits (comparisons are false, `trunc_sat`
 //! gives 0, the trapping conversions trap), or yields another NaN whose bits are only
 //! observable through one of those points later (arithmetic, `neg`, `abs`, `promote`, locals,
-//! globals, parameters). So [`instrument`] rewrites the module to replace a NaN by the
+//! globals, parameters). So `instrument` rewrites the module to replace a NaN by the
 //! canonical one (`0x7ff8_0000_0000_0000`, `0x7fc0_0000`) just before each of the first three
 //! points, and such modules are compiled without engine-wide canonicalisation. The guarantee
 //! is "every NaN a module can observe as bits is canonical", which is what reproducibility
@@ -32,7 +32,7 @@
 //! canonicalises everything. So does anything this pass does not understand.
 //!
 //! **Fuel does not change.** The rewrite is built only from `local.get`/`local.tee` and SIMD
-//! instructions, which cost nothing in the instrumenting engine ([`operator_cost`]): the
+//! instructions, which cost nothing in the instrumenting engine (`operator_cost`): the
 //! module had no SIMD instruction of its own (it would not have been instrumented), and each
 //! of its own `local.get`/`local.tee` is followed by an inserted `i32.const 0; drop`, which
 //! costs the one unit the local access no longer does and compiles to no code at all. The
@@ -57,7 +57,7 @@ pub const CANONICAL_NAN_F32: u32 = 0x7fc0_0000;
 const CODE_SECTION_ID: u8 = 10;
 
 /// A module rewritten by [`instrument`], with the way back to the original's offsets.
-#[derive(Debug, Clone)]
+#[derive(Debug)]
 pub(crate) struct Instrumented {
     pub bytes: Vec<u8>,
     pub offsets: OffsetMap,
@@ -325,9 +325,8 @@ fn rewrite_body(
         }
     }
 
-    let base = section.contents.len();
     (new_body.len() as u32).encode(&mut section.contents);
-    let base = base + (section.contents.len() - base);
+    let base = section.contents.len();
     section.segments.extend(segments.into_iter().map(|s| Segment {
         instrumented: base + s.instrumented,
         ..s
