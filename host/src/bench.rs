@@ -138,13 +138,14 @@ pub fn run(args: BenchArgs) -> Result<i32> {
             // As the judge loads it, and as the engine that canonicalises after every float
             // instruction would run it (as it runs modules that use SIMD).
             Some((
+                path,
                 load(WasmModule::from_bytes(&engine, &bytes))?,
                 load(WasmModule::from_bytes_canonicalising_everywhere(&engine, &bytes))?,
             ))
         }
         None => None,
     };
-    if let Some((judged, everywhere)) = &modules {
+    if let Some((_, judged, everywhere)) = &modules {
         entries.push(Entry::single(judged));
         entries.push(Entry::single(everywhere));
     }
@@ -156,7 +157,7 @@ pub fn run(args: BenchArgs) -> Result<i32> {
         args.repeat,
         native.as_secs_f64() * 1e9 / samples
     );
-    if let (Some((judged, _)), Some(path)) = (&modules, &args.wasm) {
+    if let Some((path, judged, _)) = &modules {
         let (wasm, everywhere) = (times[1], times[2]);
         println!(
             "wasm PID ({}, NaN canonicalisation {}): full evaluation {:.1} ms, {:.1} ns per simulated sample",

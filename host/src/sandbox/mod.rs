@@ -14,8 +14,8 @@
 //!   ABI version) with a [`ModuleError`]; they compile once and resolve imports once
 //!   (`InstancePre`), so nothing of that is repeated per run. A module without SIMD is compiled
 //!   rewritten by [`nan_canonicalisation`], which canonicalises NaNs only where their bits can
-//!   be observed instead of after every float instruction (same results, same fuel, a third
-//!   less time per step for a PID).
+//!   be observed instead of after every float instruction (same results, same fuel; for the
+//!   example PID, on one thread, the wasm cost per step falls from about 34 to 20 ns).
 //! - **once per run**: [`WasmModule`] is a [`ControllerFactory`]; each `instantiate()` makes a
 //!   new `Store` (so no global, memory or limiter state survives from one run to the next),
 //!   runs the start function and `armbench_init` under one setup fuel budget, and arms the

@@ -42,8 +42,6 @@
 //! **Trap locations** refer to the instrumented binary; [`OffsetMap`] translates them back to
 //! the contestant's file.
 
-use std::ops::Range;
-
 use wasm_encoder::{Encode, Instruction};
 use wasmparser::{
     CompositeInnerType, FunctionBody, Operator, Parser, Payload, Validator, WasmFeatures,
@@ -273,65 +271,64 @@ fn rewrite_body(
     binary: &[u8],
     section: &mut CodeSection,
 ) -> Result<(), Unsupported> {
-    let range: Range<usize> = body.range();
     let mut locals = body.get_locals_reader()?;
     let groups = locals.get_count();
+    let groups_start = locals.original_position();
     let mut declared: u64 = 0;
     for _ in 0..groups {
         declared += u64::from(locals.read()?.0);
     }
-    let groups_start = leb_u32_len(binary, range.start).ok_or(Unsupported)?;
     let mut ops = body.get_operators_reader()?;
     let ops_start = ops.original_position();
     // The one scratch local every inserted sequence uses: a v128 after all the others.
     let scratch = u32::try_from(u64::from(params) + declared).map_err(|_| Unsupported)?;
 
-    // Only a function with an observation point gets the scratch local, so that the others'
-    // frames stay exactly as they were.
-    let mut has_sites = false;
-    let mut scan = body.get_operators_reader()?;
-    while !scan.eof() {
-        has_sites |= observation_point(&scan.read()?).is_some();
-    }
-
-    let mut new_body = Vec::with_capacity(range.len() + range.len() / 4 + 8);
-    if has_sites {
-        (groups.checked_add(1).ok_or(Unsupported)?).encode(&mut new_body);
-        new_body.extend_from_slice(&binary[range.start + groups_start..ops_start]);
-        1u32.encode(&mut new_body);
-        wasm_encoder::ValType::V128.encode(&mut new_body);
-    } else {
-        new_body.extend_from_slice(&binary[range.start..ops_start]);
-    }
-
+    // The instructions first, with segments relative to their start: whether the locals
+    // declaration gets the scratch local depends on whether any was needed.
+    let mut code = Vec::with_capacity(body.range().len() * 5 / 4);
     let mut segments = Vec::new();
     let mut segment = |at: usize, original: usize, copied: bool| {
         segments.push(Segment { instrumented: at, original, copied });
     };
+    let mut has_sites = false;
     while !ops.eof() {
         let (op, offset) = ops.read_with_offset()?;
         let end = ops.original_position();
         if let Some(float) = observation_point(&op) {
-            segment(new_body.len(), offset, false);
-            canonicalise_top(float, scratch, &mut new_body);
+            has_sites = true;
+            segment(code.len(), offset, false);
+            canonicalise_top(float, scratch, &mut code);
         }
-        segment(new_body.len(), offset, true);
-        new_body.extend_from_slice(&binary[offset..end]);
+        segment(code.len(), offset, true);
+        code.extend_from_slice(&binary[offset..end]);
         if matches!(op, Operator::LocalGet { .. } | Operator::LocalTee { .. }) {
-            segment(new_body.len(), offset, false);
+            segment(code.len(), offset, false);
             // The unit of fuel the local access no longer costs; no code is generated for it.
-            Instruction::I32Const(0).encode(&mut new_body);
-            Instruction::Drop.encode(&mut new_body);
+            Instruction::I32Const(0).encode(&mut code);
+            Instruction::Drop.encode(&mut code);
         }
     }
 
-    (new_body.len() as u32).encode(&mut section.contents);
-    let base = section.contents.len();
+    // Only a function with an observation point gets the scratch local, so that the others'
+    // frames stay exactly as they were.
+    let mut header = Vec::new();
+    if has_sites {
+        (groups.checked_add(1).ok_or(Unsupported)?).encode(&mut header);
+        header.extend_from_slice(&binary[groups_start..ops_start]);
+        1u32.encode(&mut header);
+        wasm_encoder::ValType::V128.encode(&mut header);
+    } else {
+        header.extend_from_slice(&binary[body.range().start..ops_start]);
+    }
+
+    ((header.len() + code.len()) as u32).encode(&mut section.contents);
+    let base = section.contents.len() + header.len();
     section.segments.extend(segments.into_iter().map(|s| Segment {
         instrumented: base + s.instrumented,
         ..s
     }));
-    section.contents.extend_from_slice(&new_body);
+    section.contents.extend_from_slice(&header);
+    section.contents.extend_from_slice(&code);
     Ok(())
 }
 
@@ -389,16 +386,6 @@ fn splat_u64(bits: u64) -> i128 {
 fn splat_u32(bits: u32) -> i128 {
     let lane = u128::from(bits);
     ((lane << 96) | (lane << 64) | (lane << 32) | lane) as i128
-}
-
-/// The length of the LEB128 `u32` at `at`, if there is one.
-fn leb_u32_len(bytes: &[u8], at: usize) -> Option<usize> {
-    bytes
-        .get(at..)?
-        .iter()
-        .take(5)
-        .position(|b| b & 0x80 == 0)
-        .map(|i| i + 1)
 }
 
 #[cfg(test)]
