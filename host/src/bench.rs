@@ -114,6 +114,10 @@ fn time_evaluations(judge: &Judge, entries: &[Entry<'_>], repeat: usize) -> Vec<
     times.into_iter().map(median).collect()
 }
 
+/// What WebAssembly may add to a step of the example PID, on one thread, over the same PID
+/// run natively: the guard of the sandbox's speed (README, "Speed").
+pub const WASM_STEP_GUARD_NS: f64 = 40.0;
+
 pub fn run(args: BenchArgs) -> Result<i32> {
     let t = Instant::now();
     let judge = Judge::new(JudgeOptions::default());
@@ -127,50 +131,46 @@ pub fn run(args: BenchArgs) -> Result<i32> {
 
     let native_pid = armbench_sdk::ExamplePid::new;
     let mut entries = vec![Entry::single(&native_pid)];
-    let modules = match &args.wasm {
+    let module = match &args.wasm {
         Some(path) => {
             let engine =
                 armbench::sandbox::WasmEngine::new().context("starting the WebAssembly engine")?;
             let bytes = std::fs::read(path).with_context(|| format!("reading {}", path.display()))?;
-            let load = |m: Result<WasmModule, armbench::sandbox::ModuleError>| {
-                m.map_err(|e| anyhow::anyhow!("{}: {e}", path.display()))
-            };
-            // As the judge loads it, and as the engine that canonicalises after every float
-            // instruction would run it (as it runs modules that use SIMD).
-            Some((
-                path,
-                load(WasmModule::from_bytes(&engine, &bytes))?,
-                load(WasmModule::from_bytes_canonicalising_everywhere(&engine, &bytes))?,
-            ))
+            Some(WasmModule::from_bytes(&engine, &bytes).map_err(|e| anyhow::anyhow!("{}: {e}", path.display()))?)
         }
         None => None,
     };
-    if let Some((_, judged, everywhere)) = &modules {
-        entries.push(Entry::single(judged));
-        entries.push(Entry::single(everywhere));
+    if let Some(module) = &module {
+        entries.push(Entry::single(module));
     }
     let times = time_evaluations(&judge, &entries, args.repeat);
-    let native = times[0];
     println!(
         "native PID: full evaluation {:.1} ms (median of {}), {:.1} ns per simulated sample (wall / samples)",
-        native.as_secs_f64() * 1e3,
+        times[0].as_secs_f64() * 1e3,
         args.repeat,
-        native.as_secs_f64() * 1e9 / samples
+        times[0].as_secs_f64() * 1e9 / samples
     );
-    if let Some((path, judged, _)) = &modules {
-        let (wasm, everywhere) = (times[1], times[2]);
+    if let (Some(path), Some(wasm)) = (&args.wasm, times.get(1)) {
         println!(
-            "wasm PID ({}, NaN canonicalisation {}): full evaluation {:.1} ms, {:.1} ns per simulated sample",
+            "wasm PID ({}): full evaluation {:.1} ms, {:.1} ns per simulated sample",
             path.display(),
-            judged.nan_canonicalisation(),
             wasm.as_secs_f64() * 1e3,
             wasm.as_secs_f64() * 1e9 / samples
         );
-        println!("wasm / native wall-time ratio: {:.3}", wasm.as_secs_f64() / native.as_secs_f64());
+        // Per step on one thread: the cost of a call into the module, free of how the runs
+        // share the cores (and of how fast the physics is, which a ratio would depend on).
+        let one_thread = rayon::ThreadPoolBuilder::new()
+            .num_threads(1)
+            .build()
+            .context("making a one-thread pool")?;
+        let single = one_thread.install(|| time_evaluations(&judge, &entries, args.repeat.div_ceil(2)));
+        let per_sample = |d: Duration| d.as_secs_f64() * 1e9 / samples;
+        let added = per_sample(single[1]) - per_sample(single[0]);
         println!(
-            "for comparison, the same module with NaNs canonicalised after every float instruction (how SIMD modules run): {:.1} ms, ratio {:.3}",
-            everywhere.as_secs_f64() * 1e3,
-            everywhere.as_secs_f64() / native.as_secs_f64()
+            "one thread: native {:.1} ns, wasm {:.1} ns per simulated sample; wasm adds {added:.1} ns per step (guard <= {WASM_STEP_GUARD_NS} ns: {})",
+            per_sample(single[0]),
+            per_sample(single[1]),
+            if added <= WASM_STEP_GUARD_NS { "met" } else { "NOT MET" }
         );
     }
     sandbox_overhead_figure()?;

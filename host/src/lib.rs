@@ -1,41 +1,36 @@
 //! armbench: the judge of the ABB flexible-arm regulator benchmark.
 //!
-//! The physics (`model`, `gear_spring`, `plant`, `scenario`, `noise`, `closed_loop`,
-//! `criteria`, `evaluation`) does no I/O; `output` is the only module that knows JSON. See
-//! `ARCHITECTURE.md` at the repository's root for the map and the invariants.
+//! This crate is the `armbench` command line and a facade over the crates that do the work,
+//! each along one of the invariants in `ARCHITECTURE.md`:
 //!
-//! Judging a native controller, as a contestant would from their own crate's tests:
+//! - [`armbench_core`] — physics and scoring (no I/O, no serde, no WebAssembly);
+//! - [`armbench_sandbox`] — the WebAssembly sandbox;
+//! - [`armbench_results`] — the documents armbench writes, their JSON Schemas, the text report;
+//! - [`armbench_batch`] — loading entries and judging many of them.
+//!
+//! The facade keeps one path for everything (`armbench::evaluation::Judge`,
+//! `armbench::sandbox::WasmModule`, ...) for tools that want the whole judge; a crate that
+//! needs less depends on less (a contestant's tests on `armbench-core` alone).
 //!
 //! ```
 //! use armbench::evaluation::{Entry, Judge, JudgeOptions};
-//! use armbench::criteria::Criterion;
 //!
-//! // The organisers' example PID, with the noise off: the deterministic figures of SPEC §8.
 //! let judge = Judge::new(JudgeOptions { noise: false, ..Default::default() });
-//! let evaluation = judge.evaluate(Entry::single(&armbench_sdk::ExamplePid::new));
+//! let engine = armbench::sandbox::WasmEngine::new()?;
+//! let wat = include_str!("../../sample-controllers/pid-wat/pid.wat");
+//! let module = armbench::sandbox::WasmModule::from_bytes(&engine, wat.as_bytes())?;
+//! let evaluation = judge.evaluate(Entry::single(&module));
 //! assert!(evaluation.valid());
-//! let nominal = evaluation.nominal.worst.unwrap();
-//! assert!((nominal[Criterion::E1] - 9.7512).abs() < 1e-3);
-//! println!("K_total = {:.1}", evaluation.k_total().unwrap());
+//! # Ok::<(), anyhow::Error>(())
 //! ```
-//!
-//! A WebAssembly module is judged the same way through [`sandbox::WasmModule`], which is a
-//! [`controller::ControllerFactory`] like the closure above.
-pub mod closed_loop;
-pub mod controller;
-pub mod criteria;
-pub mod evaluation;
-pub mod gear_spring;
-pub mod model;
-pub mod model_sets;
-pub mod noise;
-pub mod plant;
-pub mod sandbox;
-pub mod scenario;
+pub use armbench_core::{
+    Entry, Evaluation, Judge, JudgeOptions, closed_loop, controller, criteria, evaluation,
+    gear_spring, judge_native, model, model_sets, noise, plant, scenario,
+};
+pub use armbench_batch as batch;
+pub use armbench_results as output;
+pub use armbench_results::report;
+pub use armbench_sandbox as sandbox;
+pub use armbench_batch::submission;
 
-pub use evaluation::{Entry, Evaluation, Judge, JudgeOptions, judge_native};
-pub mod output;
-pub mod report;
-pub mod submission;
 pub mod exit_code;
-pub mod batch;

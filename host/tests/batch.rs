@@ -11,8 +11,8 @@ use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
 use std::time::{Duration, Instant, SystemTime};
 
-use armbench::batch::{BatchOptions, ManifestProblem, Progress, load_manifest, run_batch};
-use armbench::output::{LeaderboardDoc, ResultDoc};
+use armbench_batch::{BatchOptions, ManifestProblem, Progress, load_manifest, run_batch};
+use armbench_results::{LeaderboardDoc, ResultDoc};
 
 const PID_WAT: &str = include_str!("../../sample-controllers/pid-wat/pid.wat");
 

@@ -17,8 +17,8 @@
 //! `armbench batch` writes such a folder; here one is made by hand from a single evaluation:
 //!
 //! ```
-//! use armbench::evaluation::{Entry, Judge, JudgeOptions};
-//! use armbench::output::{EntryDoc, LeaderboardDoc, ModuleDoc, ResultDoc, TracesDoc};
+//! use armbench_core::evaluation::{Entry, Judge, JudgeOptions};
+//! use armbench_results::{EntryDoc, LeaderboardDoc, ModuleDoc, ResultDoc, TracesDoc};
 //!
 //! let out = std::env::temp_dir().join(format!("armbench-site-doc-{}", std::process::id()));
 //! std::fs::create_dir_all(out.join("results"))?;

@@ -6,7 +6,7 @@ use std::collections::HashSet;
 use std::path::{Component, Path, PathBuf};
 
 use anyhow::{Context, Result, bail, ensure};
-use armbench::output::{
+use armbench_results::{
     LEADERBOARD_SCHEMA, LeaderboardDoc, LeaderboardRow, RESULT_SCHEMA, ResultDoc, TRACES_SCHEMA,
 };
 use serde_json::Value;

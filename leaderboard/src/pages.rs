@@ -2,10 +2,10 @@
 
 use std::fmt::Write as _;
 
-use armbench::criteria::Criterion;
-use armbench::evaluation::TORQUE_NOISE_LIMIT_NM;
-use armbench::model::ModelSet;
-use armbench::output::{CriteriaDoc, FuelDoc, ModuleDoc, RequirementDoc, SetDoc};
+use armbench_core::criteria::Criterion;
+use armbench_core::evaluation::TORQUE_NOISE_LIMIT_NM;
+use armbench_core::model::ModelSet;
+use armbench_results::{CriteriaDoc, FuelDoc, ModuleDoc, RequirementDoc, SetDoc};
 
 use crate::html::{data_num, esc, esc_multiline_attr, grouped, head, num, safe_http_url};
 use crate::load::{LoadedEntry, RunTrace, Traces};

@@ -4,15 +4,15 @@
 
 use std::fmt::Write as _;
 
-use armbench::criteria::Criterion;
+use armbench_core::criteria::Criterion;
 
 use crate::html::esc;
 
 /// The run length, s.
-pub const T_END_S: f64 = armbench::scenario::DURATION_S;
+pub const T_END_S: f64 = armbench_core::scenario::DURATION_S;
 
 /// The scoring windows of the peak-to-peak criteria (SPEC §5), for the marks above the plot.
-const WINDOWS: [(Criterion, f64, f64); 8] = armbench::criteria::PEAK_TO_PEAK_WINDOWS_S;
+const WINDOWS: [(Criterion, f64, f64); 8] = armbench_core::criteria::PEAK_TO_PEAK_WINDOWS_S;
 /// Not scored: between e4's window and e5's.
 const GAP: (f64, f64) = (WINDOWS[3].2, WINDOWS[4].1);
 

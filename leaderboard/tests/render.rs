@@ -177,7 +177,7 @@ fn entry_pages_have_criteria_requirements_and_plots() {
 fn an_entry_judged_without_traces_has_tables_but_no_plots() {
     let batch = TempBatch::new("no-traces");
     let lb_path = batch.path("leaderboard.json");
-    let mut lb: armbench::output::LeaderboardDoc = serde_json::from_str(&read(&lb_path)).unwrap();
+    let mut lb: armbench_results::LeaderboardDoc = serde_json::from_str(&read(&lb_path)).unwrap();
     lb.entries
         .iter_mut()
         .find(|r| r.id == "noisy-pid")

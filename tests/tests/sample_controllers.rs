@@ -2,7 +2,7 @@
 //! native PID's results, bit for bit, and report their fuel.
 
 use armbench::evaluation::{Entry, Evaluation, Judge, JudgeOptions};
-use armbench::sandbox::{NanCanonicalisation, WasmEngine, WasmModule};
+use armbench::sandbox::{WasmEngine, WasmModule};
 use armbench_e2e::sample_module;
 use armbench_sdk::ExamplePid;
 
@@ -69,37 +69,4 @@ fn r1_and_r2_as_two_modules_are_judged_separately() {
     // The same PID either way: the scores agree with the single-controller evaluation.
     assert_eq!(pair.k_total(), single.k_total());
     assert!(pair.r2_nominal.is_some() && pair.valid());
-}
-
-/// Every sample is a scalar module, so the judge runs it rewritten for NaN canonicalisation at
-/// observation points; loaded so that the engine canonicalises after every float instruction
-/// instead, it must give the same runs bit for bit and the same fuel.
-fn assert_the_rewrite_changes_nothing(file: &str) {
-    let engine = WasmEngine::new().unwrap();
-    let bytes = std::fs::read(sample_module(file)).unwrap();
-    let rewritten = WasmModule::from_bytes(&engine, &bytes).unwrap();
-    let everywhere = WasmModule::from_bytes_canonicalising_everywhere(&engine, &bytes).unwrap();
-    assert_eq!(rewritten.nan_canonicalisation(), NanCanonicalisation::AtObservationPoints);
-    assert_eq!(everywhere.nan_canonicalisation(), NanCanonicalisation::AfterEveryInstruction);
-    let j = judge();
-    let a = j.evaluate(Entry::single(&rewritten));
-    let b = j.evaluate(Entry::single(&everywhere));
-    assert_eq!(physics(&a), physics(&b));
-    assert_eq!(a.fuel_r1, b.fuel_r1);
-    assert_eq!(a.fuel_r2, b.fuel_r2);
-}
-
-#[test]
-fn the_nan_rewrite_changes_neither_runs_nor_fuel_of_the_sdk_pid() {
-    assert_the_rewrite_changes_nothing("sample_pid.wasm");
-}
-
-#[test]
-fn the_nan_rewrite_changes_neither_runs_nor_fuel_of_the_wat_pid() {
-    assert_the_rewrite_changes_nothing("pid.wat");
-}
-
-#[test]
-fn the_nan_rewrite_changes_neither_runs_nor_fuel_of_the_filtered_pid() {
-    assert_the_rewrite_changes_nothing("sample_filtered_pid.wasm");
 }

@@ -8,8 +8,8 @@
 use std::path::{Path, PathBuf};
 use std::sync::OnceLock;
 
-use armbench::output::{EntryDoc, LeaderboardDoc, ModuleDoc, OptionsDoc, ResultDoc, TracesDoc};
-use armbench::{Entry, Judge, JudgeOptions};
+use armbench_results::{EntryDoc, LeaderboardDoc, ModuleDoc, OptionsDoc, ResultDoc, TracesDoc};
+use armbench_core::{Entry, Judge, JudgeOptions};
 use armbench_sdk::{Controller, ExamplePid};
 
 /// The example PID's structure (SPEC §7) with other gains.

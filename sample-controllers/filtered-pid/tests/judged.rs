@@ -6,11 +6,11 @@ use sample_filtered_pid::FilteredPid;
 
 #[test]
 fn valid_and_better_than_the_example_pid() {
-    let ours = armbench::judge_native(FilteredPid::new);
+    let ours = armbench_core::judge_native(FilteredPid::new);
     let failed: Vec<_> = ours.failed_requirements().collect();
     assert!(ours.valid(), "failed requirements: {failed:#?}\ndisqualification: {:?}", ours.disqualification);
 
-    let example = armbench::judge_native(ExamplePid::new);
+    let example = armbench_core::judge_native(ExamplePid::new);
     assert!(example.valid());
 
     let (k, k_example) = (ours.k_total().unwrap(), example.k_total().unwrap());

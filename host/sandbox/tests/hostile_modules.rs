@@ -5,8 +5,8 @@
 use std::sync::LazyLock;
 use std::time::{Duration, Instant};
 
-use armbench::controller::{ControllerFactory, ControllerFault, FallibleController};
-use armbench::sandbox::{
+use armbench_core::controller::{ControllerFactory, ControllerFault, FallibleController};
+use armbench_sandbox::{
     LimitExceeded, ModuleError, SandboxLimits, WasmEngine, WasmFormat, WasmModule, inspect,
     inspect_file,
 };
@@ -532,7 +532,7 @@ fn the_wall_clock_stops_a_run_that_fuel_does_not() {
 // ---------------------------------------------------------------------------------------------
 // Isolation and fuel accounting.
 
-fn run(module: &WasmModule, steps: usize) -> (Vec<u64>, armbench::controller::StepCost) {
+fn run(module: &WasmModule, steps: usize) -> (Vec<u64>, armbench_core::controller::StepCost) {
     let mut c = controller(module);
     let outputs = (0..steps)
         .map(|k| c.try_step(k as f64 * 0.25).unwrap().to_bits())
@@ -659,10 +659,10 @@ fn inspect_never_panics_on_garbage() {
 
 mod end_to_end {
     use super::*;
-    use armbench::evaluation::{
+    use armbench_core::evaluation::{
         ControllerRole, Disqualification, Entry, Judge, JudgeOptions, Roles,
     };
-    use armbench::model::ModelId;
+    use armbench_core::model::ModelId;
 
     /// Noise off: the runs are then deterministic, and the first sample's measurement is 0.
     static JUDGE: LazyLock<Judge> = LazyLock::new(|| {

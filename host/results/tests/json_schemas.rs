@@ -2,8 +2,8 @@
 //! documents are checked against them with a small validator for the subset of JSON Schema the
 //! files use (type, const, enum, properties, required, additionalProperties, items, oneOf, $ref).
 
-use armbench::evaluation::{Entry, Judge, JudgeOptions};
-use armbench::output::{EntryDoc, LeaderboardDoc, ModuleDoc, ResultDoc, TracesDoc};
+use armbench_core::evaluation::{Entry, Judge, JudgeOptions};
+use armbench_results::{EntryDoc, LeaderboardDoc, ModuleDoc, ResultDoc, TracesDoc};
 use serde_json::Value;
 
 fn schema(name: &str) -> Value {
@@ -116,7 +116,7 @@ fn result_traces_and_leaderboard_documents_match_their_schemas() {
 
 #[test]
 fn the_entry_manifest_schema_matches_what_the_batch_reads() {
-    use armbench::output::EntryManifest;
+    use armbench_results::EntryManifest;
     let full = EntryManifest {
         name: "PID".into(),
         team: Some("t".into()),

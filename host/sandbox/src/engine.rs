@@ -24,12 +24,12 @@ pub const EPOCH_TICK: Duration = Duration::from_millis(10);
 ///   slowly, and a fuel bug must not hang the judge; a per-run deadline on a clock that ticks
 ///   in another thread costs one compare at loop heads and function entries, nothing per step
 ///   on the host side.
-/// - **NaN canonicalisation**: the bits of a NaN computed by float arithmetic otherwise depend
-///   on the CPU; with it, results are bit-identical everywhere. It is done in one of two ways,
-///   hence two wasmtime engines: a scalar module is rewritten to canonicalise just where a NaN's
-///   bits can be observed and runs on an engine without canonicalisation (fast: nothing on the
-///   path from `y` to `u`; see [`super::nan_canonicalisation`]); a module using SIMD runs on
-///   an engine that canonicalises after every float instruction. Both meter the same fuel.
+/// - **NaN canonicalisation**: the bits of a NaN produced by float arithmetic are left open by
+///   the WebAssembly spec and differ between CPUs; wasmtime's canonicalisation replaces the
+///   result of every arithmetic float instruction that is a NaN by the canonical positive NaN,
+///   so results are bit-identical everywhere. What it does not touch is what the spec already
+///   defines bit-exactly (sign operations, reinterpretations, loads, stores, constants): see
+///   the crate docs for the exact list.
 /// - **deterministic relaxed SIMD**: same reason, for the relaxed-SIMD instructions.
 /// - **threads, multi-memory, memory64 off**: a controller needs none of them; without
 ///   multi-memory the memory cap is simply the cap on the one memory.
@@ -39,10 +39,7 @@ pub const EPOCH_TICK: Duration = Duration::from_millis(10);
 ///   (`WASMTIME_BACKTRACE_DETAILS`) of whoever runs the judge.
 #[derive(Clone)]
 pub struct WasmEngine {
-    /// Canonicalises after every float instruction: for modules the rewrite does not handle.
     engine: Engine,
-    /// No engine canonicalisation: for modules instrumented by `nan_canonicalisation`.
-    instrumented: Engine,
     limits: SandboxLimits,
 }
 
@@ -62,28 +59,18 @@ impl WasmEngine {
 
     /// An engine enforcing other limits (tests; an experimental league).
     pub fn with_limits(limits: SandboxLimits) -> anyhow::Result<Self> {
-        let mut canonicalising = Self::config(&limits);
-        canonicalising.cranelift_nan_canonicalization(true);
-        let mut instrumented = Self::config(&limits);
-        instrumented
-            .cranelift_nan_canonicalization(false)
-            .operator_cost(super::nan_canonicalisation::operator_cost());
-        let engine = Engine::new(&canonicalising)?;
-        let instrumented = Engine::new(&instrumented)?;
-        spawn_epoch_ticker(&[&engine, &instrumented])?;
-        Ok(WasmEngine {
-            engine,
-            instrumented,
-            limits,
-        })
+        let engine = Engine::new(&Self::config(&limits))?;
+        spawn_epoch_ticker(&engine)?;
+        Ok(WasmEngine { engine, limits })
     }
 
-    /// Everything both engines share.
+    /// The one configuration every module is compiled with.
     fn config(limits: &SandboxLimits) -> Config {
         let mut config = Config::new();
         config
             .consume_fuel(true)
             .epoch_interruption(true)
+            .cranelift_nan_canonicalization(true)
             .relaxed_simd_deterministic(true)
             .max_wasm_stack(limits.max_wasm_stack_bytes)
             .wasm_multi_memory(false)
@@ -98,15 +85,9 @@ impl WasmEngine {
         &self.limits
     }
 
-    /// The wasmtime engine that canonicalises NaNs after every float instruction, for callers
-    /// that need one (benchmarks, tools).
+    /// The wasmtime engine every module is compiled with (for benchmarks and tools).
     pub fn engine(&self) -> &Engine {
         &self.engine
-    }
-
-    /// The engine for modules rewritten by `nan_canonicalisation::instrument`.
-    pub(crate) fn instrumented_engine(&self) -> &Engine {
-        &self.instrumented
     }
 
     /// The run's wall-clock limit in epoch ticks. One extra tick because the first one may
@@ -123,24 +104,20 @@ impl WasmEngine {
     }
 }
 
-/// Starts the thread that advances the epochs every [`EPOCH_TICK`]. It holds only weak
-/// references, so it ends within one tick of the last clone of the engines being dropped (the
-/// [`WasmEngine`], and every module and store compiled or made with them).
-fn spawn_epoch_ticker(engines: &[&Engine]) -> std::io::Result<()> {
-    let weak: Vec<_> = engines.iter().map(|e| e.weak()).collect();
+/// Starts the thread that advances the epoch every [`EPOCH_TICK`]. It holds only a weak
+/// reference, so it ends within one tick of the last clone of the engine being dropped (the
+/// [`WasmEngine`], and every module and store compiled or made with it).
+fn spawn_epoch_ticker(engine: &Engine) -> std::io::Result<()> {
+    let weak = engine.weak();
     std::thread::Builder::new()
         .name("armbench-epoch".into())
         .stack_size(64 * 1024)
         .spawn(move || {
             loop {
                 std::thread::sleep(EPOCH_TICK);
-                let mut alive = false;
-                for engine in weak.iter().filter_map(|w| w.upgrade()) {
-                    engine.increment_epoch();
-                    alive = true;
-                }
-                if !alive {
-                    break;
+                match weak.upgrade() {
+                    Some(engine) => engine.increment_epoch(),
+                    None => break,
                 }
             }
         })?;

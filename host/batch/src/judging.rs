@@ -10,9 +10,9 @@ use super::entries::EntryFolder;
 use super::manifest::{ModulePath, check_manifest, read_manifest_bytes};
 use super::store::{EntryFiles, InputKey, remove_if_present, write_atomic};
 use super::{EntryReport, Verdict};
-use crate::evaluation::{Entry, Judge, JudgeOptions};
-use crate::output::{EntryDoc, EntryManifest, ModuleDoc, OptionsDoc, ResultDoc, TracesDoc};
-use crate::sandbox::{ModuleError, WasmEngine, WasmModule};
+use armbench_core::evaluation::{Entry, Judge, JudgeOptions};
+use armbench_results::{EntryDoc, EntryManifest, ModuleDoc, OptionsDoc, ResultDoc, TracesDoc};
+use armbench_sandbox::{ModuleError, WasmEngine, WasmModule};
 use crate::submission::{read_module_bytes, sha256_hex};
 
 /// What every entry of a batch shares.

@@ -6,7 +6,7 @@
 use std::io::Read;
 use std::path::{Component, Path, PathBuf};
 
-use crate::output::EntryManifest;
+use armbench_results::EntryManifest;
 
 /// The manifest's file name inside an entry folder.
 pub const MANIFEST_FILE: &str = "entry.json";

@@ -1,7 +1,7 @@
 //! Batch judging: every entry folder of a folder judged into an output folder of result files,
 //! plot traces and the leaderboard (`armbench batch`).
 //!
-//! An entry is a folder holding a manifest, `entry.json` (see [`crate::output::EntryManifest`]
+//! An entry is a folder holding a manifest, `entry.json` (see [`armbench_results::EntryManifest`]
 //! and [`manifest`]), and its modules. The output folder:
 //!
 //! ```text
@@ -28,6 +28,7 @@
 mod console;
 mod entries;
 mod judging;
+pub mod submission;
 pub mod manifest;
 mod store;
 
@@ -42,9 +43,9 @@ pub use entries::{EntryFolder, entry_id, list_entries};
 pub use manifest::{MANIFEST_FILE, Manifest, ManifestError, ManifestProblem, load_manifest};
 pub use store::{InputKey, LOCK_FILE, TEMP_PREFIX, write_atomic};
 
-use crate::evaluation::{DEFAULT_SUBSTEPS, Judge, JudgeOptions};
-use crate::output::{LeaderboardDoc, ResultDoc};
-use crate::sandbox::WasmEngine;
+use armbench_core::evaluation::{DEFAULT_SUBSTEPS, Judge, JudgeOptions};
+use armbench_results::{LeaderboardDoc, ResultDoc};
+use armbench_sandbox::WasmEngine;
 
 /// The leaderboard's file name in the output folder.
 pub const LEADERBOARD_FILE: &str = "leaderboard.json";

@@ -10,8 +10,8 @@ use std::fs::File;
 use std::io::Write;
 use std::path::{Path, PathBuf};
 
-use crate::evaluation::JudgeOptions;
-use crate::output::JUDGE_VERSION;
+use armbench_core::evaluation::JudgeOptions;
+use armbench_results::JUDGE_VERSION;
 use crate::submission::sha256_hex;
 
 /// Prefix of the temporary files; leftovers of a killed batch are removed at the next start.

@@ -11,8 +11,8 @@ use wasmtime::Linker;
 use super::controller::StoreState;
 use super::engine::WasmEngine;
 use super::module::{
-    ModuleError, NanCanonicalisation, Rewrite, WasmFormat, check_interface, compile,
-    describe_extern, detect_format, read_abi_version,
+    ModuleError, WasmFormat, check_interface, compile, describe_extern, detect_format,
+    read_abi_version,
 };
 
 /// One export of the module.
@@ -42,8 +42,6 @@ pub struct Inspection {
     /// What `armbench_abi_version` returned, if it could be called (well typed, no imports,
     /// and the trial instance came up).
     pub abi_version: Option<i32>,
-    /// How the judge makes the module's NaNs canonical, if it compiled.
-    pub nan_canonicalisation: Option<NanCanonicalisation>,
     /// Every reason the judge would refuse the module; empty when it would accept it.
     pub problems: Vec<ModuleError>,
 }
@@ -63,7 +61,6 @@ pub fn inspect(engine: &WasmEngine, bytes: &[u8]) -> Inspection {
         imports: Vec::new(),
         exports: Vec::new(),
         abi_version: None,
-        nan_canonicalisation: None,
         problems: Vec::new(),
     };
     let limit = engine.limits().max_module_bytes;
@@ -77,15 +74,14 @@ pub fn inspect(engine: &WasmEngine, bytes: &[u8]) -> Inspection {
             return inspection;
         }
     }
-    let compiled = match compile(engine, bytes, Rewrite::Allowed) {
-        Ok(compiled) => compiled,
+    let module = match compile(engine, bytes) {
+        Ok(module) => module,
         Err(error) => {
             inspection.problems.push(error);
             return inspection;
         }
     };
-    let module = &compiled.module;
-    inspection.nan_canonicalisation = Some(compiled.canonicalisation);
+    let module = &module;
     inspection.imports = module
         .imports()
         .map(|i| ImportInfo {
@@ -115,7 +111,7 @@ pub fn inspect(engine: &WasmEngine, bytes: &[u8]) -> Inspection {
             Err(e) => inspection.problems.push(ModuleError::Invalid {
                 reason: e.to_string(),
             }),
-            Ok(pre) => match read_abi_version(engine, &pre, &compiled.offsets) {
+            Ok(pre) => match read_abi_version(engine, &pre) {
                 Ok(version) => {
                     inspection.abi_version = Some(version);
                     if version != ABI_VERSION {
@@ -149,8 +145,7 @@ pub fn inspect_file(engine: &WasmEngine, path: impl AsRef<Path>) -> Inspection {
             imports: Vec::new(),
             exports: Vec::new(),
             abi_version: None,
-            nan_canonicalisation: None,
-            problems: vec![error],
+                problems: vec![error],
         },
     }
 }
@@ -177,9 +172,6 @@ impl fmt::Display for Inspection {
         match self.abi_version {
             Some(version) => writeln!(f, "ABI version: {version}")?,
             None => writeln!(f, "ABI version: unknown")?,
-        }
-        if let Some(canonicalisation) = self.nan_canonicalisation {
-            writeln!(f, "NaN canonicalisation: {canonicalisation}")?;
         }
         if self.problems.is_empty() {
             writeln!(f, "verdict: accepted (ABI version {ABI_VERSION})")

@@ -6,9 +6,9 @@ use std::path::PathBuf;
 
 use sha2::{Digest, Sha256};
 
-use crate::controller::ControllerFactory;
-use crate::output::ModuleDoc;
-use crate::sandbox::{ModuleError, WasmEngine, WasmModule};
+use armbench_core::controller::ControllerFactory;
+use armbench_results::ModuleDoc;
+use armbench_sandbox::{ModuleError, WasmEngine, WasmModule};
 
 /// Controllers the judge carries itself.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -53,7 +53,7 @@ pub fn sha256_hex(bytes: &[u8]) -> String {
 /// Reads a module file, refusing more than `limit` bytes without reading them (a huge or
 /// endless file such as a pipe or `/dev/zero` costs nothing).
 pub fn read_module_bytes(path: &std::path::Path, limit: usize) -> Result<Vec<u8>, ModuleError> {
-    crate::sandbox::read_capped(path, limit)
+    armbench_sandbox::read_capped(path, limit)
 }
 
 impl ControllerSource {

@@ -1,5 +1,5 @@
 //! The factor tables of the model sets M1 and M2 (SPEC §2), carried inside the judge so that it
-//! never reads the benchmark folder at run time. `host/data/model-sets.json` is the same data as
+//! never reads the benchmark folder at run time. `host/core/data/model-sets.json` is the same data as
 //! published; a test checks the two agree.
 
 use crate::model::ModelFactors;

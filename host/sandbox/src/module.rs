@@ -2,18 +2,15 @@
 //! before any run. A failure here is a [`ModuleError`], which the judge reports as "not
 //! judged"; a failure during a run is a [`ControllerFault`] of that run.
 
-use std::borrow::Cow;
 use std::io::Read;
 use std::path::{Path, PathBuf};
-use std::sync::Arc;
 
 use armbench_controller_abi::{ABI_VERSION, ABI_VERSION_EXPORT, INIT_EXPORT, STEP_EXPORT};
 use wasmtime::{ExternType, FuncType, InstancePre, Linker, Module, ValType};
 
 use super::controller::{PHASE_ABI_VERSION, StoreState, WasmController, fault_from_error};
 use super::engine::WasmEngine;
-use super::nan_canonicalisation::{OffsetMap, instrument};
-use crate::controller::{ControllerFactory, ControllerFault, FallibleController};
+use armbench_core::controller::{ControllerFactory, ControllerFault, FallibleController};
 
 /// Why a module cannot be judged. Each case's `Display` is one line that names the reason, for
 /// the verdict table and the CLI.
@@ -67,32 +64,6 @@ pub struct WasmModule {
     pre: InstancePre<StoreState>,
     has_init: bool,
     size: usize,
-    canonicalisation: NanCanonicalisation,
-    offsets: Arc<OffsetMap>,
-}
-
-/// How a module's NaNs are made canonical; either way every NaN the module can observe as bits
-/// is canonical, the torques are the same and so is the fuel (see
-/// `host/src/sandbox/nan_canonicalisation.rs`).
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum NanCanonicalisation {
-    /// Rewritten to canonicalise just before each store, reinterpretation and copysign sign
-    /// of a float: every scalar module.
-    AtObservationPoints,
-    /// Compiled as submitted, on the engine that canonicalises the result of every float
-    /// instruction: modules that use SIMD, and [`WasmModule::from_bytes_canonicalising_everywhere`].
-    AfterEveryInstruction,
-}
-
-impl std::fmt::Display for NanCanonicalisation {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.write_str(match self {
-            NanCanonicalisation::AtObservationPoints => {
-                "at observation points (scalar module)"
-            }
-            NanCanonicalisation::AfterEveryInstruction => "after every float instruction",
-        })
-    }
 }
 
 impl std::fmt::Debug for WasmModule {
@@ -117,26 +88,8 @@ impl WasmModule {
     /// their types, and the ABI version (which needs a trial instance, run under the setup
     /// fuel budget).
     pub fn from_bytes(engine: &WasmEngine, bytes: &[u8]) -> Result<Self, ModuleError> {
-        Self::load(engine, bytes, Rewrite::Allowed)
-    }
-
-    /// As [`from_bytes`](Self::from_bytes), but never rewritten: NaNs are canonicalised after
-    /// every float instruction, as for a module using SIMD. Slower, and otherwise the same
-    /// (results and fuel); it exists so that claim can be checked.
-    pub fn from_bytes_canonicalising_everywhere(
-        engine: &WasmEngine,
-        bytes: &[u8],
-    ) -> Result<Self, ModuleError> {
-        Self::load(engine, bytes, Rewrite::Never)
-    }
-
-    fn load(engine: &WasmEngine, bytes: &[u8], rewrite: Rewrite) -> Result<Self, ModuleError> {
         check_size(bytes.len(), engine.limits().max_module_bytes)?;
-        let Compiled {
-            module,
-            canonicalisation,
-            offsets,
-        } = compile(engine, bytes, rewrite)?;
+        let module = compile(engine, bytes)?;
         if let Some(first) = check_interface(&module).into_iter().next() {
             return Err(first);
         }
@@ -153,8 +106,6 @@ impl WasmModule {
             pre,
             has_init,
             size: bytes.len(),
-            canonicalisation,
-            offsets,
         };
         this.check_abi_version()?;
         Ok(this)
@@ -170,26 +121,19 @@ impl WasmModule {
         self.has_init
     }
 
-    /// The compiled module (for tools that want its exports, say). For a scalar module this is
-    /// the rewritten one; its code offsets are not the submitted file's.
+    /// The compiled module (for tools that want its exports, say).
     pub fn module(&self) -> &Module {
         &self.module
-    }
-
-    /// How this module's NaNs are made canonical.
-    pub fn nan_canonicalisation(&self) -> NanCanonicalisation {
-        self.canonicalisation
     }
 
     /// A fresh [`WasmController`] (the concrete type behind
     /// [`ControllerFactory::instantiate`]).
     pub fn instantiate_controller(&self) -> Result<WasmController, ControllerFault> {
-        WasmController::new(&self.engine, &self.pre, self.has_init, &self.offsets)
+        WasmController::new(&self.engine, &self.pre, self.has_init)
     }
 
     fn check_abi_version(&self) -> Result<(), ModuleError> {
-        let version = read_abi_version(&self.engine, &self.pre, &self.offsets)
-            .map_err(ModuleError::Setup)?;
+        let version = read_abi_version(&self.engine, &self.pre).map_err(ModuleError::Setup)?;
         if version != ABI_VERSION {
             return Err(ModuleError::UnsupportedAbiVersion {
                 found: version,
@@ -212,18 +156,15 @@ impl ControllerFactory for WasmModule {
 pub(crate) fn read_abi_version(
     engine: &WasmEngine,
     pre: &InstancePre<StoreState>,
-    offsets: &OffsetMap,
 ) -> Result<i32, ControllerFault> {
-    let (mut store, instance) = super::controller::start_instance(engine, pre, offsets)?;
+    let (mut store, instance) = super::controller::start_instance(engine, pre)?;
     let limits = engine.limits();
     let version = instance
         .get_typed_func::<(), i32>(&mut store, ABI_VERSION_EXPORT)
         .map_err(|e| ControllerFault::Instantiation(one_line(&format!("{e:#}"))))?;
     version
         .call(&mut store, ())
-        .map_err(|e| {
-            fault_from_error(&e, PHASE_ABI_VERSION, limits.setup_fuel, limits, offsets)
-        })
+        .map_err(|e| fault_from_error(&e, PHASE_ABI_VERSION, limits.setup_fuel, limits))
 }
 
 fn check_size(size: usize, limit: usize) -> Result<(), ModuleError> {
@@ -236,7 +177,7 @@ fn check_size(size: usize, limit: usize) -> Result<(), ModuleError> {
     Ok(())
 }
 
-pub(crate) fn read_capped(path: &Path, limit: usize) -> Result<Vec<u8>, ModuleError> {
+pub fn read_capped(path: &Path, limit: usize) -> Result<Vec<u8>, ModuleError> {
     let io = |e: std::io::Error| ModuleError::Io {
         path: path.to_owned(),
         message: e.to_string(),
@@ -295,60 +236,10 @@ pub(crate) fn detect_format(bytes: &[u8]) -> WasmFormat {
     }
 }
 
-/// Whether [`compile`] may rewrite a module for canonicalisation at observation points.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub(crate) enum Rewrite {
-    Allowed,
-    Never,
-}
-
-/// A compiled module and how it was compiled.
-pub(crate) struct Compiled {
-    pub module: Module,
-    pub canonicalisation: NanCanonicalisation,
-    pub offsets: Arc<OffsetMap>,
-}
-
-/// Compiles a module, rewritten for NaN canonicalisation at observation points if it is a
-/// scalar module (and `rewrite` allows), else as submitted on the canonicalising engine. Every
-/// error is the canonicalising engine's verdict on the *submitted* bytes, so the rewrite never
-/// changes what a contestant is told.
-pub(crate) fn compile(
-    engine: &WasmEngine,
-    bytes: &[u8],
-    rewrite: Rewrite,
-) -> Result<Compiled, ModuleError> {
+/// Compiles a module as submitted (binary or text), telling "not WebAssembly at all" from
+/// "broken WebAssembly".
+pub(crate) fn compile(engine: &WasmEngine, bytes: &[u8]) -> Result<Module, ModuleError> {
     let format = detect_format(bytes);
-    if rewrite == Rewrite::Allowed && format != WasmFormat::Unknown {
-        let binary = match format {
-            WasmFormat::Text => wat::parse_bytes(bytes).ok(),
-            _ => Some(Cow::Borrowed(bytes)),
-        };
-        let instrumented = binary.as_deref().and_then(instrument);
-        if let Some(instrumented) = instrumented {
-            // A rewrite the engine refuses (a function already at the locals limit, say) is
-            // compiled the other way, not reported.
-            if let Ok(module) = Module::new(engine.instrumented_engine(), &instrumented.bytes) {
-                return Ok(Compiled {
-                    module,
-                    canonicalisation: NanCanonicalisation::AtObservationPoints,
-                    offsets: Arc::new(instrumented.offsets),
-                });
-            }
-        }
-    }
-    compile_as_submitted(engine, bytes, format).map(|module| Compiled {
-        module,
-        canonicalisation: NanCanonicalisation::AfterEveryInstruction,
-        offsets: Arc::new(OffsetMap::identity()),
-    })
-}
-
-fn compile_as_submitted(
-    engine: &WasmEngine,
-    bytes: &[u8],
-    format: WasmFormat,
-) -> Result<Module, ModuleError> {
     if format == WasmFormat::Unknown {
         let reason = if bytes.is_empty() {
             "the file is empty".to_owned()

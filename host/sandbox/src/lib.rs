@@ -12,15 +12,12 @@
 //! - **once per entry**: [`WasmModule::from_bytes`] / [`WasmModule::from_file`] reject what can
 //!   be rejected before running anything (size, format, validity, imports, export types, the
 //!   ABI version) with a [`ModuleError`]; they compile once and resolve imports once
-//!   (`InstancePre`), so nothing of that is repeated per run. A module without SIMD is compiled
-//!   rewritten by [`nan_canonicalisation`], which canonicalises NaNs only where their bits can
-//!   be observed instead of after every float instruction (same results, same fuel; for the
-//!   example PID, on one thread, the wasm cost per step falls from about 34 to 20 ns).
+//!   (`InstancePre`), so nothing of that is repeated per run.
 //! - **once per run**: [`WasmModule`] is a [`ControllerFactory`]; each `instantiate()` makes a
 //!   new `Store` (so no global, memory or limiter state survives from one run to the next),
 //!   runs the start function and `armbench_init` under one setup fuel budget, and arms the
 //!   run's wall-clock deadline.
-//! - **once per step**: [`WasmController::try_step`](crate::controller::FallibleController)
+//! - **once per step**: [`WasmController::try_step`](armbench_core::controller::FallibleController)
 //!   refills the step's fuel, makes the typed call and records the fuel used: no allocation,
 //!   no lookup, a few tens of nanoseconds on top of the module's own work.
 //!
@@ -32,15 +29,14 @@
 //!
 //! [`inspect`] is the same checking for people: all the reasons at once, for `armbench inspect`.
 //!
-//! [`ControllerFactory`]: crate::controller::ControllerFactory
-//! [`ControllerFault`]: crate::controller::ControllerFault
+//! [`ControllerFactory`]: armbench_core::controller::ControllerFactory
+//! [`ControllerFault`]: armbench_core::controller::ControllerFault
 
 mod controller;
 mod engine;
 mod inspect;
 mod limits;
 mod module;
-pub mod nan_canonicalisation;
 
 pub use controller::{
     PHASE_ABI_VERSION, PHASE_INIT, PHASE_INSTANTIATION, PHASE_STEP, WasmController,
@@ -48,6 +44,4 @@ pub use controller::{
 pub use engine::{EPOCH_TICK, WasmEngine};
 pub use inspect::{ExportInfo, ImportInfo, Inspection, inspect, inspect_file};
 pub use limits::{LimitExceeded, SandboxLimits};
-pub use module::{ModuleError, NanCanonicalisation, WasmFormat, WasmModule};
-pub use nan_canonicalisation::{CANONICAL_NAN_F32, CANONICAL_NAN_F64};
-pub(crate) use module::read_capped;
+pub use module::{ModuleError, WasmFormat, WasmModule, read_capped};

@@ -7,8 +7,7 @@ use wasmtime::{Instance, InstancePre, Store, Trap, TypedFunc, WasmBacktrace};
 use super::engine::WasmEngine;
 use super::limits::{LimitExceeded, SandboxLimits, StoreLimiter};
 use super::module::one_line;
-use super::nan_canonicalisation::OffsetMap;
-use crate::controller::{ControllerFault, FallibleController, StepCost};
+use armbench_core::controller::{ControllerFault, FallibleController, StepCost};
 
 /// Phase names reported in [`ControllerFault::FuelExhausted`].
 pub const PHASE_INSTANTIATION: &str = "instantiation";
@@ -27,12 +26,10 @@ pub(crate) struct StoreState {
 pub(crate) fn start_instance(
     engine: &WasmEngine,
     pre: &InstancePre<StoreState>,
-    offsets: &OffsetMap,
 ) -> Result<(Store<StoreState>, Instance), ControllerFault> {
     let limits = engine.limits();
-    // The store must belong to the engine the module was compiled with (one of two).
     let mut store = Store::new(
-        pre.module().engine(),
+        engine.engine(),
         StoreState {
             limiter: StoreLimiter::new(limits),
         },
@@ -45,9 +42,7 @@ pub(crate) fn start_instance(
     set_fuel(&mut store, limits.setup_fuel);
     let instance = pre
         .instantiate(&mut store)
-        .map_err(|e| {
-            fault_from_error(&e, PHASE_INSTANTIATION, limits.setup_fuel, limits, offsets)
-        })?;
+        .map_err(|e| fault_from_error(&e, PHASE_INSTANTIATION, limits.setup_fuel, limits))?;
     Ok((store, instance))
 }
 
@@ -63,7 +58,6 @@ pub struct WasmController {
     setup_fuel_used: u64,
     fault: Option<ControllerFault>,
     limits: SandboxLimits,
-    offsets: std::sync::Arc<OffsetMap>,
 }
 
 impl std::fmt::Debug for WasmController {
@@ -81,10 +75,9 @@ impl WasmController {
         engine: &WasmEngine,
         pre: &InstancePre<StoreState>,
         has_init: bool,
-        offsets: &std::sync::Arc<OffsetMap>,
     ) -> Result<Self, ControllerFault> {
         let limits = engine.limits();
-        let (mut store, instance) = start_instance(engine, pre, offsets)?;
+        let (mut store, instance) = start_instance(engine, pre)?;
         // The module was type-checked when loaded, so these lookups fail only on a judge bug;
         // still a fault, never a panic.
         let lookup =
@@ -96,9 +89,7 @@ impl WasmController {
             // The init shares the setup budget with the start function: what the start
             // function left is what init gets.
             init.call(&mut store, ())
-                .map_err(|e| {
-                    fault_from_error(&e, PHASE_INIT, limits.setup_fuel, limits, offsets)
-                })?;
+                .map_err(|e| fault_from_error(&e, PHASE_INIT, limits.setup_fuel, limits))?;
         }
         let step = instance
             .get_typed_func::<f64, f64>(&mut store, STEP_EXPORT)
@@ -112,7 +103,6 @@ impl WasmController {
             setup_fuel_used,
             fault: None,
             limits: limits.clone(),
-            offsets: offsets.clone(),
         })
     }
 
@@ -148,13 +138,7 @@ impl FallibleController for WasmController {
                 Ok(if u.is_nan() { f64::NAN } else { u })
             }
             Err(e) => {
-                let fault = fault_from_error(
-                    &e,
-                    PHASE_STEP,
-                    self.step_fuel,
-                    &self.limits,
-                    &self.offsets,
-                );
+                let fault = fault_from_error(&e, PHASE_STEP, self.step_fuel, &self.limits);
                 self.fault = Some(fault.clone());
                 Err(fault)
             }
@@ -180,7 +164,6 @@ pub(crate) fn fault_from_error(
     phase: &'static str,
     budget: u64,
     limits: &SandboxLimits,
-    offsets: &OffsetMap,
 ) -> ControllerFault {
     if let Some(limit) = error.downcast_ref::<LimitExceeded>() {
         return match *limit {
@@ -200,7 +183,7 @@ pub(crate) fn fault_from_error(
         },
         Some(Trap::StackOverflow) => ControllerFault::StackOverflow,
         Some(trap) => {
-            let message = format!("{trap}{}", trap_location(error, offsets));
+            let message = format!("{trap}{}", trap_location(error));
             if phase == PHASE_INSTANTIATION {
                 ControllerFault::Instantiation(message)
             } else {
@@ -220,9 +203,8 @@ pub(crate) fn fault_from_error(
     }
 }
 
-/// ` in function `name` (#3) at module offset 0x2f`, from the innermost frame, if known. The
-/// offset is the submitted file's, also for a module compiled in rewritten form.
-fn trap_location(error: &wasmtime::Error, offsets: &OffsetMap) -> String {
+/// ` in function `name` (#3) at module offset 0x2f`, from the innermost frame, if known.
+fn trap_location(error: &wasmtime::Error) -> String {
     let Some(frame) = error
         .downcast_ref::<WasmBacktrace>()
         .and_then(|bt| bt.frames().first())
@@ -234,10 +216,7 @@ fn trap_location(error: &wasmtime::Error, offsets: &OffsetMap) -> String {
         None => format!("#{}", frame.func_index()),
     };
     match frame.module_offset() {
-        Some(offset) => format!(
-            " in function {name} at module offset {:#x}",
-            offsets.original(offset)
-        ),
+        Some(offset) => format!(" in function {name} at module offset {offset:#x}"),
         None => format!(" in function {name}"),
     }
 }

@@ -3,9 +3,9 @@
 
 use std::fmt::Write;
 
-use crate::criteria::{Criteria, Criterion};
-use crate::evaluation::{Evaluation, K_TOTAL_WEIGHTS, SetScore};
-use crate::model::ModelId;
+use armbench_core::criteria::{Criteria, Criterion};
+use armbench_core::evaluation::{Evaluation, K_TOTAL_WEIGHTS, SetScore};
+use armbench_core::model::ModelId;
 
 /// How much the report shows.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
@@ -57,7 +57,7 @@ pub fn render(entry: &str, evaluation: &Evaluation, options: ReportOptions) -> S
     let _ = writeln!(
         out,
         "armbench {} — flexible-arm benchmark: {entry}\nmeasurement noise {}, {} RK4 sub-step(s) per sample\n",
-        crate::output::JUDGE_VERSION,
+        crate::JUDGE_VERSION,
         if o.noise { "on" } else { "off" },
         o.substeps
     );

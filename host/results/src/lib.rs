@@ -7,10 +7,12 @@
 
 use serde::{Deserialize, Serialize};
 
-use crate::criteria::Criteria;
-use crate::evaluation::{Evaluation, Requirement, RunResult, SetScore};
-use crate::closed_loop::{RunEnd, Trace};
-use crate::controller::StepCost;
+use armbench_core::closed_loop::{RunEnd, Trace};
+use armbench_core::controller::StepCost;
+use armbench_core::criteria::Criteria;
+use armbench_core::evaluation::{Evaluation, Requirement, RunResult, SetScore};
+
+pub mod report;
 
 /// `schema` of a result document.
 pub const RESULT_SCHEMA: &str = "armbench-result/v1";
@@ -66,7 +68,7 @@ impl From<&Criteria> for CriteriaDoc {
 }
 
 impl CriteriaDoc {
-    /// The values in [`Criterion::ALL`](crate::criteria::Criterion::ALL) order.
+    /// The values in [`Criterion::ALL`](armbench_core::criteria::Criterion::ALL) order.
     pub fn values(&self) -> [f64; 15] {
         [
             self.e1, self.e2, self.e3, self.e4, self.e5, self.e6, self.e7, self.e8, self.ts1,
@@ -188,7 +190,7 @@ pub struct RunDoc {
 
 impl From<&RunResult> for RunDoc {
     fn from(r: &RunResult) -> Self {
-        use crate::evaluation::Stability;
+        use armbench_core::evaluation::Stability;
         RunDoc {
             model: r.model.key(),
             controller: r.roles.to_string(),
@@ -265,7 +267,7 @@ fn set_doc(score: &SetScore, with_models: bool) -> SetDoc {
         k: score.k,
         criteria: score.worst.as_ref().map(CriteriaDoc::from),
         models: with_models.then(|| {
-            crate::model::ModelId::all_of(score.set)
+            armbench_core::model::ModelId::all_of(score.set)
                 .into_iter()
                 .zip(&score.models)
                 .map(|(id, c)| ModelScoreDoc {
@@ -413,7 +415,7 @@ impl TracesDoc {
             .collect();
         TracesDoc {
             schema: TRACES_SCHEMA.into(),
-            bucket_s: TRACE_BUCKET_SAMPLES as f64 * crate::scenario::SAMPLE_TIME_S,
+            bucket_s: TRACE_BUCKET_SAMPLES as f64 * armbench_core::scenario::SAMPLE_TIME_S,
             runs,
         }
     }

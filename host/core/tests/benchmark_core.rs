@@ -1,10 +1,10 @@
 //! The benchmark core against the published figures: SPEC §7 (with noise), SPEC §8 (without),
 //! the integrator's convergence, determinism, and the requirements.
 
-use armbench::controller::Controller;
-use armbench::criteria::{Criteria, Criterion};
-use armbench::evaluation::{ControllerRole, Entry, Evaluation, Judge, JudgeOptions, Stability};
-use armbench::model::{ModelFactors, ModelId, ModelSet};
+use armbench_core::controller::Controller;
+use armbench_core::criteria::{Criteria, Criterion};
+use armbench_core::evaluation::{ControllerRole, Entry, Evaluation, Judge, JudgeOptions, Stability};
+use armbench_core::model::{ModelFactors, ModelId, ModelSet};
 use armbench_sdk::ExamplePid;
 use std::sync::OnceLock;
 
@@ -15,7 +15,7 @@ fn judge(noise: bool, substeps: usize) -> Judge {
 /// The PID judged with the default options, once for all tests that read it.
 fn pid_with_noise() -> &'static Evaluation {
     static E: OnceLock<Evaluation> = OnceLock::new();
-    E.get_or_init(|| judge(true, armbench::evaluation::DEFAULT_SUBSTEPS).evaluate(Entry::single(&ExamplePid::new)))
+    E.get_or_init(|| judge(true, armbench_core::evaluation::DEFAULT_SUBSTEPS).evaluate(Entry::single(&ExamplePid::new)))
 }
 
 fn pid_noise_free() -> &'static Evaluation {
@@ -140,7 +140,7 @@ fn spec_section_8_noise_free_nominal_trace_agrees_with_the_reference_csv() {
 
 #[test]
 fn halving_the_integrator_step_changes_no_deterministic_criterion_by_more_than_0_1_percent() {
-    let base = armbench::evaluation::DEFAULT_SUBSTEPS;
+    let base = armbench_core::evaluation::DEFAULT_SUBSTEPS;
     let coarse = judge(false, base).evaluate(Entry::single(&ExamplePid::new));
     let fine = judge(false, 2 * base).evaluate(Entry::single(&ExamplePid::new));
     let mut worst = 0.0f64;
@@ -196,10 +196,10 @@ fn the_model_sets_carried_by_the_judge_equal_the_published_tables() {
         }
     }
     // And the project's copy is the benchmark's, where the benchmark folder is beside it.
-    let shared = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../shared/benchmark/model-sets.json");
+    let shared = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../../shared/benchmark/model-sets.json");
     if let Ok(text) = std::fs::read_to_string(&shared) {
         let theirs: serde_json::Value = serde_json::from_str(&text).unwrap();
-        assert_eq!(theirs, published, "host/data/model-sets.json differs from {}", shared.display());
+        assert_eq!(theirs, published, "host/core/data/model-sets.json differs from {}", shared.display());
     }
 }
 
@@ -332,8 +332,8 @@ fn a_controller_returning_nan_is_disqualified_at_that_sample() {
 
 mod properties {
     use super::*;
-    use armbench::closed_loop::{LoopSetup, simulate};
-    use armbench::scenario::DisturbanceTable;
+    use armbench_core::closed_loop::{LoopSetup, simulate};
+    use armbench_core::scenario::DisturbanceTable;
     use proptest::prelude::*;
 
     fn table() -> &'static DisturbanceTable {
@@ -350,7 +350,7 @@ mod properties {
         fn a_run_is_a_pure_function_of_controller_and_model(
             kp in 1.0f64..30.0, ki in 0.0f64..60.0, kd in 0.0f64..2.0, model in 0u8..10,
         ) {
-            let noise = armbench::noise::benchmark_noise();
+            let noise = armbench_core::noise::benchmark_noise();
             let setup = LoopSetup { disturbances: table(), noise_rad: Some(&noise) };
             let params = ModelId::M1(model).parameters();
             let a = simulate(&params, &mut Pid::new(kp, ki, kd), setup);

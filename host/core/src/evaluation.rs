@@ -510,7 +510,7 @@ fn requirements(runs: &[RunResult]) -> Vec<Requirement> {
 /// tests of their own crate before building the WebAssembly module.
 ///
 /// ```no_run
-/// let evaluation = armbench::judge_native(armbench_sdk::ExamplePid::new);
+/// let evaluation = armbench_core::judge_native(armbench_sdk::ExamplePid::new);
 /// assert!(evaluation.valid());
 /// println!("K_total = {:.1}", evaluation.k_total().unwrap());
 /// ```

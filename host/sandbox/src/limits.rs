@@ -62,7 +62,7 @@ impl Default for SandboxLimits {
 
 /// The error the limiter raises when a module asks for more than a cap. It travels inside the
 /// `wasmtime::Error` of the failed call or instantiation; the fault mapping downcasts it to
-/// report [`ControllerFault::MemoryCap`](crate::controller::ControllerFault::MemoryCap) or
+/// report [`ControllerFault::MemoryCap`](armbench_core::controller::ControllerFault::MemoryCap) or
 /// `TableCap` rather than a trap.
 #[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
 pub enum LimitExceeded {

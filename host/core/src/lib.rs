@@ -1,0 +1,32 @@
+//! The physics and the scoring of ABB's flexible-arm benchmark, and nothing else: no file
+//! system, no JSON, no WebAssembly. Everything the benchmark defines (plant, model sets,
+//! disturbances, noise, the closed loop, criteria, requirements, the verdict) lives here, so
+//! a contestant can judge a native controller from their own crate's tests without compiling
+//! a WebAssembly runtime, and the leaderboard can read results without one.
+//!
+//! ```
+//! use armbench_core::evaluation::{Entry, Judge, JudgeOptions};
+//! use armbench_core::criteria::Criterion;
+//!
+//! // The organisers' example PID, with the noise off: the deterministic figures of SPEC §8.
+//! let judge = Judge::new(JudgeOptions { noise: false, ..Default::default() });
+//! let evaluation = judge.evaluate(Entry::single(&armbench_sdk::ExamplePid::new));
+//! assert!(evaluation.valid());
+//! let nominal = evaluation.nominal.worst.unwrap();
+//! assert!((nominal[Criterion::E1] - 9.7512).abs() < 1e-3);
+//! println!("K_total = {:.1}", evaluation.k_total().unwrap());
+//! ```
+//!
+//! See `ARCHITECTURE.md` at the repository's root for the map of crates and the invariants.
+pub mod closed_loop;
+pub mod controller;
+pub mod criteria;
+pub mod evaluation;
+pub mod gear_spring;
+pub mod model;
+pub mod model_sets;
+pub mod noise;
+pub mod plant;
+pub mod scenario;
+
+pub use evaluation::{Entry, Evaluation, Judge, JudgeOptions, judge_native};
