@@ -12,9 +12,18 @@ use crate::html::esc;
 pub const T_END_S: f64 = armbench_core::scenario::DURATION_S;
 
 /// The scoring windows of the peak-to-peak criteria (SPEC §5), for the marks above the plot.
-const WINDOWS: [(Criterion, f64, f64); 8] = armbench_core::criteria::PEAK_TO_PEAK_WINDOWS_S;
-/// Not scored: between e4's window and e5's.
-const GAP: (f64, f64) = (WINDOWS[3].2, WINDOWS[4].1);
+fn windows() -> Vec<(Criterion, f64, f64)> {
+    armbench_core::criteria::tool_peak_to_peak_windows_s().collect()
+}
+
+/// Not scored: the widest gap between two consecutive peak-to-peak windows (25–27 s).
+fn gap() -> (f64, f64) {
+    windows()
+        .windows(2)
+        .map(|w| (w[0].2, w[1].1))
+        .max_by(|a, b| (a.1 - a.0).total_cmp(&(b.1 - b.0)))
+        .unwrap_or((0.0, 0.0))
+}
 
 const WIDTH: f64 = 660.0;
 const HEIGHT: f64 = 250.0;
@@ -199,16 +208,17 @@ pub fn render(plot: &Plot) -> Option<String> {
         s,
         "<rect class=\"area\" x=\"{LEFT}\" y=\"{TOP}\" width=\"{iw}\" height=\"{ih}\"/>"
     );
+    let gap = gap();
     s.push_str("<rect class=\"gap\" x=\"");
-    px(&mut s, x_of(GAP.0));
+    px(&mut s, x_of(gap.0));
     let _ = write!(s, "\" y=\"{TOP}\" width=\"");
-    px(&mut s, x_of(GAP.1) - x_of(GAP.0));
+    px(&mut s, x_of(gap.1) - x_of(gap.0));
     let _ = write!(
         s,
         "\" height=\"{ih}\"><title>25–27 s: not scored</title></rect>"
     );
     s.push_str("<g class=\"windows\">");
-    for (i, (criterion, a, b)) in WINDOWS.iter().enumerate() {
+    for (i, (criterion, a, b)) in windows().iter().enumerate() {
         if i > 0 {
             s.push_str("<line x1=\"");
             px(&mut s, x_of(*a));

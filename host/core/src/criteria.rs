@@ -1,5 +1,8 @@
-//! The fifteen criteria of one run and the run cost K (SPEC §5–§6), and the limit-cycle test
-//! that completes the stability verdict.
+//! The criteria of one run and the run cost K (SPEC §5–§6), and the limit-cycle test that
+//! completes the stability verdict.
+//!
+//! Every criterion is one row of [`CRITERIA`] (key, heading, unit, weight, how it is measured,
+//! the requirement it carries); the enum, the documents, the report and the site all read it.
 //!
 //! Window edges follow the original evaluation on the 0.5 ms grid: a window "[a, b)" runs from
 //! the last sample before a to the last sample before b.
@@ -13,105 +16,209 @@ use crate::scenario::{RMS_CREDITED_PULSE, SAMPLE_TIME_S, SAMPLES, sample_index, 
 /// The scale factor in front of every run cost: `K = 0.702 * sum(alpha_i * e_i)`.
 pub const COST_SCALE: f64 = 0.702;
 
-/// One of the fifteen criteria.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
-pub enum Criterion {
-    E1,
-    E2,
-    E3,
-    E4,
-    E5,
-    E6,
-    E7,
-    E8,
-    Ts1,
-    Ts2,
-    Ts3,
-    Ts4,
-    TNoise,
-    TMax,
-    TRms,
+/// The unit a criterion is measured in.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum Unit {
+    Millimetre,
+    Second,
+    NewtonMetre,
+}
+
+impl Unit {
+    pub fn symbol(self) -> &'static str {
+        match self {
+            Unit::Millimetre => "mm",
+            Unit::Second => "s",
+            Unit::NewtonMetre => "Nm",
+        }
+    }
+}
+
+/// Where the settling band of a settling time is centred.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum BandCentre {
+    /// Around z = 0 (the tool's rest position).
+    Zero,
+    /// Around z(55 s), the run's final tool position (after the constant disturbances of the
+    /// last phase have moved it).
+    FinalValue,
+}
+
+/// How a criterion is measured on a complete run. Windows are "[a, b)" in s, on the sample
+/// grid as [`window`] says.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Measure {
+    /// Peak-to-peak tool position z over the window.
+    ToolPeakToPeak { from_s: f64, to_s: f64 },
+    /// Time from `from_s` until z stays inside the set's settling band, looking until `until_s`.
+    SettlingTime { from_s: f64, until_s: f64, centre: BandCentre },
+    /// The largest peak-to-peak torque over these windows.
+    TorquePeakToPeak { windows_s: &'static [(f64, f64)] },
+    /// The largest |u| over the whole run.
+    TorquePeak,
+    /// RMS over [0, 55) of the held torque plus the credited pulse (SPEC §5).
+    TorqueRms,
+}
+
+/// A requirement a criterion also carries (SPEC §6): its worst value over a scope must stay
+/// below a limit.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Limit {
+    /// The set's settling limit ([`ModelSet::settling_limit_s`]: 3 s for M_nom and M1, 4 s for M2).
+    SettlingLimitOfSet,
+    /// The same limit everywhere.
+    Fixed(f64),
+}
+
+impl Limit {
+    pub fn for_set(self, set: ModelSet) -> f64 {
+        match self {
+            Limit::SettlingLimitOfSet => set.settling_limit_s(),
+            Limit::Fixed(limit) => limit,
+        }
+    }
+}
+
+/// One row of the criteria table: everything the judge, the documents, the report and the
+/// site know about a criterion.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct CriterionSpec {
+    pub criterion: Criterion,
+    /// The stable machine-readable name used in every JSON document (`e1`, `t_noise`).
+    pub key: &'static str,
+    /// The heading the original report printed (`e1`, `Ts1`, `T_NOISE`).
+    pub heading: &'static str,
+    /// What it is, for people.
+    pub description: &'static str,
+    pub unit: Unit,
+    /// The weight alpha in the run cost.
+    pub weight: f64,
+    pub measure: Measure,
+    /// The requirement it carries in every scope (settling times, torque noise), if any.
+    pub requirement: Option<Limit>,
+}
+
+/// Declares the criteria: the enum, [`Criterion::ALL`] and [`CRITERIA`] come from one list,
+/// so a criterion cannot be declared without its key, unit, weight, window and requirement.
+macro_rules! criteria_table {
+    ($( $variant:ident {
+        key: $key:literal, heading: $heading:literal, description: $description:literal,
+        unit: $unit:ident, weight: $weight:expr, measure: $measure:expr, requirement: $requirement:expr $(,)?
+    } )*) => {
+        /// One of the benchmark's criteria, in the order of [`CRITERIA`].
+        #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
+        pub enum Criterion {
+            $( $variant, )*
+        }
+
+        /// The criteria table (SPEC §5–§6), in report order: the one place a criterion is defined.
+        pub const CRITERIA: [CriterionSpec; Criterion::COUNT] = [
+            $( CriterionSpec {
+                criterion: Criterion::$variant,
+                key: $key,
+                heading: $heading,
+                description: $description,
+                unit: Unit::$unit,
+                weight: $weight,
+                measure: $measure,
+                requirement: $requirement,
+            }, )*
+        ];
+
+        impl Criterion {
+            /// How many criteria there are.
+            pub const COUNT: usize = [$( Criterion::$variant ),*].len();
+            /// Every criterion, in table order.
+            pub const ALL: [Criterion; Criterion::COUNT] = [$( Criterion::$variant ),*];
+        }
+    };
+}
+
+/// Torque-noise windows `[a, b)` in s.
+const TORQUE_NOISE_WINDOWS_S: [(f64, f64); 2] = [(24.0, 25.0), (54.0, 55.0)];
+
+/// The torque noise every run must keep below this, Nm (SPEC §6).
+pub const TORQUE_NOISE_LIMIT_NM: f64 = 5.0;
+
+use Measure::{SettlingTime, ToolPeakToPeak};
+
+// Peak-to-peak windows follow the original evaluation: e8's "[43, 55]" also ends at the last
+// sample before 55 s. Settling windows are `[start, look-until)`.
+criteria_table! {
+    E1 { key: "e1", heading: "e1", description: "peak-to-peak tool position, torque step at the motor",
+         unit: Millimetre, weight: 1.0, measure: ToolPeakToPeak { from_s: 0.0, to_s: 5.0 }, requirement: None }
+    E2 { key: "e2", heading: "e2", description: "peak-to-peak tool position, torque pulse at the motor",
+         unit: Millimetre, weight: 2.0, measure: ToolPeakToPeak { from_s: 5.0, to_s: 10.5 }, requirement: None }
+    E3 { key: "e3", heading: "e3", description: "peak-to-peak tool position, first chirp at the motor",
+         unit: Millimetre, weight: 2.0, measure: ToolPeakToPeak { from_s: 10.5, to_s: 16.5 }, requirement: None }
+    E4 { key: "e4", heading: "e4", description: "peak-to-peak tool position, second chirp at the motor",
+         unit: Millimetre, weight: 4.0, measure: ToolPeakToPeak { from_s: 16.5, to_s: 25.0 }, requirement: None }
+    E5 { key: "e5", heading: "e5", description: "peak-to-peak tool position, torque step at the tool",
+         unit: Millimetre, weight: 1.0, measure: ToolPeakToPeak { from_s: 27.0, to_s: 32.0 }, requirement: None }
+    E6 { key: "e6", heading: "e6", description: "peak-to-peak tool position, torque pulse at the tool",
+         unit: Millimetre, weight: 2.0, measure: ToolPeakToPeak { from_s: 32.0, to_s: 37.0 }, requirement: None }
+    E7 { key: "e7", heading: "e7", description: "peak-to-peak tool position, first chirp at the tool",
+         unit: Millimetre, weight: 2.0, measure: ToolPeakToPeak { from_s: 37.0, to_s: 43.0 }, requirement: None }
+    E8 { key: "e8", heading: "e8", description: "peak-to-peak tool position, second chirp at the tool",
+         unit: Millimetre, weight: 4.0, measure: ToolPeakToPeak { from_s: 43.0, to_s: 55.0 }, requirement: None }
+    Ts1 { key: "ts1", heading: "Ts1", description: "settling time after the torque step at the motor",
+          unit: Second, weight: 4.0, measure: SettlingTime { from_s: 0.5, until_s: 5.0, centre: BandCentre::Zero },
+          requirement: Some(Limit::SettlingLimitOfSet) }
+    Ts2 { key: "ts2", heading: "Ts2", description: "settling time after the torque pulse at the motor",
+          unit: Second, weight: 4.0, measure: SettlingTime { from_s: 6.0, until_s: 10.5, centre: BandCentre::Zero },
+          requirement: Some(Limit::SettlingLimitOfSet) }
+    Ts3 { key: "ts3", heading: "Ts3", description: "settling time after the torque step at the tool",
+          unit: Second, weight: 4.0, measure: SettlingTime { from_s: 27.5, until_s: 32.0, centre: BandCentre::FinalValue },
+          requirement: Some(Limit::SettlingLimitOfSet) }
+    Ts4 { key: "ts4", heading: "Ts4", description: "settling time after the torque pulse at the tool",
+          unit: Second, weight: 4.0, measure: SettlingTime { from_s: 32.5, until_s: 37.0, centre: BandCentre::FinalValue },
+          requirement: Some(Limit::SettlingLimitOfSet) }
+    TNoise { key: "t_noise", heading: "T_NOISE", description: "peak-to-peak torque in the quiet windows (the noise's share of the torque)",
+             unit: NewtonMetre, weight: 2.0, measure: Measure::TorquePeakToPeak { windows_s: &TORQUE_NOISE_WINDOWS_S },
+             requirement: Some(Limit::Fixed(TORQUE_NOISE_LIMIT_NM)) }
+    TMax { key: "t_max", heading: "T_MAX", description: "largest torque magnitude over the run",
+           unit: NewtonMetre, weight: 2.0, measure: Measure::TorquePeak, requirement: None }
+    TRms { key: "t_rms", heading: "T_RMS", description: "RMS torque over the run, the credited pulse included",
+           unit: NewtonMetre, weight: 5.0, measure: Measure::TorqueRms, requirement: None }
 }
 
 impl Criterion {
-    pub const ALL: [Criterion; 15] = [
-        Criterion::E1,
-        Criterion::E2,
-        Criterion::E3,
-        Criterion::E4,
-        Criterion::E5,
-        Criterion::E6,
-        Criterion::E7,
-        Criterion::E8,
-        Criterion::Ts1,
-        Criterion::Ts2,
-        Criterion::Ts3,
-        Criterion::Ts4,
-        Criterion::TNoise,
-        Criterion::TMax,
-        Criterion::TRms,
-    ];
-
+    /// The four settling times.
     pub const SETTLING_TIMES: [Criterion; 4] =
         [Criterion::Ts1, Criterion::Ts2, Criterion::Ts3, Criterion::Ts4];
 
+    /// The criteria that carry a requirement (settling times, torque noise), in table order.
+    pub fn required() -> impl Iterator<Item = Criterion> {
+        CRITERIA.iter().filter(|s| s.requirement.is_some()).map(|s| s.criterion)
+    }
+
+    /// Its row of [`CRITERIA`].
+    pub fn spec(self) -> &'static CriterionSpec {
+        &CRITERIA[self as usize]
+    }
+
     /// The weight alpha in the run cost.
     pub fn weight(self) -> f64 {
-        use Criterion::*;
-        match self {
-            E1 | E5 => 1.0,
-            E2 | E3 | E6 | E7 => 2.0,
-            E4 | E8 => 4.0,
-            Ts1 | Ts2 | Ts3 | Ts4 => 4.0,
-            TNoise | TMax => 2.0,
-            TRms => 5.0,
-        }
+        self.spec().weight
     }
 
     /// The stable machine-readable name (`e1`, `ts3`, `t_noise`, …) used in every JSON output.
     pub fn key(self) -> &'static str {
-        use Criterion::*;
-        match self {
-            E1 => "e1",
-            E2 => "e2",
-            E3 => "e3",
-            E4 => "e4",
-            E5 => "e5",
-            E6 => "e6",
-            E7 => "e7",
-            E8 => "e8",
-            Ts1 => "ts1",
-            Ts2 => "ts2",
-            Ts3 => "ts3",
-            Ts4 => "ts4",
-            TNoise => "t_noise",
-            TMax => "t_max",
-            TRms => "t_rms",
-        }
+        self.spec().key
+    }
+
+    /// The criterion with this key.
+    pub fn from_key(key: &str) -> Option<Criterion> {
+        CRITERIA.iter().find(|s| s.key == key).map(|s| s.criterion)
     }
 
     /// The heading the original report printed (the key, but for the capitalised ones).
     pub fn heading(self) -> &'static str {
-        use Criterion::*;
-        match self {
-            Ts1 => "Ts1",
-            Ts2 => "Ts2",
-            Ts3 => "Ts3",
-            Ts4 => "Ts4",
-            TNoise => "T_NOISE",
-            TMax => "T_MAX",
-            TRms => "T_RMS",
-            _ => self.key(),
-        }
+        self.spec().heading
     }
 
     pub fn unit(self) -> &'static str {
-        use Criterion::*;
-        match self {
-            E1 | E2 | E3 | E4 | E5 | E6 | E7 | E8 => "mm",
-            Ts1 | Ts2 | Ts3 | Ts4 => "s",
-            TNoise | TMax | TRms => "Nm",
-        }
+        self.spec().unit.symbol()
     }
 
     fn index(self) -> usize {
@@ -119,29 +226,13 @@ impl Criterion {
     }
 }
 
-/// Peak-to-peak windows of the tool position, `[a, b)` in s (e8's "[43, 55]" also ends at the
-/// last sample before 55 s, as the original evaluated it).
-pub const PEAK_TO_PEAK_WINDOWS_S: [(Criterion, f64, f64); 8] = [
-    (Criterion::E1, 0.0, 5.0),
-    (Criterion::E2, 5.0, 10.5),
-    (Criterion::E3, 10.5, 16.5),
-    (Criterion::E4, 16.5, 25.0),
-    (Criterion::E5, 27.0, 32.0),
-    (Criterion::E6, 32.0, 37.0),
-    (Criterion::E7, 37.0, 43.0),
-    (Criterion::E8, 43.0, 55.0),
-];
-
-/// Settling windows `[start, look-until)` in s, and whether the band is centred on z(55).
-const SETTLING_WINDOWS_S: [(Criterion, f64, f64, bool); 4] = [
-    (Criterion::Ts1, 0.5, 5.0, false),
-    (Criterion::Ts2, 6.0, 10.5, false),
-    (Criterion::Ts3, 27.5, 32.0, true),
-    (Criterion::Ts4, 32.5, 37.0, true),
-];
-
-/// Torque-noise windows `[a, b)` in s.
-const TORQUE_NOISE_WINDOWS_S: [(f64, f64); 2] = [(24.0, 25.0), (54.0, 55.0)];
+/// The tool-position peak-to-peak windows `(criterion, a, b)` of the table, for plots.
+pub fn tool_peak_to_peak_windows_s() -> impl Iterator<Item = (Criterion, f64, f64)> {
+    CRITERIA.iter().filter_map(|s| match s.measure {
+        ToolPeakToPeak { from_s, to_s } => Some((s.criterion, from_s, to_s)),
+        _ => None,
+    })
+}
 
 /// Sample indices `first..=last` of the window "[a, b)".
 fn window(a_s: f64, b_s: f64) -> std::ops::RangeInclusive<usize> {
@@ -164,57 +255,67 @@ fn settling_time_s(z_mm: &[f64], window: std::ops::RangeInclusive<usize>, centre
     }
 }
 
-/// The fifteen criteria of one run, indexed by [`Criterion`].
+impl Measure {
+    /// The figure on a complete run of a model of `set`.
+    pub fn evaluate(self, trace: &Trace, set: ModelSet) -> f64 {
+        let z = &trace.tool_position_mm;
+        let u = &trace.motor_torque_nm;
+        match self {
+            ToolPeakToPeak { from_s, to_s } => peak_to_peak(&z[window(from_s, to_s)]),
+            SettlingTime { from_s, until_s, centre } => {
+                let centre_mm = match centre {
+                    BandCentre::Zero => 0.0,
+                    BandCentre::FinalValue => z[SAMPLES - 1],
+                };
+                settling_time_s(z, window(from_s, until_s), centre_mm, set.settling_band_mm())
+            }
+            Measure::TorquePeakToPeak { windows_s } => windows_s
+                .iter()
+                .map(|&(a, b)| peak_to_peak(&u[window(a, b)]))
+                .fold(0.0, f64::max),
+            Measure::TorquePeak => u.iter().fold(0.0, |m: f64, v| m.max(v.abs())),
+            Measure::TorqueRms => {
+                // The torque is held over each sample interval, so the integral is an exact sum
+                // over the 110 000 intervals of [0, 55).
+                let duration_s = sample_time_s(SAMPLES - 1);
+                let sum_sq: f64 = u[..SAMPLES - 1]
+                    .iter()
+                    .enumerate()
+                    .map(|(k, &u)| {
+                        let held = u + RMS_CREDITED_PULSE.torque_nm(sample_time_s(k));
+                        held * held
+                    })
+                    .sum();
+                (sum_sq * SAMPLE_TIME_S / duration_s).sqrt()
+            }
+        }
+    }
+}
+
+/// The criteria of one run, indexed by [`Criterion`].
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Criteria([f64; 15]);
+pub struct Criteria([f64; Criterion::COUNT]);
 
 impl Criteria {
-    /// Evaluates a complete run on the given set's settling band.
+    /// Evaluates a complete run on the given set's settling band, criterion by criterion as
+    /// the table measures them.
     ///
     /// Panics if the trace is not complete: callers only score runs that ran to the end.
     pub fn of_run(trace: &Trace, set: ModelSet) -> Criteria {
-        let z = &trace.tool_position_mm;
-        let u = &trace.motor_torque_nm;
-        assert_eq!(z.len(), SAMPLES, "criteria need a complete run");
-        let mut c = Criteria([0.0; 15]);
-
-        for (criterion, a, b) in PEAK_TO_PEAK_WINDOWS_S {
-            c[criterion] = peak_to_peak(&z[window(a, b)]);
+        assert_eq!(trace.tool_position_mm.len(), SAMPLES, "criteria need a complete run");
+        let mut c = Criteria([0.0; Criterion::COUNT]);
+        for spec in &CRITERIA {
+            c[spec.criterion] = spec.measure.evaluate(trace, set);
         }
-
-        let final_value_mm = z[SAMPLES - 1];
-        let band_mm = set.settling_band_mm();
-        for (criterion, a, b, around_final) in SETTLING_WINDOWS_S {
-            let centre = if around_final { final_value_mm } else { 0.0 };
-            c[criterion] = settling_time_s(z, window(a, b), centre, band_mm);
-        }
-
-        c[Criterion::TNoise] = TORQUE_NOISE_WINDOWS_S
-            .iter()
-            .map(|&(a, b)| peak_to_peak(&u[window(a, b)]))
-            .fold(0.0, f64::max);
-        c[Criterion::TMax] = u.iter().fold(0.0, |m: f64, v| m.max(v.abs()));
-
-        // The torque is held over each sample interval, so the integral is an exact sum over
-        // the 110 000 intervals of [0, 55).
-        let duration_s = sample_time_s(SAMPLES - 1);
-        let sum_sq: f64 = u[..SAMPLES - 1]
-            .iter()
-            .enumerate()
-            .map(|(k, &u)| {
-                let held = u + RMS_CREDITED_PULSE.torque_nm(sample_time_s(k));
-                held * held
-            })
-            .sum();
-        c[Criterion::TRms] = (sum_sq * SAMPLE_TIME_S / duration_s).sqrt();
         c
     }
 
-    pub fn from_values(values: [f64; 15]) -> Criteria {
+    pub fn from_values(values: [f64; Criterion::COUNT]) -> Criteria {
         Criteria(values)
     }
 
-    pub fn values(&self) -> &[f64; 15] {
+    /// The values in table order.
+    pub fn values(&self) -> &[f64; Criterion::COUNT] {
         &self.0
     }
 
@@ -300,8 +401,8 @@ mod tests {
 
     #[test]
     fn worst_of_takes_the_maximum_criterion_by_criterion() {
-        let mut a = Criteria([1.0; 15]);
-        let mut b = Criteria([1.0; 15]);
+        let mut a = Criteria([1.0; Criterion::COUNT]);
+        let mut b = Criteria([1.0; Criterion::COUNT]);
         a[Criterion::E1] = 3.0;
         b[Criterion::TRms] = 2.0;
         let w = Criteria::worst_of([&a, &b]).unwrap();

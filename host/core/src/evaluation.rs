@@ -8,12 +8,10 @@ use rayon::prelude::*;
 use crate::closed_loop::{self, Divergence, LoopSetup, RunEnd, Trace};
 use crate::controller::{ControllerFactory, ControllerFault, StepCost};
 use crate::criteria::{Criteria, Criterion, LIMIT_CYCLE_THRESHOLD_MM, sustained_oscillation_mm};
+pub use crate::criteria::TORQUE_NOISE_LIMIT_NM;
 use crate::model::{ModelId, ModelSet};
 use crate::noise::benchmark_noise;
 use crate::scenario::DisturbanceTable;
-
-/// Limit on the torque noise everywhere, Nm (SPEC §6).
-pub const TORQUE_NOISE_LIMIT_NM: f64 = 5.0;
 
 /// `K_total = 0.6 K_nom + 1.0 K1 + 0.3 K2`.
 pub const K_TOTAL_WEIGHTS: (f64, f64, f64) = (0.6, 1.0, 0.3);
@@ -28,6 +26,15 @@ pub enum ControllerRole {
     R1,
     /// Judged on M_nom, M1 and M2.
     R2,
+}
+
+impl ControllerRole {
+    pub fn key(self) -> &'static str {
+        match self {
+            ControllerRole::R1 => "R1",
+            ControllerRole::R2 => "R2",
+        }
+    }
 }
 
 impl fmt::Display for ControllerRole {
@@ -53,14 +60,25 @@ impl Roles {
             Roles::Both => true,
         }
     }
+
+    /// `R1`, `R2`, or `R1=R2`: how documents name it.
+    pub fn key(self) -> &'static str {
+        match self {
+            Roles::Only(r) => r.key(),
+            Roles::Both => "R1=R2",
+        }
+    }
+
+    pub fn from_key(key: &str) -> Option<Roles> {
+        [Roles::Only(ControllerRole::R1), Roles::Only(ControllerRole::R2), Roles::Both]
+            .into_iter()
+            .find(|r| r.key() == key)
+    }
 }
 
 impl fmt::Display for Roles {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        match self {
-            Roles::Only(r) => r.fmt(f),
-            Roles::Both => f.write_str("R1=R2"),
-        }
+        f.write_str(self.key())
     }
 }
 
@@ -183,21 +201,155 @@ impl SetScore {
     }
 }
 
+/// What a requirement of SPEC §6 demands.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum RequirementKind {
+    /// A criterion that carries a limit in the table ([`crate::criteria::CriterionSpec::requirement`]):
+    /// the settling times and the torque noise.
+    Criterion(Criterion),
+    /// No sustained oscillation of the tool over [`LIMIT_CYCLE_THRESHOLD_MM`] peak to peak, and
+    /// no divergence.
+    Stable,
+}
+
+impl RequirementKind {
+    /// Every kind, in report order.
+    pub fn all() -> impl Iterator<Item = RequirementKind> {
+        Criterion::required().map(RequirementKind::Criterion).chain([RequirementKind::Stable])
+    }
+
+    /// The name documents use: the criterion's key, or `stable`.
+    pub fn key(self) -> &'static str {
+        match self {
+            RequirementKind::Criterion(c) => c.key(),
+            RequirementKind::Stable => "stable",
+        }
+    }
+
+    pub fn from_key(key: &str) -> Option<RequirementKind> {
+        Self::all().find(|k| k.key() == key)
+    }
+
+    /// What it measures, for people.
+    pub fn label(self) -> &'static str {
+        match self {
+            RequirementKind::Criterion(c) => c.spec().description,
+            RequirementKind::Stable => "sustained oscillation of the tool (peak-to-peak z, last 3 s)",
+        }
+    }
+
+    /// The unit of its figure.
+    pub fn unit(self) -> &'static str {
+        match self {
+            RequirementKind::Criterion(c) => c.unit(),
+            RequirementKind::Stable => "mm",
+        }
+    }
+}
+
+/// What a requirement covers: a model set, or one run (the margin runs).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum Scope {
+    Set(ModelSet),
+    Run(ModelId),
+}
+
+impl Scope {
+    /// `M_nom`, `M1`, `M2`, `M_nom, loop gain x2.5`, `M_nom, delay x4`: how documents name it.
+    pub fn label(self) -> String {
+        match self {
+            Scope::Set(set) => set.label().into(),
+            Scope::Run(model) => model.to_string(),
+        }
+    }
+
+    pub fn from_label(label: &str) -> Option<Scope> {
+        ModelSet::ALL
+            .into_iter()
+            .map(Scope::Set)
+            .chain([ModelId::GainMargin, ModelId::DelayMargin].map(Scope::Run))
+            .find(|s| s.label() == label)
+    }
+}
+
+impl fmt::Display for Scope {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(&self.label())
+    }
+}
+
 /// A requirement of SPEC §6 with the measured figure it was judged on.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Requirement {
-    /// `ts1`..`ts4`, `t_noise` or `stable`.
-    pub name: &'static str,
+    pub kind: RequirementKind,
     pub controller: Roles,
-    /// What the requirement covers: `M_nom`, `M1`, `M2`, or a margin run.
-    pub scope: String,
+    pub scope: Scope,
     /// The model that gave the worst figure.
-    pub model: String,
+    pub model: ModelId,
     /// The worst figure (s, Nm, or mm of sustained oscillation); `None` when a run gave none.
     pub value: Option<f64>,
     /// The figure must be below this.
     pub limit: f64,
     pub passed: bool,
+}
+
+/// How an entry came out. An evaluation decides it once ([`Evaluation::verdict`]); documents,
+/// reports, exit codes and the site read it instead of deriving it again.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum Verdict {
+    /// Judged to the end and every requirement met: ranked by K_total.
+    Valid,
+    /// Judged to the end, but a requirement was missed: not ranked.
+    RequirementMissed,
+    /// A controller failed during a run (trap, fuel, limits, a non-finite torque).
+    Disqualified,
+    /// Not judged at all: the entry could not be loaded (bad manifest, unusable module) or the
+    /// judge failed. Never the verdict of an [`Evaluation`].
+    NotJudged,
+}
+
+impl Verdict {
+    pub const ALL: [Verdict; 4] =
+        [Verdict::Valid, Verdict::RequirementMissed, Verdict::Disqualified, Verdict::NotJudged];
+
+    /// `valid`, `requirement_missed`, `disqualified`, `not_judged`: how documents name it.
+    pub fn key(self) -> &'static str {
+        match self {
+            Verdict::Valid => "valid",
+            Verdict::RequirementMissed => "requirement_missed",
+            Verdict::Disqualified => "disqualified",
+            Verdict::NotJudged => "not_judged",
+        }
+    }
+
+    pub fn from_key(key: &str) -> Option<Verdict> {
+        Self::ALL.into_iter().find(|v| v.key() == key)
+    }
+
+    /// For people: `valid`, `requirement missed`, `disqualified`, `not judged`.
+    pub fn label(self) -> &'static str {
+        match self {
+            Verdict::Valid => "valid",
+            Verdict::RequirementMissed => "requirement missed",
+            Verdict::Disqualified => "disqualified",
+            Verdict::NotJudged => "not judged",
+        }
+    }
+
+    /// Ranked entries first, then those that missed a requirement, then the rest.
+    pub fn ranking_class(self) -> u8 {
+        match self {
+            Verdict::Valid => 0,
+            Verdict::RequirementMissed => 1,
+            Verdict::Disqualified | Verdict::NotJudged => 2,
+        }
+    }
+}
+
+impl fmt::Display for Verdict {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(self.label())
+    }
 }
 
 /// Why an entry was not judged to the end: its controller failed.
@@ -234,6 +386,8 @@ pub struct Evaluation {
     pub m2: SetScore,
     pub requirements: Vec<Requirement>,
     pub disqualification: Option<Disqualification>,
+    /// Decided from the disqualification and the requirements, once.
+    pub verdict: Verdict,
     /// Fuel per step over all runs of each controller (WebAssembly only).
     pub fuel_r1: Option<StepCost>,
     pub fuel_r2: Option<StepCost>,
@@ -258,7 +412,7 @@ impl Evaluation {
 
     /// Judged to the end and every requirement met.
     pub fn valid(&self) -> bool {
-        self.disqualification.is_none() && self.requirements.iter().all(|r| r.passed)
+        self.verdict == Verdict::Valid
     }
 
     pub fn failed_requirements(&self) -> impl Iterator<Item = &Requirement> {
@@ -399,7 +553,15 @@ fn score(options: JudgeOptions, runs: Vec<RunResult>) -> Evaluation {
     };
 
     let requirements = requirements(&runs);
+    let verdict = if disqualification.is_some() {
+        Verdict::Disqualified
+    } else if requirements.iter().all(|r| r.passed) {
+        Verdict::Valid
+    } else {
+        Verdict::RequirementMissed
+    };
     Evaluation {
+        verdict,
         options,
         nominal,
         r2_nominal,
@@ -415,9 +577,9 @@ fn score(options: JudgeOptions, runs: Vec<RunResult>) -> Evaluation {
 
 /// The worst of `runs` by `figure` (`None` counts as worst), as a requirement row.
 fn worst_requirement(
-    name: &'static str,
+    kind: RequirementKind,
     controller: Roles,
-    scope: String,
+    scope: Scope,
     runs: &[&RunResult],
     figure: impl Fn(&RunResult) -> Option<f64>,
     limit: f64,
@@ -436,10 +598,10 @@ fn worst_requirement(
     }
     let (run, value) = worst.expect("a requirement covers at least one run");
     Requirement {
-        name,
+        kind,
         controller,
         scope,
-        model: run.model.to_string(),
+        model: run.model,
         value,
         limit,
         passed: value.is_some_and(|v| v < limit),
@@ -466,38 +628,36 @@ fn requirements(runs: &[RunResult]) -> Vec<Requirement> {
         scopes.push((members[0].roles, set, members));
     }
     for (roles, set, members) in &scopes {
-        for c in Criterion::SETTLING_TIMES {
-            out.push(worst_requirement(
-                c.key(),
-                *roles,
-                set.label().into(),
-                members,
-                |r| r.criteria.map(|k| k[c]),
-                set.settling_limit_s(),
-            ));
+        for kind in RequirementKind::all() {
+            let requirement = match kind {
+                RequirementKind::Criterion(c) => {
+                    let limit = c.spec().requirement.expect("required criteria carry a limit");
+                    worst_requirement(
+                        kind,
+                        *roles,
+                        Scope::Set(*set),
+                        members,
+                        |r| r.criteria.map(|k| k[c]),
+                        limit.for_set(*set),
+                    )
+                }
+                RequirementKind::Stable => worst_requirement(
+                    kind,
+                    *roles,
+                    Scope::Set(*set),
+                    members,
+                    stability_figure,
+                    LIMIT_CYCLE_THRESHOLD_MM,
+                ),
+            };
+            out.push(requirement);
         }
-        out.push(worst_requirement(
-            Criterion::TNoise.key(),
-            *roles,
-            set.label().into(),
-            members,
-            |r| r.criteria.map(|k| k[Criterion::TNoise]),
-            TORQUE_NOISE_LIMIT_NM,
-        ));
-        out.push(worst_requirement(
-            "stable",
-            *roles,
-            set.label().into(),
-            members,
-            stability_figure,
-            LIMIT_CYCLE_THRESHOLD_MM,
-        ));
     }
     for r in runs.iter().filter(|r| matches!(r.model, ModelId::GainMargin | ModelId::DelayMargin)) {
         out.push(worst_requirement(
-            "stable",
+            RequirementKind::Stable,
             r.roles,
-            r.model.to_string(),
+            Scope::Run(r.model),
             &[r],
             stability_figure,
             LIMIT_CYCLE_THRESHOLD_MM,

@@ -170,6 +170,8 @@ pub enum ModelSet {
 }
 
 impl ModelSet {
+    pub const ALL: [ModelSet; 3] = [ModelSet::Nominal, ModelSet::M1, ModelSet::M2];
+
     pub fn factors(self) -> &'static [ModelFactors] {
         match self {
             ModelSet::Nominal => &[],
@@ -200,6 +202,10 @@ impl ModelSet {
             ModelSet::M1 => "M1",
             ModelSet::M2 => "M2",
         }
+    }
+
+    pub fn from_label(label: &str) -> Option<ModelSet> {
+        Self::ALL.into_iter().find(|s| s.label() == label)
     }
 }
 
@@ -252,6 +258,24 @@ impl ModelId {
                 ..nominal
             },
         }
+    }
+
+    /// Every run an entry's controllers can be judged on.
+    pub fn all() -> impl Iterator<Item = ModelId> {
+        [ModelId::Nominal, ModelId::GainMargin, ModelId::DelayMargin]
+            .into_iter()
+            .chain(Self::all_of(ModelSet::M1))
+            .chain(Self::all_of(ModelSet::M2))
+    }
+
+    /// The model with this [`key`](Self::key).
+    pub fn from_key(key: &str) -> Option<ModelId> {
+        Self::all().find(|m| m.key() == key)
+    }
+
+    /// The model with this label (its `Display`: `M_nom`, `M1 #3`, `M_nom, delay x4`).
+    pub fn from_label(label: &str) -> Option<ModelId> {
+        Self::all().find(|m| m.to_string() == label)
     }
 
     /// A stable machine-readable key: `nom`, `m1.3`, `m2.10`, `nom.gain_x2.5`, `nom.delay_x4`.

@@ -3,7 +3,9 @@
 
 use armbench_core::controller::Controller;
 use armbench_core::criteria::{Criteria, Criterion};
-use armbench_core::evaluation::{ControllerRole, Entry, Evaluation, Judge, JudgeOptions, Stability};
+use armbench_core::evaluation::{
+    ControllerRole, Entry, Evaluation, Judge, JudgeOptions, RequirementKind, Scope, Stability, Verdict,
+};
 use armbench_core::model::{ModelFactors, ModelId, ModelSet};
 use armbench_sdk::ExamplePid;
 use std::sync::OnceLock;
@@ -247,7 +249,7 @@ fn r2_is_also_judged_on_nominal_and_must_meet_the_requirements_there() {
     assert!(e.r2_nominal.is_some());
     let failed: Vec<_> = e.failed_requirements().collect();
     assert!(
-        failed.iter().any(|r| r.scope == "M_nom" && r.controller.includes(ControllerRole::R2) && !r.controller.includes(ControllerRole::R1)),
+        failed.iter().any(|r| r.scope == Scope::Set(ModelSet::Nominal) && r.controller.includes(ControllerRole::R2) && !r.controller.includes(ControllerRole::R1)),
         "R2's M_nom requirements are judged: {failed:?}"
     );
     // R2's M_nom run is not in the cost: K_nom is R1's.
@@ -260,8 +262,12 @@ fn a_sluggish_controller_misses_the_settling_time_requirement() {
     let slow = || Pid::new(3.0, 1.0, 0.3);
     let e = judge(true, 2).evaluate(Entry::single(&slow));
     assert!(e.disqualification.is_none());
-    let missed: Vec<_> = e.failed_requirements().map(|r| r.name).collect();
-    assert!(missed.iter().any(|n| n.starts_with("ts")), "{missed:?}");
+    let missed: Vec<_> = e.failed_requirements().map(|r| r.kind).collect();
+    assert!(
+        missed.iter().any(|k| matches!(k, RequirementKind::Criterion(c) if Criterion::SETTLING_TIMES.contains(c))),
+        "{missed:?}"
+    );
+    assert_eq!(e.verdict, Verdict::RequirementMissed);
     assert!(!e.valid());
 }
 
@@ -269,7 +275,7 @@ fn a_sluggish_controller_misses_the_settling_time_requirement() {
 fn a_noisy_controller_misses_the_torque_noise_requirement() {
     let noisy = || Pid::new(12.0, 30.0, 6.0);
     let e = judge(true, 2).evaluate(Entry::single(&noisy));
-    let r = e.requirements.iter().find(|r| r.name == "t_noise" && r.scope == "M_nom").unwrap();
+    let r = e.requirements.iter().find(|r| r.kind == RequirementKind::Criterion(Criterion::TNoise) && r.scope == Scope::Set(ModelSet::Nominal)).unwrap();
     assert!(!r.passed && r.value.unwrap() >= 5.0, "{r:?}");
 }
 
@@ -281,7 +287,7 @@ fn an_unstable_controller_is_judged_unstable_not_crashed() {
     assert!(e.disqualification.is_none(), "an unstable loop is the plant's fault, not a fault of the module");
     let run = e.runs.iter().find(|r| r.model == ModelId::Nominal).unwrap();
     assert!(matches!(run.stability, Stability::Diverged { .. }), "{:?}", run.stability);
-    let stable = e.requirements.iter().find(|r| r.name == "stable" && r.scope == "M_nom").unwrap();
+    let stable = e.requirements.iter().find(|r| r.kind == RequirementKind::Stable && r.scope == Scope::Set(ModelSet::Nominal)).unwrap();
     assert!(!stable.passed && stable.value.is_none());
     assert_eq!(e.k_nom(), None);
     assert!(!e.valid());
