@@ -6,7 +6,7 @@ use wasmtime::{Instance, InstancePre, Store, Trap, TypedFunc, WasmBacktrace};
 
 use super::engine::WasmEngine;
 use super::limits::{LimitExceeded, SandboxLimits, StoreLimiter};
-use super::module::one_line;
+use super::module::{one_line, printable};
 use armbench_core::controller::{ControllerFault, FallibleController, StepCost};
 
 /// Phase names reported in [`ControllerFault::FuelExhausted`].
@@ -212,7 +212,8 @@ fn trap_location(error: &wasmtime::Error) -> String {
         return String::new();
     };
     let name = match frame.func_name() {
-        Some(name) => format!("`{name}` (#{})", frame.func_index()),
+        // The name section is the module's: a name may hold anything, a newline included.
+        Some(name) => format!("`{}` (#{})", printable(name), frame.func_index()),
         None => format!("#{}", frame.func_index()),
     };
     match frame.module_offset() {

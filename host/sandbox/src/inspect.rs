@@ -11,7 +11,7 @@ use wasmtime::Linker;
 use super::controller::StoreState;
 use super::engine::WasmEngine;
 use super::module::{
-    ModuleError, WasmFormat, check_interface, compile, describe_extern, detect_format,
+    ModuleError, WasmFormat, check_interface, compile, describe_extern, detect_format, printable,
     read_abi_version,
 };
 
@@ -145,7 +145,7 @@ pub fn inspect_file(engine: &WasmEngine, path: impl AsRef<Path>) -> Inspection {
             imports: Vec::new(),
             exports: Vec::new(),
             abi_version: None,
-                problems: vec![error],
+            problems: vec![error],
         },
     }
 }
@@ -158,7 +158,13 @@ impl fmt::Display for Inspection {
         } else {
             writeln!(f, "imports ({}):", self.imports.len())?;
             for import in &self.imports {
-                writeln!(f, "  {}.{}: {}", import.module, import.name, import.ty)?;
+                writeln!(
+                    f,
+                    "  {}.{}: {}",
+                    printable(&import.module),
+                    printable(&import.name),
+                    import.ty
+                )?;
             }
         }
         if self.exports.is_empty() {
@@ -166,7 +172,7 @@ impl fmt::Display for Inspection {
         } else {
             writeln!(f, "exports ({}):", self.exports.len())?;
             for export in &self.exports {
-                writeln!(f, "  {}: {}", export.name, export.ty)?;
+                writeln!(f, "  {}: {}", printable(&export.name), export.ty)?;
             }
         }
         match self.abi_version {

@@ -6,9 +6,10 @@
 //! calls `step` 110 001 times a run and some two dozen runs an entry, so the design splits
 //! the work by how often it happens:
 //!
-//! - **once per process**: a [`WasmEngine`], the wasmtime engines with every setting that makes
-//!   execution deterministic and bounded (fuel, epoch interruption, NaN canonicalisation, ...;
-//!   see its docs for why each), and a ticker thread that is the wall clock.
+//! - **once per process**: a [`WasmEngine`], the one wasmtime engine every module is compiled
+//!   with, with every setting that makes execution deterministic and bounded (fuel, epoch
+//!   interruption, NaN canonicalisation, ...; see its docs for why each), and a ticker thread
+//!   that is the wall clock.
 //! - **once per entry**: [`WasmModule::from_bytes`] / [`WasmModule::from_file`] reject what can
 //!   be rejected before running anything (size, format, validity, imports, export types, the
 //!   ABI version) with a [`ModuleError`]; they compile once and resolve imports once
@@ -29,6 +30,62 @@
 //!
 //! [`inspect`] is the same checking for people: all the reasons at once, for `armbench inspect`.
 //!
+//! # Example
+//!
+//! The hand-written PID of `sample-controllers/pid-wat`, loaded and stepped:
+//!
+//! ```
+//! use armbench_core::controller::FallibleController;
+//! use armbench_sandbox::{WasmEngine, WasmModule};
+//!
+//! let engine = WasmEngine::new()?; // one per process
+//! let wat = include_str!("../../../sample-controllers/pid-wat/pid.wat");
+//! let module = WasmModule::from_bytes(&engine, wat.as_bytes())?; // one per entry
+//! let mut controller = module.instantiate_controller()?; // one per run: a fresh Store
+//! let u = controller.try_step(0.01)?; // one per sample, under the step's fuel budget
+//! // e = -0.01: KP e + KI TS e + (1 - FF) KD e / TS = -0.12 - 0.00015 - 12
+//! assert!((u + 12.12015).abs() < 1e-9, "{u}");
+//! assert_eq!(controller.step_cost().map(|c| c.steps), Some(1));
+//! # Ok::<(), Box<dyn std::error::Error>>(())
+//! ```
+//!
+//! # NaNs: one engine, one rule
+//!
+//! WebAssembly float arithmetic is IEEE 754 (round to nearest even, no flush to zero, no
+//! implicit fused multiply-add), so every result that is a number is defined bit for bit. The
+//! spec leaves open only the sign and payload of a NaN that an *arithmetic* instruction
+//! produces (x86 makes `0/0` the negative NaN `0xfff8...`, Arm the positive one), and the
+//! results of relaxed SIMD. Every module, with or without SIMD, is compiled on the one engine
+//! with the same two settings that close both:
+//!
+//! - `cranelift_nan_canonicalization`: the result of each of these instructions, if it is a
+//!   NaN, is replaced by the canonical positive NaN (`0x7ff8000000000000` for `f64`,
+//!   `0x7fc00000` for `f32`; lane by lane for vectors): `add`, `sub`, `mul`, `div`, `min`,
+//!   `max`, `sqrt`, `ceil`, `floor`, `trunc`, `nearest` of `f32`/`f64` and of
+//!   `f32x4`/`f64x2`, `f64.promote_f32`, `f32.demote_f64`, `f64x2.promote_low_f32x4`,
+//!   `f32x4.demote_f64x2_zero`, and the fused multiply-add of relaxed SIMD (`relaxed_madd`,
+//!   `relaxed_nmadd`). The check is a compare and a select after the instruction, in machine
+//!   code: it costs no fuel and changes no value that is not a NaN.
+//! - `relaxed_simd_deterministic`: each relaxed-SIMD instruction has one result everywhere.
+//!
+//! Nothing else is touched, because the spec already defines it bit-exactly: `neg`, `abs` and
+//! `copysign` (which change or read only the sign bit, of a NaN too), the reinterpretations,
+//! loads and stores, constants, `select`, locals and globals, and the SIMD instructions that
+//! only move or select lanes (`extract_lane`, shuffles, `pmin`/`pmax`, bitwise `v128` ops).
+//! So `f64.neg` of a canonical NaN is `0xfff8000000000000`, `f64.copysign(1, -nan)` is -1,
+//! and the payload of `f64.const nan:0x1` survives a store, exactly as the spec says. The
+//! tests in `tests/nan_semantics.rs` check each of these, with and without SIMD in the module.
+//!
+//! Why results are deterministic: every instruction's result is then a function of its
+//! operands' bits alone (spec-exact numbers, one NaN for arithmetic, spec-exact bit
+//! operations), the module sees nothing but `y` and its own state (no imports, a fresh
+//! `Store` per run), and fuel counts WebAssembly instructions, not time. So torques and fuel
+//! figures are bit-identical on every machine, in every run, on any number of threads.
+//!
+//! What leaves the sandbox: a NaN returned by `step` comes out as [`f64::NAN`] whatever its
+//! bits (a constant or a reinterpretation can make any NaN); the closed loop disqualifies a
+//! NaN torque anyway.
+//!
 //! [`ControllerFactory`]: armbench_core::controller::ControllerFactory
 //! [`ControllerFault`]: armbench_core::controller::ControllerFault
 
@@ -45,3 +102,8 @@ pub use engine::{EPOCH_TICK, WasmEngine};
 pub use inspect::{ExportInfo, ImportInfo, Inspection, inspect, inspect_file};
 pub use limits::{LimitExceeded, SandboxLimits};
 pub use module::{ModuleError, WasmFormat, WasmModule, read_capped};
+
+/// The README's example is run as a doctest too, so it cannot go stale.
+#[cfg(doctest)]
+#[doc = include_str!("../README.md")]
+struct ReadmeDoctests;

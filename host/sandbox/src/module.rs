@@ -282,7 +282,10 @@ pub(crate) fn check_interface(module: &Module) -> Vec<ModuleError> {
     let mut problems = Vec::new();
     let imports: Vec<String> = module
         .imports()
-        .map(|i| format!("{}.{} ({})", i.module(), i.name(), extern_kind(&i.ty())))
+        .map(|i| {
+            let (module, name) = (printable(i.module()), printable(i.name()));
+            format!("{module}.{name} ({})", extern_kind(&i.ty()))
+        })
         .collect();
     if !imports.is_empty() {
         problems.push(ModuleError::Imports { imports });
@@ -378,4 +381,18 @@ pub(crate) fn one_line(text: &str) -> String {
         .filter(|l| !l.is_empty())
         .collect::<Vec<_>>()
         .join(" ")
+}
+
+/// A name from the module (any UTF-8, newlines included) as it goes into a one-line verdict:
+/// control characters escaped (`\n`, `\u{7f}`), everything else as it is.
+pub(crate) fn printable(name: &str) -> String {
+    name.chars()
+        .map(|c| {
+            if c.is_control() {
+                c.escape_default().to_string()
+            } else {
+                c.to_string()
+            }
+        })
+        .collect()
 }

@@ -201,6 +201,22 @@ fn imports_are_refused_and_named() {
 }
 
 #[test]
+fn an_import_name_with_a_newline_stays_on_one_line() {
+    // Names are any UTF-8; a verdict is one line (found by tests/random_modules.rs).
+    let wat = r#"(module
+        (import "env\0a" "a\0ab\7f" (global i32))
+        (func (export "armbench_abi_version") (result i32) (i32.const 1))
+        (func (export "step") (param f64) (result f64) (f64.const 0)))"#;
+    let err = WasmModule::from_bytes(&ENGINE, wat.as_bytes()).unwrap_err();
+    assert_eq!(
+        err.to_string(),
+        r"imports are not allowed: env\n.a\nb\u{7f} (global)"
+    );
+    let text = inspect(&ENGINE, wat.as_bytes()).to_string();
+    assert!(text.contains(r"  env\n.a\nb\u{7f}: global i32"), "{text}");
+}
+
+#[test]
 fn a_module_over_the_size_cap_is_refused_from_bytes_and_from_file() {
     let limit = armbench_controller_abi::limits::MAX_MODULE_BYTES;
     // A valid empty module with a custom section that brings it to one byte over the cap.
@@ -402,6 +418,37 @@ fn trap_in_step_carries_wasmtimes_message() {
 }
 
 #[test]
+fn a_trap_offset_points_into_the_submitted_file() {
+    // The module is compiled as submitted (one engine, no rewrite), so the offset wasmtime
+    // reports is an offset into the bytes the contestant sent: here, the `unreachable` opcode.
+    let wat = r#"(module
+        (func (export "armbench_abi_version") (result i32) (i32.const 1))
+        (func (export "step") (param f64) (result f64)
+            (drop (f64.add (local.get 0) (f64.const 1)))
+            (unreachable)))"#;
+    let bytes = wat::parse_str(wat).unwrap();
+    let module = WasmModule::from_bytes(&ENGINE, &bytes).unwrap();
+    let fault = module
+        .instantiate_controller()
+        .unwrap()
+        .try_step(0.0)
+        .unwrap_err();
+    let ControllerFault::Trap(message) = &fault else {
+        panic!("expected a trap, got {fault:?}")
+    };
+    let offset = message
+        .rsplit_once("at module offset 0x")
+        .and_then(|(_, hex)| usize::from_str_radix(hex.trim(), 16).ok())
+        .unwrap_or_else(|| panic!("no module offset in {message:?}"));
+    assert_eq!(
+        bytes.get(offset),
+        Some(&0x00),
+        "{message}: not `unreachable` at {offset:#x}"
+    );
+    assert!(message.contains("in function #1"), "{message}");
+}
+
+#[test]
 fn trap_after_n_steps() {
     let module = load_ok("trap_after_n_steps.wat");
     let mut c = controller(&module);
@@ -487,7 +534,8 @@ fn unbounded_recursion_overflows_the_stack() {
 fn nan_outputs_come_out_canonical() {
     let module = load_ok("nan.wat");
     let mut c = controller(&module);
-    // A NaN constant with payload and sign, untouched by arithmetic.
+    // A NaN constant with payload and sign: no arithmetic, so the engine leaves its bits as
+    // the spec says; the host maps a NaN leaving `step` to f64::NAN.
     let constant = c.try_step(0.0).unwrap();
     assert_eq!(
         constant.to_bits(),
@@ -495,7 +543,7 @@ fn nan_outputs_come_out_canonical() {
         "{:#x}",
         constant.to_bits()
     );
-    // 0/0 computed by the module.
+    // 0/0 computed by the module: canonical already in the engine.
     let computed = c.try_step(1.0).unwrap();
     assert_eq!(
         computed.to_bits(),
@@ -756,7 +804,12 @@ mod end_to_end {
         let module = WasmModule::from_bytes(&ENGINE, wat.as_bytes()).unwrap();
         let d = disqualification(Entry::single(&module));
         assert_eq!(d.sample, Some(0));
-        assert_eq!(d.fault, ControllerFault::NonFiniteOutput { value: f64::INFINITY });
+        assert_eq!(
+            d.fault,
+            ControllerFault::NonFiniteOutput {
+                value: f64::INFINITY
+            }
+        );
         assert!(d.to_string().contains("non-finite torque (inf)"), "{d}");
     }
 
