@@ -300,10 +300,10 @@ fn criteria_head(first: &str) -> String {
     s
 }
 
-fn criteria_cells(c: Option<&CriteriaDoc>, set: ModelSet, worst: Option<&[f64; 15]>) -> String {
+fn criteria_cells(c: Option<&CriteriaDoc>, set: ModelSet, worst: Option<&CriteriaDoc>) -> String {
     let mut s = String::new();
-    for (i, crit) in Criterion::ALL.iter().enumerate() {
-        let v = c.map(|c| c.values()[i]);
+    for crit in Criterion::ALL.iter() {
+        let v = c.map(|c| c[*crit]);
         let mut classes = vec!["num"];
         let mut title = String::new();
         if let (Some(v), Some(limit)) = (v, criterion_limit(*crit, set))
@@ -313,7 +313,7 @@ fn criteria_cells(c: Option<&CriteriaDoc>, set: ModelSet, worst: Option<&[f64; 1
             title = format!(" title=\"not below the limit of {limit} {}\"", crit.unit());
         }
         if let (Some(v), Some(w)) = (v, worst)
-            && v == w[i]
+            && v == w[*crit]
         {
             classes.push("worst");
         }
@@ -357,7 +357,7 @@ fn per_model_table(label: &str, set: &SetDoc, ms: ModelSet) -> String {
     let Some(models) = &set.models else {
         return String::new();
     };
-    let worst = set.criteria.as_ref().map(CriteriaDoc::values);
+    let worst = set.criteria.as_ref();
     let mut s = format!(
         "<details open class=\"per-model\"><summary>{label}: each model (the worst value of each \
          column, in bold, makes the set's row)</summary><div class=\"table-scroll\">\
@@ -368,7 +368,7 @@ fn per_model_table(label: &str, set: &SetDoc, ms: ModelSet) -> String {
     s.push_str("<tbody>");
     for m in models {
         let _ = write!(s, "<tr><th>{}</th>", esc(&m.model));
-        s.push_str(&criteria_cells(m.criteria.as_ref(), ms, worst.as_ref()));
+        s.push_str(&criteria_cells(m.criteria.as_ref(), ms, worst));
         let _ = write!(s, "<td class=\"num k\">{}</td></tr>", num(m.k, 2));
     }
     let _ = write!(s, "</tbody><tfoot><tr><th>max</th>");

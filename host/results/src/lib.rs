@@ -1,18 +1,30 @@
 //! Everything armbench writes for other programs: the result document of one entry, the trace
-//! document for plots, and the leaderboard. These types are the only place that knows JSON;
-//! their JSON Schemas are in `host/jsonschemas/`, and a test checks that the two agree.
+//! document for plots, the leaderboard, and the entry manifest a batch reads. These types are
+//! the only place that knows JSON; their JSON Schemas, in `host/results/jsonschemas/`, are
+//! generated from them ([`schema::schemas`]) and a test checks that the committed files are the
+//! generated ones (`ARMBENCH_BLESS=1 cargo test -p armbench-results` rewrites them).
 //!
 //! Names are stable: other tools build on them. A change that removes or renames a field bumps
 //! the schema version.
 
-use serde::{Deserialize, Serialize};
+use std::ops::Index;
+
+use schemars::JsonSchema;
+use serde::ser::SerializeMap;
+use serde::{Deserialize, Deserializer, Serialize, Serializer, de};
 
 use armbench_core::closed_loop::{RunEnd, Trace};
 use armbench_core::controller::StepCost;
-use armbench_core::criteria::Criteria;
+use armbench_core::criteria::{Criteria, Criterion};
 use armbench_core::evaluation::{Evaluation, Requirement, RunResult, SetScore};
 
 pub mod report;
+pub mod schema;
+
+/// The README's example, run as a doc test.
+#[cfg(doctest)]
+#[doc = include_str!("../README.md")]
+struct ReadmeExample;
 
 /// `schema` of a result document.
 pub const RESULT_SCHEMA: &str = "armbench-result/v1";
@@ -24,71 +36,136 @@ pub const LEADERBOARD_SCHEMA: &str = "armbench-leaderboard/v1";
 /// The judge's version, recorded in every document (results are re-judged when it changes).
 pub const JUDGE_VERSION: &str = env!("CARGO_PKG_VERSION");
 
-/// The fifteen criteria of one run (or, for M1/M2, their maxima over the ten models).
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-pub struct CriteriaDoc {
-    pub e1: f64,
-    pub e2: f64,
-    pub e3: f64,
-    pub e4: f64,
-    pub e5: f64,
-    pub e6: f64,
-    pub e7: f64,
-    pub e8: f64,
-    pub ts1: f64,
-    pub ts2: f64,
-    pub ts3: f64,
-    pub ts4: f64,
-    pub t_noise: f64,
-    pub t_max: f64,
-    pub t_rms: f64,
-}
+/// The criteria of one run (or, for M1/M2, their maxima over the ten models): a JSON object
+/// with one number per criterion, keyed by [`Criterion::key`] in [`Criterion::ALL`] order.
+///
+/// Serialisation, parsing and the schema all follow the table in `armbench_core::criteria`, so
+/// a criterion added there appears here with no change. Parsing requires every key and rejects
+/// unknown ones.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct CriteriaDoc(pub Criteria);
 
 impl From<&Criteria> for CriteriaDoc {
     fn from(c: &Criteria) -> Self {
-        let v = c.values();
-        CriteriaDoc {
-            e1: v[0],
-            e2: v[1],
-            e3: v[2],
-            e4: v[3],
-            e5: v[4],
-            e6: v[5],
-            e7: v[6],
-            e8: v[7],
-            ts1: v[8],
-            ts2: v[9],
-            ts3: v[10],
-            ts4: v[11],
-            t_noise: v[12],
-            t_max: v[13],
-            t_rms: v[14],
-        }
+        CriteriaDoc(*c)
+    }
+}
+
+impl From<Criteria> for CriteriaDoc {
+    fn from(c: Criteria) -> Self {
+        CriteriaDoc(c)
+    }
+}
+
+impl From<CriteriaDoc> for Criteria {
+    fn from(c: CriteriaDoc) -> Self {
+        c.0
     }
 }
 
 impl CriteriaDoc {
-    /// The values in [`Criterion::ALL`](armbench_core::criteria::Criterion::ALL) order.
-    pub fn values(&self) -> [f64; 15] {
-        [
-            self.e1, self.e2, self.e3, self.e4, self.e5, self.e6, self.e7, self.e8, self.ts1,
-            self.ts2, self.ts3, self.ts4, self.t_noise, self.t_max, self.t_rms,
-        ]
+    /// The value of one criterion (also `doc[criterion]`).
+    pub fn get(&self, criterion: Criterion) -> f64 {
+        self.0[criterion]
+    }
+}
+
+impl Index<Criterion> for CriteriaDoc {
+    type Output = f64;
+    fn index(&self, criterion: Criterion) -> &f64 {
+        &self.0[criterion]
+    }
+}
+
+impl Serialize for CriteriaDoc {
+    fn serialize<S: Serializer>(&self, serializer: S) -> Result<S::Ok, S::Error> {
+        let mut map = serializer.serialize_map(Some(Criterion::ALL.len()))?;
+        for c in Criterion::ALL {
+            map.serialize_entry(c.key(), &self.0[c])?;
+        }
+        map.end()
+    }
+}
+
+impl<'de> Deserialize<'de> for CriteriaDoc {
+    fn deserialize<D: Deserializer<'de>>(deserializer: D) -> Result<Self, D::Error> {
+        struct Visitor;
+        impl<'de> de::Visitor<'de> for Visitor {
+            type Value = CriteriaDoc;
+            fn expecting(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+                f.write_str("an object with one number per criterion")
+            }
+            fn visit_map<A: de::MapAccess<'de>>(self, mut map: A) -> Result<CriteriaDoc, A::Error> {
+                let mut values = vec![None; Criterion::ALL.len()];
+                while let Some(key) = map.next_key::<std::borrow::Cow<'de, str>>()? {
+                    let Some(i) = Criterion::ALL.iter().position(|c| c.key() == key) else {
+                        let keys: Vec<_> = Criterion::ALL.iter().map(|c| c.key()).collect();
+                        return Err(de::Error::custom(format_args!(
+                            "unknown criterion `{key}`, expected one of {}",
+                            keys.join(", ")
+                        )));
+                    };
+                    if values[i].is_some() {
+                        return Err(de::Error::duplicate_field(Criterion::ALL[i].key()));
+                    }
+                    values[i] = Some(map.next_value::<f64>()?);
+                }
+                if let Some(i) = values.iter().position(Option::is_none) {
+                    return Err(de::Error::missing_field(Criterion::ALL[i].key()));
+                }
+                Ok(CriteriaDoc(Criteria::from_values(std::array::from_fn(|i| values[i].unwrap()))))
+            }
+        }
+        deserializer.deserialize_map(Visitor)
+    }
+}
+
+impl JsonSchema for CriteriaDoc {
+    fn schema_name() -> std::borrow::Cow<'static, str> {
+        "CriteriaDoc".into()
+    }
+
+    fn schema_id() -> std::borrow::Cow<'static, str> {
+        concat!(module_path!(), "::CriteriaDoc").into()
+    }
+
+    fn json_schema(_: &mut schemars::SchemaGenerator) -> schemars::Schema {
+        let properties: serde_json::Map<String, serde_json::Value> = Criterion::ALL
+            .iter()
+            .map(|c| {
+                let description = format!("{} ({})", c.heading(), c.unit());
+                let property = serde_json::json!({"type": "number", "description": description});
+                (c.key().to_string(), property)
+            })
+            .collect();
+        let required: Vec<&str> = Criterion::ALL.iter().map(|c| c.key()).collect();
+        schemars::json_schema!({
+            "description": "The criteria of one run (SPEC \u{a7}5), or for M1/M2 criterion by criterion their maxima over the ten models; one number per criterion, keyed in the table's order.",
+            "type": "object",
+            "properties": properties,
+            "required": required,
+            "additionalProperties": false,
+        })
     }
 }
 
 /// One model's score inside a set.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[schemars(deny_unknown_fields)]
 pub struct ModelScoreDoc {
     /// `m1.1` … `m2.10`.
     pub model: String,
+    /// The run cost K of the model's run; null if the run was not scored.
     pub k: Option<f64>,
+    /// The run's criteria; null if the run was not scored.
     pub criteria: Option<CriteriaDoc>,
 }
 
 /// One model set's score.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[schemars(deny_unknown_fields)]
 pub struct SetDoc {
+    /// The set's cost (K_nom, K1 or K2); null if a run of the set was not scored.
     pub k: Option<f64>,
     /// For M1/M2, criterion by criterion the maximum over the ten models.
     pub criteria: Option<CriteriaDoc>,
@@ -97,19 +174,24 @@ pub struct SetDoc {
     pub models: Option<Vec<ModelScoreDoc>>,
 }
 
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+/// The score of each model set.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[schemars(deny_unknown_fields)]
 pub struct SetsDoc {
     /// R1 on M_nom: K_nom.
     pub nom: SetDoc,
     /// R2 on M_nom, when R2 is not R1 (a requirement, not in the cost).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub r2_nom: Option<SetDoc>,
+    /// R2 on the ten models of M1: K1.
     pub m1: SetDoc,
+    /// R2 on the ten models of M2: K2.
     pub m2: SetDoc,
 }
 
 /// A requirement of SPEC §6 with its measured figure.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[schemars(deny_unknown_fields)]
 pub struct RequirementDoc {
     /// `ts1`..`ts4`, `t_noise`, `stable`.
     pub name: String,
@@ -119,6 +201,7 @@ pub struct RequirementDoc {
     pub scope: String,
     /// The model with the worst figure.
     pub model: String,
+    /// The worst figure is below the limit.
     pub passed: bool,
     /// The worst figure (s, Nm, or mm of sustained oscillation); null if a run gave none.
     pub value: Option<f64>,
@@ -141,10 +224,14 @@ impl From<&Requirement> for RequirementDoc {
 }
 
 /// Fuel per call of `step` (WebAssembly controllers only): the measurable complexity.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[schemars(deny_unknown_fields)]
 pub struct FuelDoc {
+    /// Mean fuel per call of `step`.
     pub mean_per_step: f64,
+    /// The most fuel one call of `step` used.
     pub max_per_step: u64,
+    /// Calls of `step` counted.
     pub steps: u64,
 }
 
@@ -154,37 +241,47 @@ impl From<StepCost> for FuelDoc {
     }
 }
 
-#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+/// Fuel per step of each controller; null for a built-in (native) controller.
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize, JsonSchema)]
+#[schemars(deny_unknown_fields)]
 pub struct FuelByController {
+    /// R1's fuel.
     pub r1: Option<FuelDoc>,
+    /// R2's fuel (when R2 is R1, its runs as R2).
     pub r2: Option<FuelDoc>,
 }
 
 /// Why an entry was disqualified: which controller failed where, and how.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[schemars(deny_unknown_fields)]
 pub struct DisqualifiedDoc {
     /// `R1`, `R2`, `R1=R2`, or `entry` when the entry could not be loaded at all.
     pub controller: String,
     /// The run's model key (`nom`, `m1.3`, …); null when the entry could not be loaded.
     pub run: Option<String>,
+    /// The sample at which the controller failed, if it failed during a run.
     pub sample: Option<usize>,
     /// One line, naming the cause.
     pub reason: String,
 }
 
 /// One run as listed in a result document.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[schemars(deny_unknown_fields)]
 pub struct RunDoc {
     /// `nom`, `m1.1` … `m2.10`, `nom.gain_x2.5`, `nom.delay_x4`.
     pub model: String,
+    /// The controller that ran: `R1`, `R2` or `R1=R2`.
     pub controller: String,
     /// `completed`, `diverged` or `controller_failed`.
     pub ended: String,
+    /// The run completed and shows no sustained oscillation.
     pub stable: bool,
     /// One line: stable, limit cycle, diverged, or unknown.
     pub stability: String,
     /// Smallest peak-to-peak z over the last three one-second windows, mm.
     pub sustained_oscillation_mm: Option<f64>,
+    /// The run cost K; null if the run was not scored.
     pub k: Option<f64>,
 }
 
@@ -213,7 +310,8 @@ impl From<&RunResult> for RunDoc {
 }
 
 /// Where a controller came from.
-#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize, JsonSchema)]
+#[schemars(deny_unknown_fields)]
 pub struct ModuleDoc {
     /// `builtin:pid`, or the module's path as given.
     pub source: String,
@@ -221,44 +319,69 @@ pub struct ModuleDoc {
     pub sha256: Option<String>,
 }
 
-#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
+/// What was judged.
+#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize, JsonSchema)]
+#[schemars(deny_unknown_fields)]
 pub struct EntryDoc {
+    /// The entry's name.
     pub name: String,
+    /// The team that sent it in.
     #[serde(default)]
     pub team: Option<String>,
+    /// Where the controller's source can be read.
     #[serde(default)]
     pub source_url: Option<String>,
+    /// The controller judged as R1.
     pub r1: ModuleDoc,
+    /// The controller judged as R2.
     pub r2: ModuleDoc,
+    /// R1 and R2 are one controller (`R1=R2`).
     pub same_controller: bool,
 }
 
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+/// How the entry was judged.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, JsonSchema)]
+#[schemars(deny_unknown_fields)]
 pub struct OptionsDoc {
+    /// The benchmark's measurement noise was on.
     pub noise: bool,
+    /// RK4 sub-steps per sample.
     pub substeps: usize,
 }
 
 /// The result of judging one entry (`armbench judge --json`, and one file per entry in a batch).
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[schemars(deny_unknown_fields)]
 pub struct ResultDoc {
-    /// [`RESULT_SCHEMA`].
+    /// Always `armbench-result/v1` ([`RESULT_SCHEMA`]).
+    #[schemars(extend("const" = RESULT_SCHEMA))]
     pub schema: String,
+    /// The judge's version ([`JUDGE_VERSION`]).
     pub judge_version: String,
+    /// What was judged.
     pub entry: EntryDoc,
+    /// How it was judged.
     pub options: OptionsDoc,
     /// Judged to the end and every requirement met.
     pub valid: bool,
+    /// Why the entry was disqualified; null if it was not.
     pub disqualified: Option<DisqualifiedDoc>,
+    /// R1's cost on M_nom; null if it could not be scored.
     pub k_nom: Option<f64>,
+    /// R2's cost on M1 (the maximum criteria over its ten models); null if not scored.
     pub k1: Option<f64>,
+    /// R2's cost on M2 (the maximum criteria over its ten models); null if not scored.
     pub k2: Option<f64>,
     /// `0.6 K_nom + 1.0 K1 + 0.3 K2`; present even when a requirement is missed (then it does
     /// not rank), null when a set could not be scored.
     pub k_total: Option<f64>,
+    /// The score of each model set.
     pub sets: SetsDoc,
+    /// Every requirement of SPEC §6 with its figure.
     pub requirements: Vec<RequirementDoc>,
+    /// Fuel per step of WebAssembly controllers.
     pub fuel: FuelByController,
+    /// Every run, in the order judged.
     pub runs: Vec<RunDoc>,
 }
 
@@ -362,25 +485,36 @@ impl ResultDoc {
 
 /// Signals of one run reduced for plotting: per bucket of [`TRACE_BUCKET_SAMPLES`] samples
 /// their minimum and maximum, so that peaks survive the reduction.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[schemars(deny_unknown_fields)]
 pub struct RunTraceDoc {
+    /// The run's model key, as in the result document's `runs`.
     pub model: String,
+    /// The controller that ran: `R1`, `R2` or `R1=R2`.
     pub controller: String,
+    /// Per bucket, the smallest tool position z (mm).
     pub tool_position_mm_min: Vec<f64>,
+    /// Per bucket, the largest tool position z (mm).
     pub tool_position_mm_max: Vec<f64>,
+    /// Per bucket, the smallest motor torque (Nm).
     pub motor_torque_nm_min: Vec<f64>,
+    /// Per bucket, the largest motor torque (Nm).
     pub motor_torque_nm_max: Vec<f64>,
 }
 
 /// 50 ms buckets: 1101 points per signal, fine enough for a page-wide plot of 55 s.
 pub const TRACE_BUCKET_SAMPLES: usize = 100;
 
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+/// The plot traces of one entry's runs (one file per entry in a batch).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[schemars(deny_unknown_fields)]
 pub struct TracesDoc {
-    /// [`TRACES_SCHEMA`].
+    /// Always `armbench-traces/v1` ([`TRACES_SCHEMA`]).
+    #[schemars(extend("const" = TRACES_SCHEMA))]
     pub schema: String,
     /// The time of bucket i is `i * bucket_s` (its first sample).
     pub bucket_s: f64,
+    /// Every run that kept its trace.
     pub runs: Vec<RunTraceDoc>,
 }
 
@@ -422,24 +556,36 @@ impl TracesDoc {
 }
 
 /// One row of the leaderboard.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[schemars(deny_unknown_fields)]
 pub struct LeaderboardRow {
     /// 1, 2, … for valid entries by K_total; null for the rest.
     pub rank: Option<usize>,
+    /// The entry's name.
     pub name: String,
+    /// The team that sent it in.
     pub team: Option<String>,
+    /// Judged to the end and every requirement met.
     pub valid: bool,
     /// The entry's controller failed or it could not be loaded (it was not judged to the end).
     pub disqualified: bool,
+    /// As in the result document.
     pub k_total: Option<f64>,
+    /// As in the result document.
     pub k_nom: Option<f64>,
+    /// As in the result document.
     pub k1: Option<f64>,
+    /// As in the result document.
     pub k2: Option<f64>,
     /// Why the entry does not rank; empty when valid.
     pub reasons: Vec<String>,
+    /// SHA-256 of R1's module (hex); null for built-in controllers.
     pub r1_sha256: Option<String>,
+    /// SHA-256 of R2's module (hex); null for built-in controllers.
     pub r2_sha256: Option<String>,
+    /// Where the controller's source can be read.
     pub source_url: Option<String>,
+    /// As in the result document.
     pub fuel: FuelByController,
     /// The entry's id in the batch (its folder name), unique and safe as a file name.
     pub id: String,
@@ -451,19 +597,30 @@ pub struct LeaderboardRow {
     pub requirements: Vec<RequirementBadge>,
 }
 
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+/// A requirement of an entry, as the leaderboard shows it.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[schemars(deny_unknown_fields)]
 pub struct RequirementBadge {
+    /// As in the result document's requirement.
     pub name: String,
+    /// As in the result document's requirement.
     pub controller: String,
+    /// As in the result document's requirement.
     pub scope: String,
+    /// As in the result document's requirement.
     pub passed: bool,
 }
 
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+/// The leaderboard of a batch (`leaderboard.json`).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[schemars(deny_unknown_fields)]
 pub struct LeaderboardDoc {
-    /// [`LEADERBOARD_SCHEMA`].
+    /// Always `armbench-leaderboard/v1` ([`LEADERBOARD_SCHEMA`]).
+    #[schemars(extend("const" = LEADERBOARD_SCHEMA))]
     pub schema: String,
+    /// The judge's version ([`JUDGE_VERSION`]).
     pub judge_version: String,
+    /// Every entry, ranked ones first.
     pub entries: Vec<LeaderboardRow>,
 }
 
@@ -539,18 +696,25 @@ impl LeaderboardDoc {
 /// {"name": "Notch + PID", "team": "team-x", "r1": "controller.wasm",
 ///  "source_url": "https://example.org/team-x/controller"}
 /// ```
-#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct EntryManifest {
+    /// The entry's name (not blank, at most 100 characters, no control characters).
+    #[schemars(length(min = 1, max = 100))]
     pub name: String,
+    /// The team that sends it in (not blank, at most 100 characters, no control characters).
     #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[schemars(length(min = 1, max = 100))]
     pub team: Option<String>,
     /// The module judged as R1 (M_nom), relative to the entry's folder.
+    #[schemars(length(min = 1))]
     pub r1: String,
     /// The module judged as R2 (M_nom, M1, M2); left out, R1 serves as R2.
     #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[schemars(length(min = 1))]
     pub r2: Option<String>,
     /// Where the controller's source can be read (`https://` or `http://`).
     #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[schemars(pattern("^https?://"))]
     pub source_url: Option<String>,
 }
