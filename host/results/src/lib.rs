@@ -212,10 +212,10 @@ pub struct RequirementDoc {
 impl From<&Requirement> for RequirementDoc {
     fn from(r: &Requirement) -> Self {
         RequirementDoc {
-            name: r.name.into(),
+            name: r.kind.key().into(),
             controller: r.controller.to_string(),
-            scope: r.scope.clone(),
-            model: r.model.clone(),
+            scope: r.scope.label(),
+            model: r.model.to_string(),
             passed: r.passed,
             value: r.value,
             limit: r.limit,

@@ -4,7 +4,7 @@
 use std::fmt::Write;
 
 use armbench_core::criteria::{Criteria, Criterion};
-use armbench_core::evaluation::{Evaluation, K_TOTAL_WEIGHTS, SetScore};
+use armbench_core::evaluation::{Evaluation, K_TOTAL_WEIGHTS, RequirementKind, SetScore};
 use armbench_core::model::ModelId;
 
 /// How much the report shows.
@@ -81,21 +81,18 @@ pub fn render(entry: &str, evaluation: &Evaluation, options: ReportOptions) -> S
 
     let _ = writeln!(out, "\nRequirements");
     for r in &evaluation.requirements {
-        let unit = match r.name {
-            "t_noise" => "Nm",
-            "stable" => "mm p-p",
-            _ => "s",
-        };
+        let stable = r.kind == RequirementKind::Stable;
+        let unit = if stable { "mm p-p" } else { r.kind.unit() };
         let value = r.value.map_or("none".into(), |v| {
-            if r.name == "stable" { format!("{v:.2e}") } else { format!("{v:.4}") }
+            if stable { format!("{v:.2e}") } else { format!("{v:.4}") }
         });
         let _ = writeln!(
             out,
             "  [{}] {:<6} {:<22} {:<8} {:>10} < {:<6} {:<7} worst: {}",
             if r.passed { "pass" } else { "FAIL" },
             r.controller.to_string(),
-            r.scope,
-            r.name,
+            r.scope.label(),
+            r.kind.key(),
             value,
             r.limit,
             unit,
