@@ -1,8 +1,44 @@
-//! The `armbench` CLI's exit codes.
+//! The `armbench` CLI's exit codes, and the one place that maps verdicts and errors to them.
 
-/// Judged, and every requirement met (for `batch`: the batch ran to the end).
+use armbench_core::evaluation::Verdict;
+
+/// Judged, and every requirement met (for `batch`: the batch ran to the end and every file
+/// was written, whatever the entries' verdicts).
 pub const VALID: i32 = 0;
 /// Judged to the end, but a requirement was missed (the entry has no valid K_total).
 pub const REQUIREMENT_MISSED: i32 = 1;
-/// Not judged: an unusable module (invalid, hostile, disqualified mid-run) or bad arguments.
+/// Not judged: an unusable module (unreadable, invalid, hostile), a controller disqualified
+/// mid-run, or bad arguments.
 pub const NOT_JUDGED: i32 = 2;
+/// Judged, but the output could not be written (a traces file, the batch's results or its
+/// leaderboard): the verdict exists, the files do not. Run again once the cause is fixed.
+pub const OUTPUT_NOT_WRITTEN: i32 = 3;
+
+/// The exit code of `armbench judge` for a verdict.
+pub fn of_verdict(verdict: Verdict) -> i32 {
+    match verdict {
+        Verdict::Valid => VALID,
+        Verdict::RequirementMissed => REQUIREMENT_MISSED,
+        Verdict::Disqualified | Verdict::NotJudged => NOT_JUDGED,
+    }
+}
+
+/// Output that could not be written after judging: the CLI's error type for
+/// [`OUTPUT_NOT_WRITTEN`].
+#[derive(Debug, thiserror::Error)]
+#[error("judged, but {what} could not be written: {source}")]
+pub struct OutputNotWritten {
+    /// `the traces to t.json`, `the result`, ...
+    pub what: String,
+    #[source]
+    pub source: anyhow::Error,
+}
+
+/// The exit code for a command that failed with `error`.
+pub fn of_error(error: &anyhow::Error) -> i32 {
+    let output_failed = error.chain().any(|cause| {
+        cause.downcast_ref::<OutputNotWritten>().is_some()
+            || matches!(cause.downcast_ref::<armbench_batch::BatchError>(), Some(armbench_batch::BatchError::Write { .. }))
+    });
+    if output_failed { OUTPUT_NOT_WRITTEN } else { NOT_JUDGED }
+}

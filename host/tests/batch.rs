@@ -12,6 +12,8 @@ use std::process::{Command, Stdio};
 use std::time::{Duration, Instant, SystemTime};
 
 use armbench_batch::{BatchOptions, ManifestProblem, Progress, load_manifest, run_batch};
+use armbench_batch::submission::ControllerSource;
+use armbench_core::evaluation::Verdict;
 use armbench_results::{LeaderboardDoc, ResultDoc};
 
 const PID_WAT: &str = include_str!("../../sample-controllers/pid-wat/pid.wat");
@@ -176,10 +178,10 @@ fn a_batch_ranks_the_valid_entries_and_gives_every_other_one_its_reason() {
 
     assert_eq!(summary.entries(), 22);
     assert_eq!((summary.judged(), summary.reused()), (22, 0));
-    assert_eq!(summary.valid(), 12);
-    assert_eq!(summary.requirement_missed(), 3);
-    assert_eq!(summary.disqualified(), 3, "trap, loop and the trapping R2");
-    assert_eq!(summary.not_judged(), 4, "import, random, missing, malformed");
+    assert_eq!(summary.count(Verdict::Valid), 12);
+    assert_eq!(summary.count(Verdict::RequirementMissed), 3);
+    assert_eq!(summary.count(Verdict::Disqualified), 3, "trap, loop and the trapping R2");
+    assert_eq!(summary.count(Verdict::NotJudged), 4, "import, random, missing, malformed");
     let lines = lines.into_inner().unwrap();
     assert_eq!(lines.len(), 22);
     assert!(lines.iter().any(|l| l.ends_with("] tests/v-pid: K_total 182.6 (valid)")), "{lines:#?}");
@@ -355,7 +357,8 @@ fn each_bad_manifest_gets_its_own_one_line_error() {
     )
     .unwrap();
     let m = load_manifest(&dir).unwrap();
-    assert_eq!((m.r1.given.as_str(), m.r2.given.as_str()), ("./c.wat", "./c.wat"));
+    assert!(matches!(&m.r1, ControllerSource::Module { given, .. } if given == "./c.wat"), "{:?}", m.r1);
+    assert_eq!(m.r2, m.r1);
     assert_eq!(m.doc.team.as_deref(), Some("t"));
     let too_big = root.join("too-big");
     std::fs::create_dir_all(&too_big).unwrap();
@@ -395,15 +398,20 @@ fn files(dir: &Path) -> BTreeMap<PathBuf, Vec<u8>> {
     out
 }
 
-fn keys(out: &Path) -> Vec<PathBuf> {
+/// The results a later batch may reuse: written, and recording every input's hash.
+fn reusable_results(out: &Path) -> Vec<PathBuf> {
     let Ok(items) = std::fs::read_dir(out.join("results")) else { return Vec::new() };
-    let mut keys: Vec<PathBuf> = items
+    let mut done: Vec<PathBuf> = items
         .filter_map(|i| i.ok())
         .map(|i| i.path())
-        .filter(|p| p.extension().is_some_and(|e| e == "key"))
+        .filter(|p| p.extension().is_some_and(|e| e == "json"))
+        .filter(|p| {
+            let doc: Option<ResultDoc> = std::fs::read(p).ok().and_then(|b| serde_json::from_slice(&b).ok());
+            doc.is_some_and(|d| d.inputs().complete())
+        })
         .collect();
-    keys.sort();
-    keys
+    done.sort();
+    done
 }
 
 #[test]
@@ -420,7 +428,7 @@ fn a_batch_killed_half_way_resumes_without_judging_twice_and_ends_with_the_same_
     entry(&entries, "bad manifest", r#"{"name": "x", "r1": "m.wasm", "extra": 1}"#, &[]);
     entry(&entries, "later", r#"{"name": "later", "r1": "m.wat"}"#, &[]); // its module comes later
     let total = 13;
-    // Entries whose manifest is unusable have no key: they are checked again every time.
+    // Entries whose manifest is unusable record no hashes: they are checked again every time.
     let keyless = 2;
     let e = entries.as_os_str();
     let (a, b) = (tmp.path().join("a"), tmp.path().join("b"));
@@ -437,19 +445,18 @@ fn a_batch_killed_half_way_resumes_without_judging_twice_and_ends_with_the_same_
         .spawn()
         .unwrap();
     let deadline = Instant::now() + Duration::from_secs(30);
-    while keys(&b).len() < 4 {
+    while reusable_results(&b).len() < 4 {
         assert!(child.try_wait().unwrap().is_none(), "the batch ended before it could be killed");
         assert!(Instant::now() < deadline, "no progress");
         std::thread::sleep(Duration::from_millis(5));
     }
     child.kill().unwrap();
     child.wait().unwrap();
-    let done_before = keys(&b);
+    let done_before = reusable_results(&b);
     assert!(done_before.len() < total, "killed half-way: {} of {total} done", done_before.len());
     assert!(!b.join("leaderboard.json").exists());
-    let stamp = |key: &Path| {
-        let result = key.with_extension("json");
-        (std::fs::read(&result).unwrap(), std::fs::metadata(&result).unwrap().modified().unwrap())
+    let stamp = |result: &Path| {
+        (std::fs::read(result).unwrap(), std::fs::metadata(result).unwrap().modified().unwrap())
     };
     let before: Vec<(Vec<u8>, SystemTime)> = done_before.iter().map(|k| stamp(k)).collect();
 
@@ -460,8 +467,8 @@ fn a_batch_killed_half_way_resumes_without_judging_twice_and_ends_with_the_same_
         summary.contains(&format!("{total} entries, {} judged, {reused} reused", total - reused)),
         "{reused} done before the kill: {summary}"
     );
-    for (key, old) in done_before.iter().zip(&before) {
-        assert_eq!(&stamp(key), old, "{} was not rewritten", key.display());
+    for (result, old) in done_before.iter().zip(&before) {
+        assert_eq!(&stamp(result), old, "{} was not rewritten", result.display());
     }
     let (fa, fb) = (files(&a), files(&b));
     assert_eq!(
@@ -484,6 +491,20 @@ fn a_batch_killed_half_way_resumes_without_judging_twice_and_ends_with_the_same_
         summary.contains(&format!("{total} entries, {keyless} judged, {} reused", total - keyless)),
         "{summary}"
     );
+    // Traces off changes no result: nothing is judged again, the traces are gone.
+    let c = tmp.path().join("c");
+    run_ok(&[os("batch"), e, os("--out"), c.as_os_str()]);
+    let summary = run_ok(&[os("batch"), e, os("--out"), c.as_os_str(), os("--no-traces")]);
+    assert!(
+        summary.contains(&format!("{total} entries, {keyless} judged, {} reused", total - keyless)),
+        "{summary}"
+    );
+    assert_eq!(std::fs::read_dir(c.join("traces")).unwrap().count(), 0);
+    assert!(read_leaderboard(&c).entries.iter().all(|r| r.traces_file.is_none()));
+    // The key files an older version kept beside each result are cleared away.
+    std::fs::write(c.join("results/pid-0.key"), "armbench-batch-key/v1\n").unwrap();
+    run_ok(&[os("batch"), e, os("--out"), c.as_os_str(), os("--no-traces")]);
+    assert!(!c.join("results/pid-0.key").exists());
     // A changed manifest, and a module that was missing is there: those are judged again.
     std::fs::write(entries.join("later/m.wat"), IMPORT_WAT).unwrap();
     let manifest = entries.join("pid-3/entry.json");

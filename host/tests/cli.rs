@@ -29,7 +29,9 @@ fn judge_json_has_the_documented_fields() {
         assert!(v[key].is_f64(), "{key}");
     }
     assert_eq!(v["valid"], true);
-    assert_eq!(v["schema"], "armbench-result/v1");
+    assert_eq!(v["verdict"], "valid");
+    assert_eq!(v["scoring_revision"], armbench::output::SCORING_REVISION);
+    assert_eq!(v["schema"], "armbench-result/v2");
     for set in ["nom", "m1", "m2"] {
         assert!(v["sets"][set]["k"].is_f64());
         for c in ["e1", "e2", "e3", "e4", "e5", "e6", "e7", "e8", "ts1", "ts2", "ts3", "ts4", "t_noise", "t_max", "t_rms"] {
@@ -115,5 +117,34 @@ fn a_module_that_traps_mid_run_is_disqualified_with_controller_run_and_sample() 
     assert_eq!(d["sample"], 999);
     assert!(d["reason"].as_str().unwrap().contains("unreachable"), "{d}");
     assert_eq!(v["valid"], false);
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+#[test]
+fn judged_but_the_traces_could_not_be_written_exits_3_after_the_report() {
+    let unwritable = std::env::temp_dir().join(format!("armbench-no-such-dir-{}", std::process::id())).join("t.json");
+    let (code, out, err) =
+        armbench(&["judge", "--builtin", "pid", "--no-noise", "--traces", unwritable.to_str().unwrap()]);
+    assert_eq!(code, armbench::exit_code::OUTPUT_NOT_WRITTEN);
+    assert!(out.contains("Verdict: valid"), "the report is printed first: {out}");
+    assert!(err.contains("judged, but the traces") && err.contains("t.json"), "{err}");
+    assert_eq!(err.trim().lines().count(), 1, "{err}");
+}
+
+#[test]
+fn two_paths_to_the_same_bytes_are_one_controller() {
+    let dir = std::env::temp_dir().join(format!("armbench-cli-same-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let wat = include_str!("../../sample-controllers/pid-wat/pid.wat");
+    let (a, b) = (dir.join("a.wat"), dir.join("b.wat"));
+    std::fs::write(&a, wat).unwrap();
+    std::fs::write(&b, wat).unwrap();
+    let (code, out, _) =
+        armbench(&["judge", "--r1", a.to_str().unwrap(), "--r2", b.to_str().unwrap(), "--json", "--no-noise"]);
+    assert_eq!(code, armbench::exit_code::VALID);
+    let v: serde_json::Value = serde_json::from_str(&out).unwrap();
+    assert_eq!(v["entry"]["same_controller"], true);
+    assert_eq!(v["runs"].as_array().unwrap().len(), 23, "the shared runs are done once");
+    assert_eq!(v["entry"]["r2"]["source"], b.to_str().unwrap());
     std::fs::remove_dir_all(&dir).ok();
 }

@@ -6,18 +6,20 @@
 //!
 //! ```text
 //! OUT/results/<id>.json   ResultDoc, pretty JSON (also for entries that could not be judged)
-//! OUT/results/<id>.key    what the result was judged from (see store::InputKey)
 //! OUT/traces/<id>.json    TracesDoc, when traces are kept and the entry was judged
 //! OUT/leaderboard.json    LeaderboardDoc over every entry, written last
 //! ```
 //!
 //! Nothing is lost and nothing is done twice: every file is written atomically, and a result
-//! whose key matches (judge version, judging options, the manifest's bytes, both modules'
-//! SHA-256) is reused, so a batch killed half-way and started again judges only what is
-//! missing and ends with the same leaderboard, byte for byte. (An entry whose manifest or
-//! module files cannot be read, and an internal error, have no key: they are looked at again
-//! every time, which costs next to nothing.) A result's bytes depend only on its entry: not
-//! on the thread count, the folders' locations, or the other entries.
+//! is reused when the inputs it records ([`ResultInputs`](armbench_results::ResultInputs): the scoring revision, the options
+//! that change results, the SHA-256 of the manifest and of both modules) are the current ones
+//! (and, when traces are kept, its traces record the same). A batch killed half-way and
+//! started again judges only what is missing and ends with the same leaderboard, byte for
+//! byte. Turning traces on or off changes no result, so it re-judges nothing that has traces.
+//! (An entry whose manifest or module files cannot be read, and an internal error, record no
+//! hashes: they are looked at again every time, which costs next to nothing.) A result's bytes
+//! depend only on its entry: not on the thread count, the folders' locations, or the other
+//! entries.
 //!
 //! Entries are judged by `jobs` lanes (default: rayon's thread count), each taking the next
 //! entry and evaluating it, the evaluation's runs in parallel in rayon's pool: the pool stays
@@ -41,9 +43,9 @@ use std::time::{Duration, Instant};
 pub use console::ConsoleProgress;
 pub use entries::{EntryFolder, entry_id, list_entries};
 pub use manifest::{MANIFEST_FILE, Manifest, ManifestError, ManifestProblem, load_manifest};
-pub use store::{InputKey, LOCK_FILE, TEMP_PREFIX, write_atomic};
+pub use store::{LOCK_FILE, TEMP_PREFIX, write_atomic};
 
-use armbench_core::evaluation::{DEFAULT_SUBSTEPS, Judge, JudgeOptions};
+use armbench_core::evaluation::{DEFAULT_SUBSTEPS, Judge, JudgeOptions, Verdict};
 use armbench_results::{LeaderboardDoc, ResultDoc};
 use armbench_sandbox::WasmEngine;
 
@@ -87,64 +89,31 @@ impl BatchOptions {
 /// Why a batch could not run to the end. Entries never cause one: they get verdicts.
 #[derive(Debug, thiserror::Error)]
 pub enum BatchError {
-    #[error("entries folder {}: {reason}", .path.display())]
-    EntriesDir { path: PathBuf, reason: String },
-    #[error("output folder {}: {reason}", .path.display())]
-    OutDir { path: PathBuf, reason: String },
-    #[error("starting the WebAssembly engine: {0}")]
-    Engine(String),
+    #[error("entries folder {}: {source}", .path.display())]
+    EntriesDir {
+        path: PathBuf,
+        #[source]
+        source: std::io::Error,
+    },
+    #[error("output folder {}: {source}", .path.display())]
+    OutDir {
+        path: PathBuf,
+        #[source]
+        source: std::io::Error,
+    },
+    #[error("starting the WebAssembly engine: {0:#}")]
+    Engine(#[source] anyhow::Error),
+    /// Entries were judged, but their files or the leaderboard could not be written.
     #[error(
         "{failed} of {total} entries could not be written (first: {first}); the leaderboard was not written, run the batch again to finish"
     )]
     Write { failed: usize, total: usize, first: String },
-}
-
-/// How an entry came out, in a word and a figure.
-#[derive(Debug, Clone, PartialEq)]
-pub enum Verdict {
-    /// Every requirement met: ranked by `k_total`.
-    Valid { k_total: f64 },
-    /// Judged to the end, a requirement missed; `reasons` as in the leaderboard.
-    RequirementMissed { k_total: Option<f64>, reasons: Vec<String> },
-    /// A controller failed during a run (trap, fuel, ...).
-    Disqualified { reason: String },
-    /// Could not be judged at all: a bad manifest, an unloadable module, an internal error.
-    NotJudged { reason: String },
-}
-
-impl Verdict {
-    pub fn of(result: &ResultDoc) -> Verdict {
-        match (&result.disqualified, result.valid, result.k_total) {
-            (None, true, Some(k_total)) => Verdict::Valid { k_total },
-            (Some(d), _, _) if d.controller == "entry" => Verdict::NotJudged { reason: d.reason.clone() },
-            (Some(d), _, _) => Verdict::Disqualified { reason: d.reason.clone() },
-            (None, _, k_total) => Verdict::RequirementMissed { k_total, reasons: result.reasons() },
-        }
-    }
-}
-
-impl fmt::Display for Verdict {
-    /// `K_total 182.6 (valid)`, `K_total 173.0 (requirement missed: …)`, `not judged: …`.
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        match self {
-            Verdict::Valid { k_total } => write!(f, "K_total {k_total:.1} (valid)"),
-            Verdict::RequirementMissed { k_total, reasons } => {
-                match k_total {
-                    Some(k) => write!(f, "K_total {k:.1} (requirement missed")?,
-                    None => write!(f, "no K_total (requirement missed")?,
-                }
-                if let Some(first) = reasons.first() {
-                    write!(f, ": {first}")?;
-                    if reasons.len() > 1 {
-                        write!(f, "; {} more", reasons.len() - 1)?;
-                    }
-                }
-                write!(f, ")")
-            }
-            Verdict::Disqualified { reason } => write!(f, "disqualified: {reason}"),
-            Verdict::NotJudged { reason } => write!(f, "not judged: {reason}"),
-        }
-    }
+    #[error("the leaderboard {} could not be written: {source}", .path.display())]
+    Leaderboard {
+        path: PathBuf,
+        #[source]
+        source: std::io::Error,
+    },
 }
 
 /// One entry done.
@@ -154,17 +123,65 @@ pub struct EntryReport {
     pub name: String,
     pub team: Option<String>,
     pub verdict: Verdict,
+    pub k_total: Option<f64>,
+    /// Why it does not rank (empty when valid), as in the leaderboard.
+    pub reasons: Vec<String>,
     /// Its stored result was reused, not judged again.
     pub reused: bool,
     pub elapsed: Duration,
 }
 
 impl EntryReport {
+    pub fn new(id: String, result: &ResultDoc, reused: bool, elapsed: Duration) -> Self {
+        EntryReport {
+            id,
+            name: result.entry.name.clone(),
+            team: result.entry.team.clone(),
+            verdict: result.verdict,
+            k_total: result.k_total,
+            reasons: result.reasons(),
+            reused,
+            elapsed,
+        }
+    }
+
     /// `team/name`, or the name alone.
     pub fn label(&self) -> String {
         match &self.team {
             Some(team) => format!("{team}/{}", self.name),
             None => self.name.clone(),
+        }
+    }
+}
+
+impl fmt::Display for EntryReport {
+    /// `K_total 182.6 (valid)`, `K_total 173.0 (requirement missed: …)`, `not judged: …`.
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        let first = self.reasons.first().map(|r| {
+            // The reason already says "disqualified: …" for a disqualification.
+            r.strip_prefix("disqualified: ").unwrap_or(r).to_string()
+        });
+        match self.verdict {
+            Verdict::Valid => match self.k_total {
+                Some(k) => write!(f, "K_total {k:.1} (valid)"),
+                None => write!(f, "valid"),
+            },
+            Verdict::RequirementMissed => {
+                match self.k_total {
+                    Some(k) => write!(f, "K_total {k:.1} (requirement missed")?,
+                    None => write!(f, "no K_total (requirement missed")?,
+                }
+                if let Some(first) = first {
+                    write!(f, ": {first}")?;
+                    if self.reasons.len() > 1 {
+                        write!(f, "; {} more", self.reasons.len() - 1)?;
+                    }
+                }
+                write!(f, ")")
+            }
+            Verdict::Disqualified | Verdict::NotJudged => {
+                write!(f, "{}: {}", self.verdict.label(), first.unwrap_or_default())
+            }
         }
     }
 }
@@ -184,7 +201,7 @@ impl fmt::Display for Progress<'_> {
         match self {
             Progress::Started { total } => write!(f, "judging {total} entries"),
             Progress::Entry { done, total, report } => {
-                write!(f, "[{done}/{total}] {}: {}", report.label(), report.verdict)?;
+                write!(f, "[{done}/{total}] {}: {report}", report.label())?;
                 if report.reused {
                     write!(f, " [reused]")?;
                 }
@@ -215,20 +232,9 @@ impl BatchSummary {
     pub fn reused(&self) -> usize {
         self.reports.iter().filter(|r| r.reused).count()
     }
-    fn count(&self, f: impl Fn(&Verdict) -> bool) -> usize {
-        self.reports.iter().filter(|r| f(&r.verdict)).count()
-    }
-    pub fn valid(&self) -> usize {
-        self.count(|v| matches!(v, Verdict::Valid { .. }))
-    }
-    pub fn requirement_missed(&self) -> usize {
-        self.count(|v| matches!(v, Verdict::RequirementMissed { .. }))
-    }
-    pub fn disqualified(&self) -> usize {
-        self.count(|v| matches!(v, Verdict::Disqualified { .. }))
-    }
-    pub fn not_judged(&self) -> usize {
-        self.count(|v| matches!(v, Verdict::NotJudged { .. }))
+    /// Entries with this verdict.
+    pub fn count(&self, verdict: Verdict) -> usize {
+        self.reports.iter().filter(|r| r.verdict == verdict).count()
     }
     /// Entries judged in this batch per second of the whole batch.
     pub fn entries_per_second(&self) -> f64 {
@@ -247,17 +253,21 @@ impl fmt::Display for BatchSummary {
             self.reused(),
             self.elapsed.as_secs_f64(),
             self.entries_per_second(),
-            self.valid(),
-            self.requirement_missed(),
-            self.disqualified(),
-            self.not_judged(),
+            self.count(Verdict::Valid),
+            self.count(Verdict::RequirementMissed),
+            self.count(Verdict::Disqualified),
+            self.count(Verdict::NotJudged),
             self.leaderboard.display()
         )
     }
 }
 
-fn out_error(path: &Path, e: impl fmt::Display) -> BatchError {
-    BatchError::OutDir { path: path.to_path_buf(), reason: e.to_string() }
+fn out_error(path: &Path, source: std::io::Error) -> BatchError {
+    BatchError::OutDir { path: path.to_path_buf(), source }
+}
+
+fn out_problem(path: &Path, problem: &str) -> BatchError {
+    out_error(path, std::io::Error::other(problem.to_string()))
 }
 
 /// Judges every entry of `options.entries_dir` into `options.out_dir` (see the module docs),
@@ -267,10 +277,10 @@ pub fn run_batch(
     progress: &(dyn Fn(Progress<'_>) + Sync),
 ) -> Result<BatchSummary, BatchError> {
     let start = Instant::now();
-    let entries_error = |reason: String| BatchError::EntriesDir { path: options.entries_dir.clone(), reason };
-    let entries_dir = options.entries_dir.canonicalize().map_err(|e| entries_error(e.to_string()))?;
+    let entries_error = |source| BatchError::EntriesDir { path: options.entries_dir.clone(), source };
+    let entries_dir = options.entries_dir.canonicalize().map_err(entries_error)?;
     if !entries_dir.is_dir() {
-        return Err(entries_error("not a folder".into()));
+        return Err(entries_error(std::io::Error::other("not a folder")));
     }
     let out = &options.out_dir;
     for dir in [out.clone(), out.join("results"), out.join("traces")] {
@@ -278,19 +288,18 @@ pub fn run_batch(
     }
     let out_canonical = out.canonicalize().map_err(|e| out_error(out, e))?;
     if out_canonical == entries_dir {
-        return Err(out_error(out, "is the entries folder; give another one"));
+        return Err(out_problem(out, "is the entries folder; give another one"));
     }
     let _lock = store::OutputLock::acquire(out)
-        .map_err(|e| out_error(out, format!("cannot lock: {e}")))?
-        .ok_or_else(|| out_error(out, "another batch is writing to it"))?;
+        .map_err(|e| out_problem(out, &format!("cannot lock: {e}")))?
+        .ok_or_else(|| out_problem(out, "another batch is writing to it"))?;
     for dir in [out.join("results"), out.join("traces"), out.clone()] {
         store::remove_stale_temps(&dir).map_err(|e| out_error(&dir, e))?;
     }
-    let folders =
-        list_entries(&entries_dir, Some(&out_canonical)).map_err(|e| entries_error(e.to_string()))?;
+    let folders = list_entries(&entries_dir, Some(&out_canonical)).map_err(entries_error)?;
     let total = folders.len();
 
-    let engine = WasmEngine::new().map_err(|e| BatchError::Engine(format!("{e:#}")))?;
+    let engine = WasmEngine::new().map_err(BatchError::Engine)?;
     let judge = Judge::new(options.judge_options());
     let ctx = judging::Context { out_dir: out, engine: &engine, judge: &judge };
 
@@ -337,10 +346,11 @@ pub fn run_batch(
         return Err(BatchError::Write { failed: failures.len(), total, first: first.clone() });
     }
     let leaderboard = LeaderboardDoc::rank(&ranked);
-    let mut bytes = serde_json::to_vec_pretty(&leaderboard).map_err(|e| out_error(out, e))?;
-    bytes.push(b'\n');
     let leaderboard_path = out.join(LEADERBOARD_FILE);
-    write_atomic(&leaderboard_path, &bytes).map_err(|e| out_error(&leaderboard_path, e))?;
+    let leaderboard_error = |source| BatchError::Leaderboard { path: leaderboard_path.clone(), source };
+    let mut bytes = serde_json::to_vec_pretty(&leaderboard).map_err(|e| leaderboard_error(e.into()))?;
+    bytes.push(b'\n');
+    write_atomic(&leaderboard_path, &bytes).map_err(leaderboard_error)?;
     Ok(BatchSummary { reports, elapsed: start.elapsed(), leaderboard: leaderboard_path })
 }
 
@@ -361,16 +371,15 @@ mod tests {
         judging::PANIC_FOR.lock().unwrap().push("panics-0a1b".into());
         let options = BatchOptions::new(&entries, tmp.path().join("out"));
         let summary = run_batch(&options, &|_| {}).expect("the batch goes on");
-        let verdict = |id: &str| summary.reports.iter().find(|r| r.id == id).unwrap().verdict.clone();
-        assert_eq!(
-            verdict("panics-0a1b"),
-            Verdict::NotJudged { reason: "internal error: injected for panics-0a1b".into() }
-        );
-        assert!(
-            matches!(verdict("fine"), Verdict::NotJudged { reason } if reason.contains("not a WebAssembly module"))
-        );
+        let report = |id: &str| summary.reports.iter().find(|r| r.id == id).unwrap().clone();
+        assert_eq!(report("panics-0a1b").verdict, Verdict::NotJudged);
+        assert_eq!(report("panics-0a1b").to_string(), "not judged: internal error: injected for panics-0a1b");
+        assert_eq!(report("fine").verdict, Verdict::NotJudged);
+        assert!(report("fine").to_string().contains("not a WebAssembly module"), "{}", report("fine"));
         let results = tmp.path().join("out/results");
-        assert!(results.join("panics-0a1b.json").is_file() && !results.join("panics-0a1b.key").exists());
+        let stored: ResultDoc =
+            serde_json::from_slice(&std::fs::read(results.join("panics-0a1b.json")).unwrap()).unwrap();
+        assert!(!stored.inputs().complete(), "an internal error records no hashes");
         let board: LeaderboardDoc =
             serde_json::from_slice(&std::fs::read(&summary.leaderboard).unwrap()).unwrap();
         assert_eq!(board.entries.len(), 2);

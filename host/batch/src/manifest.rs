@@ -3,9 +3,9 @@
 //! module paths must stay inside the folder (also through symbolic links), the texts that end
 //! up on the leaderboard page have no control characters, and the link is http(s) only.
 
-use std::io::Read;
-use std::path::{Component, Path, PathBuf};
+use std::path::{Component, Path};
 
+use crate::submission::{ControllerSource, ReadProblem, read_capped};
 use armbench_results::EntryManifest;
 
 /// The manifest's file name inside an entry folder.
@@ -61,22 +61,15 @@ pub enum ManifestProblem {
     ModuleUnreadable { field: &'static str, path: String, message: String },
 }
 
-/// A module named by a manifest: the path as written there, and where it is.
-#[derive(Debug, Clone, PartialEq, Eq)]
-pub struct ModulePath {
-    /// As written in the manifest (what results show).
-    pub given: String,
-    /// Inside the entry folder.
-    pub path: PathBuf,
-}
-
 /// A checked manifest.
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub struct Manifest {
     pub doc: EntryManifest,
-    pub r1: ModulePath,
-    /// R1's path again when the manifest leaves `r2` out.
-    pub r2: ModulePath,
+    /// The module as written in the manifest (what results show), and where it is: inside the
+    /// entry folder.
+    pub r1: ControllerSource,
+    /// R1's again when the manifest leaves `r2` out.
+    pub r2: ControllerSource,
 }
 
 /// `<folder name>/entry.json`, the name errors give the manifest of `entry_dir`.
@@ -97,25 +90,18 @@ pub fn load_manifest(entry_dir: &Path) -> Result<Manifest, ManifestError> {
 pub fn read_manifest_bytes(entry_dir: &Path) -> Result<Vec<u8>, ManifestError> {
     let fail = |problem| ManifestError { file: manifest_label(entry_dir), problem };
     let path = entry_dir.join(MANIFEST_FILE);
-    let metadata = match std::fs::metadata(&path) {
-        Ok(m) => m,
+    match std::fs::metadata(&path) {
         Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Err(fail(ManifestProblem::Missing)),
         Err(e) => return Err(fail(ManifestProblem::Unreadable(e.to_string()))),
-    };
-    if !metadata.is_file() {
-        return Err(fail(ManifestProblem::Unreadable("not a file".into())));
+        Ok(m) if !m.is_file() => return Err(fail(ManifestProblem::Unreadable("not a file".into()))),
+        Ok(_) => {}
     }
-    if metadata.len() > MAX_MANIFEST_BYTES {
-        return Err(fail(ManifestProblem::TooLarge { size: metadata.len(), limit: MAX_MANIFEST_BYTES }));
-    }
-    let mut bytes = Vec::new();
-    std::fs::File::open(&path)
-        .and_then(|f| f.take(MAX_MANIFEST_BYTES + 1).read_to_end(&mut bytes))
-        .map_err(|e| fail(ManifestProblem::Unreadable(e.to_string())))?;
-    if bytes.len() as u64 > MAX_MANIFEST_BYTES {
-        return Err(fail(ManifestProblem::TooLarge { size: bytes.len() as u64, limit: MAX_MANIFEST_BYTES }));
-    }
-    Ok(bytes)
+    read_capped(&path, MAX_MANIFEST_BYTES as usize).map_err(|e| {
+        fail(match e {
+            ReadProblem::TooLarge { size, limit } => ManifestProblem::TooLarge { size, limit },
+            ReadProblem::Unreadable(message) => ManifestProblem::Unreadable(message),
+        })
+    })
 }
 
 /// Parses and checks manifest bytes; module paths are resolved against `entry_dir`.
@@ -161,11 +147,13 @@ pub fn check_manifest(entry_dir: &Path, bytes: &[u8]) -> Result<Manifest, Manife
     Ok(Manifest { doc, r1, r2 })
 }
 
-fn one_line(s: &str) -> String {
+/// Collapses any run of whitespace (line breaks included) into one space: reasons are table
+/// cells and log lines.
+pub(crate) fn one_line(s: &str) -> String {
     s.split_whitespace().collect::<Vec<_>>().join(" ")
 }
 
-fn check_text(field: &'static str, value: Option<&str>, limit: usize) -> Result<(), ManifestProblem> {
+pub(crate) fn check_text(field: &'static str, value: Option<&str>, limit: usize) -> Result<(), ManifestProblem> {
     let Some(value) = value else { return Ok(()) };
     if value.trim().is_empty() {
         return Err(ManifestProblem::Empty { field });
@@ -180,7 +168,7 @@ fn check_text(field: &'static str, value: Option<&str>, limit: usize) -> Result<
     Ok(())
 }
 
-fn module_path(entry_dir: &Path, field: &'static str, given: &str) -> Result<ModulePath, ManifestProblem> {
+fn module_path(entry_dir: &Path, field: &'static str, given: &str) -> Result<ControllerSource, ManifestProblem> {
     if given.is_empty() {
         return Err(ManifestProblem::Empty { field });
     }
@@ -219,5 +207,5 @@ fn module_path(entry_dir: &Path, field: &'static str, given: &str) -> Result<Mod
     if !target.starts_with(&folder) {
         return Err(ManifestProblem::LinkEscapes { field, path: given.into() });
     }
-    Ok(ModulePath { given: given.into(), path })
+    Ok(ControllerSource::Module { given: given.into(), path })
 }

@@ -1,25 +1,22 @@
-//! The output folder: atomic writes, the lock that keeps two batches apart, and the reuse key.
+//! The output folder: atomic writes, and the lock that keeps two batches apart.
 //!
 //! Every file is written to a temporary file in its own folder, flushed to disk, renamed over
 //! its name and the folder flushed: a reader (or a batch started after a crash) sees the old
-//! file or the new one, never half of one. An entry's files are written in the order traces,
-//! result, key; the key names the SHA-256 of the other two, so a key that exists and matches
-//! vouches for complete files, and an entry killed before its key was written is judged again.
+//! file or the new one, never half of one. An entry's old result is removed first and its new
+//! one written last, after the traces: a result that exists is complete, and its traces record
+//! the same inputs, so an entry killed half-way is simply judged again.
 
 use std::fs::File;
 use std::io::Write;
 use std::path::{Path, PathBuf};
 
-use armbench_core::evaluation::JudgeOptions;
-use armbench_results::JUDGE_VERSION;
-use crate::submission::sha256_hex;
 
 /// Prefix of the temporary files; leftovers of a killed batch are removed at the next start.
 pub const TEMP_PREFIX: &str = ".armbench-tmp-";
 /// The lock file in the output folder.
 pub const LOCK_FILE: &str = ".armbench-batch.lock";
-/// First line of a key file.
-pub const KEY_SCHEMA: &str = "armbench-batch-key/v1";
+/// What earlier versions kept beside each result (`results/<id>.key`); removed when found.
+const LEGACY_KEY_EXTENSION: &str = "key";
 
 /// Writes `bytes` to `path` atomically and durably (see the module docs).
 pub fn write_atomic(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
@@ -56,12 +53,16 @@ fn sync_dir(_dir: &Path) -> std::io::Result<()> {
     Ok(()) // folders cannot be opened for syncing there; the rename is still atomic
 }
 
-/// Deletes temporary files a killed batch left in `dir`.
+/// Deletes temporary files a killed batch left in `dir`, and the key files of earlier
+/// versions (their results no longer parse as the current schema, so they are judged again).
 pub fn remove_stale_temps(dir: &Path) -> std::io::Result<()> {
     for item in std::fs::read_dir(dir)? {
         let item = item?;
-        if item.file_name().as_encoded_bytes().starts_with(TEMP_PREFIX.as_bytes()) {
-            remove_if_present(&item.path())?;
+        let path = item.path();
+        let temp = item.file_name().as_encoded_bytes().starts_with(TEMP_PREFIX.as_bytes());
+        let legacy_key = path.extension().is_some_and(|e| e == LEGACY_KEY_EXTENSION) && path.is_file();
+        if temp || legacy_key {
+            remove_if_present(&path)?;
         }
     }
     Ok(())
@@ -85,48 +86,11 @@ impl OutputLock {
     }
 }
 
-/// What a result depends on. Anything else (thread count, the folder's location, which other
-/// entries there are or were done) does not change a result's bytes.
-#[derive(Debug, Clone, PartialEq)]
-pub struct InputKey {
-    pub options: JudgeOptions,
-    /// SHA-256 of `entry.json`'s bytes; `None` when there is none.
-    pub manifest: Option<String>,
-    /// SHA-256 of each module's bytes, when the manifest named a readable one.
-    pub r1: Option<String>,
-    pub r2: Option<String>,
-}
-
-impl InputKey {
-    fn text(&self) -> String {
-        let or_dash = |s: &Option<String>| s.clone().unwrap_or_else(|| "-".into());
-        format!(
-            "{KEY_SCHEMA}\njudge_version {JUDGE_VERSION}\noptions {:?}\nmanifest {}\nr1 {}\nr2 {}\n",
-            // Debug spells every field, so a new judging option is part of the key at once.
-            self.options,
-            or_dash(&self.manifest),
-            or_dash(&self.r1),
-            or_dash(&self.r2),
-        )
-    }
-
-    /// The key file's text once the result (and traces) are written.
-    pub fn file_text(&self, result: &[u8], traces: Option<&[u8]>) -> String {
-        format!(
-            "{}result {}\ntraces {}\n",
-            self.text(),
-            sha256_hex(result),
-            traces.map_or_else(|| "-".into(), sha256_hex)
-        )
-    }
-}
-
 /// The files of one entry.
 #[derive(Debug, Clone)]
 pub struct EntryFiles {
     pub result: PathBuf,
     pub traces: PathBuf,
-    pub key: PathBuf,
 }
 
 impl EntryFiles {
@@ -134,29 +98,6 @@ impl EntryFiles {
         EntryFiles {
             result: out_dir.join("results").join(format!("{id}.json")),
             traces: out_dir.join("traces").join(format!("{id}.json")),
-            key: out_dir.join("results").join(format!("{id}.key")),
         }
-    }
-
-    /// The stored result's bytes and whether it has traces, when its key file matches `key`
-    /// and the files it vouches for are still the ones written.
-    pub fn reusable(&self, key: &InputKey) -> Option<(Vec<u8>, bool)> {
-        let text = std::fs::read_to_string(&self.key).ok()?;
-        let rest = text.strip_prefix(&key.text())?;
-        let mut lines = rest.lines();
-        let result_sha = lines.next()?.strip_prefix("result ")?;
-        let traces_sha = lines.next()?.strip_prefix("traces ")?;
-        if lines.next().is_some() {
-            return None;
-        }
-        let result = std::fs::read(&self.result).ok()?;
-        if sha256_hex(&result) != result_sha {
-            return None;
-        }
-        let has_traces = traces_sha != "-";
-        if has_traces && sha256_hex(&std::fs::read(&self.traces).ok()?) != traces_sha {
-            return None;
-        }
-        Some((result, has_traces))
     }
 }

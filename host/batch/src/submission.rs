@@ -1,14 +1,18 @@
-//! Loading what an entry hands in: a built-in controller or a WebAssembly module file, with the
-//! SHA-256 that identifies it in results and leaderboards. This is the file-reading edge of the
-//! judge; the physics never sees a path.
+//! The one way an entry's controllers reach the judge, for `armbench judge` and for every entry
+//! of a batch: read each module file (capped, never more than the ABI's size limit), hash it,
+//! decide whether R1 and R2 are one controller, then compile and check. This is the
+//! file-reading edge of the judge; the physics never sees a path.
+//!
+//! Reading and compiling are two steps on purpose: a batch decides from the hashes alone
+//! whether a stored result can be reused, before paying for a compilation.
 
-use std::path::PathBuf;
-
-use sha2::{Digest, Sha256};
+use std::path::{Path, PathBuf};
 
 use armbench_core::controller::ControllerFactory;
+use armbench_core::evaluation::{ControllerRole, Entry, Roles};
 use armbench_results::ModuleDoc;
 use armbench_sandbox::{ModuleError, WasmEngine, WasmModule};
+use sha2::{Digest, Sha256};
 
 /// Controllers the judge carries itself.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -18,16 +22,21 @@ pub enum Builtin {
 }
 
 impl Builtin {
+    pub const ALL: [Builtin; 1] = [Builtin::Pid];
+
     pub fn parse(name: &str) -> Option<Builtin> {
-        match name {
-            "pid" => Some(Builtin::Pid),
-            _ => None,
-        }
+        Self::ALL.into_iter().find(|b| b.name() == name)
     }
 
     pub fn name(self) -> &'static str {
         match self {
             Builtin::Pid => "pid",
+        }
+    }
+
+    fn factory(self) -> Box<dyn ControllerFactory + Send> {
+        match self {
+            Builtin::Pid => Box::new(armbench_sdk::ExamplePid::new as fn() -> armbench_sdk::ExamplePid),
         }
     }
 }
@@ -36,13 +45,25 @@ impl Builtin {
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub enum ControllerSource {
     Builtin(Builtin),
-    Module(PathBuf),
+    /// A module file: `given` is how the entry named it (what documents show: never the
+    /// judge's own absolute paths for a batch entry), `path` where it is.
+    Module { given: String, path: PathBuf },
 }
 
-/// A controller ready to be judged.
-pub struct LoadedController {
-    pub factory: Box<dyn ControllerFactory + Send>,
-    pub doc: ModuleDoc,
+impl ControllerSource {
+    /// A module file named by its path, as on the command line.
+    pub fn module_file(path: impl Into<PathBuf>) -> Self {
+        let path = path.into();
+        ControllerSource::Module { given: path.display().to_string(), path }
+    }
+
+    /// `builtin:pid`, or the module's path as given.
+    pub fn given(&self) -> String {
+        match self {
+            ControllerSource::Builtin(b) => format!("builtin:{}", b.name()),
+            ControllerSource::Module { given, .. } => given.clone(),
+        }
+    }
 }
 
 /// SHA-256 of some bytes, lowercase hex.
@@ -50,30 +71,151 @@ pub fn sha256_hex(bytes: &[u8]) -> String {
     Sha256::digest(bytes).iter().map(|b| format!("{b:02x}")).collect()
 }
 
-/// Reads a module file, refusing more than `limit` bytes without reading them (a huge or
-/// endless file such as a pipe or `/dev/zero` costs nothing).
-pub fn read_module_bytes(path: &std::path::Path, limit: usize) -> Result<Vec<u8>, ModuleError> {
-    armbench_sandbox::read_capped(path, limit)
+/// Why a module file could not be read: one line, naming no path of the judge's.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum ReadProblem {
+    #[error("cannot read: {0}")]
+    Unreadable(String),
+    #[error("the module is {size} bytes, over the limit of {limit} bytes")]
+    TooLarge { size: u64, limit: u64 },
 }
 
-impl ControllerSource {
-    pub fn load(&self, engine: &WasmEngine) -> Result<LoadedController, ModuleError> {
-        match self {
-            ControllerSource::Builtin(Builtin::Pid) => Ok(LoadedController {
-                factory: Box::new(armbench_sdk::ExamplePid::new as fn() -> armbench_sdk::ExamplePid),
-                doc: ModuleDoc { source: "builtin:pid".into(), sha256: None },
-            }),
-            ControllerSource::Module(path) => {
-                let bytes = read_module_bytes(path, engine.limits().max_module_bytes)?;
-                let module = WasmModule::from_bytes(engine, &bytes)?;
-                Ok(LoadedController {
-                    factory: Box::new(module),
-                    doc: ModuleDoc {
-                        source: path.display().to_string(),
-                        sha256: Some(sha256_hex(&bytes)),
-                    },
-                })
+/// Reads at most `limit` bytes of a file: a larger (or endless: a pipe, `/dev/zero`) file is
+/// refused without reading it. The judge's one capped reader (modules and manifests).
+pub fn read_capped(path: &Path, limit: usize) -> Result<Vec<u8>, ReadProblem> {
+    armbench_sandbox::read_capped(path, limit).map_err(|e| match e {
+        ModuleError::TooLarge { size, limit } => ReadProblem::TooLarge { size, limit },
+        ModuleError::Io { message, .. } => ReadProblem::Unreadable(message),
+        other => ReadProblem::Unreadable(other.to_string()),
+    })
+}
+
+/// One controller, read (and hashed) but not yet compiled.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ReadController {
+    pub source: ControllerSource,
+    /// The module's bytes; `None` for a built-in controller.
+    pub bytes: Option<Vec<u8>>,
+    /// SHA-256 of the bytes; `None` for a built-in controller.
+    pub sha256: Option<String>,
+}
+
+impl ReadController {
+    pub fn read(source: &ControllerSource, limit: usize) -> Result<ReadController, ReadProblem> {
+        match source {
+            ControllerSource::Builtin(_) => {
+                Ok(ReadController { source: source.clone(), bytes: None, sha256: None })
             }
+            ControllerSource::Module { path, .. } => {
+                let bytes = read_capped(path, limit)?;
+                Ok(ReadController { source: source.clone(), sha256: Some(sha256_hex(&bytes)), bytes: Some(bytes) })
+            }
+        }
+    }
+
+    pub fn doc(&self) -> ModuleDoc {
+        ModuleDoc { source: self.source.given(), sha256: self.sha256.clone() }
+    }
+}
+
+/// Why an entry's controllers could not be loaded: `R1 x.wasm: <reason>` (the role is `R1=R2`
+/// when one controller serves as both).
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error("{roles} {given}: {problem}")]
+pub struct LoadError {
+    pub roles: Roles,
+    pub given: String,
+    #[source]
+    pub problem: LoadProblem,
+}
+
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum LoadProblem {
+    #[error(transparent)]
+    Read(#[from] ReadProblem),
+    #[error(transparent)]
+    Module(#[from] ModuleError),
+}
+
+/// The two controllers of an entry as read, and whether they are one. Two names for the same
+/// bytes (two paths, or the same file twice) are one controller, whose shared runs are done
+/// once.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ReadEntry {
+    pub r1: ReadController,
+    /// `None` when R2 is R1.
+    pub r2: Option<ReadController>,
+}
+
+impl ReadEntry {
+    /// Reads both controllers. `r2` equal to `r1` (the same source) is read once.
+    pub fn read(r1: &ControllerSource, r2: &ControllerSource, limit: usize) -> Result<ReadEntry, LoadError> {
+        let same_source = r1 == r2;
+        fn fail(roles: Roles, source: &ControllerSource) -> impl FnOnce(ReadProblem) -> LoadError {
+            let given = source.given();
+            move |problem| LoadError { roles, given, problem: problem.into() }
+        }
+        let r1_roles = if same_source { Roles::Both } else { Roles::Only(ControllerRole::R1) };
+        let r1_read = ReadController::read(r1, limit).map_err(fail(r1_roles, r1))?;
+        if same_source {
+            return Ok(ReadEntry { r1: r1_read, r2: None });
+        }
+        let r2_read = ReadController::read(r2, limit).map_err(fail(Roles::Only(ControllerRole::R2), r2))?;
+        let same_bytes = r1_read.sha256.is_some() && r1_read.sha256 == r2_read.sha256;
+        Ok(ReadEntry { r1: r1_read, r2: (!same_bytes).then_some(r2_read) })
+    }
+
+    pub fn same_controller(&self) -> bool {
+        self.r2.is_none()
+    }
+
+    /// R1's and R2's module documents (R2's names its own source even when it is R1's bytes).
+    pub fn docs(&self, r2_source: &ControllerSource) -> (ModuleDoc, ModuleDoc) {
+        let r1 = self.r1.doc();
+        let r2 = match &self.r2 {
+            Some(r2) => r2.doc(),
+            None => ModuleDoc { source: r2_source.given(), sha256: self.r1.sha256.clone() },
+        };
+        (r1, r2)
+    }
+
+    /// Compiles and checks both controllers.
+    pub fn compile(&self, engine: &WasmEngine) -> Result<LoadedEntry, LoadError> {
+        let load = |c: &ReadController, roles: Roles| -> Result<Box<dyn ControllerFactory + Send>, LoadError> {
+            match (&c.source, &c.bytes) {
+                (ControllerSource::Builtin(b), _) => Ok(b.factory()),
+                (ControllerSource::Module { given, .. }, Some(bytes)) => WasmModule::from_bytes(engine, bytes)
+                    .map(|m| Box::new(m) as Box<dyn ControllerFactory + Send>)
+                    .map_err(|e| LoadError { roles, given: given.clone(), problem: e.into() }),
+                (ControllerSource::Module { given, .. }, None) => Err(LoadError {
+                    roles,
+                    given: given.clone(),
+                    problem: ReadProblem::Unreadable("the module was not read".into()).into(),
+                }),
+            }
+        };
+        let r1_roles = if self.same_controller() { Roles::Both } else { Roles::Only(ControllerRole::R1) };
+        let r1 = load(&self.r1, r1_roles)?;
+        let r2 = match &self.r2 {
+            Some(r2) => Some(load(r2, Roles::Only(ControllerRole::R2))?),
+            None => None,
+        };
+        Ok(LoadedEntry { r1, r2 })
+    }
+}
+
+/// An entry's controllers, ready to be judged.
+pub struct LoadedEntry {
+    r1: Box<dyn ControllerFactory + Send>,
+    r2: Option<Box<dyn ControllerFactory + Send>>,
+}
+
+impl LoadedEntry {
+    /// The entry as the judge evaluates it.
+    pub fn entry(&self) -> Entry<'_> {
+        match &self.r2 {
+            None => Entry::single(self.r1.as_ref()),
+            Some(r2) => Entry::pair(self.r1.as_ref(), r2.as_ref()),
         }
     }
 }

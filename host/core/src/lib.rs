@@ -30,3 +30,17 @@ pub mod plant;
 pub mod scenario;
 
 pub use evaluation::{Entry, Evaluation, Judge, JudgeOptions, judge_native};
+
+/// The revision of everything that decides a result: the plant and its integration, the
+/// scenario and noise, the criteria and requirements, the verdicts, and the sandbox's semantics
+/// and fuel metering. Every result document records it, and a batch re-judges a stored result
+/// of another revision.
+///
+/// Bump it in any change after which some entry could get a different figure, fuel count or
+/// verdict. The fingerprint test (`tests/tests/scoring_revision.rs`) judges the samples and
+/// fails when their results change while this stays the same.
+///
+/// - 1: the judge as of armbench 0.1 (RK4, two sub-steps; the NaN rewrite).
+/// - 2: one wasm engine with wasmtime's NaN canonicalisation for every module (a module can
+///   now observe NaN sign and payload bits exactly as the WebAssembly spec defines them).
+pub const SCORING_REVISION: u32 = 2;

@@ -17,12 +17,13 @@ fn main() {
         r1: pid.clone(),
         r2: pid.clone(),
         same_controller: true,
+        manifest_sha256: None,
     };
     let result = ResultDoc::new(entry("Example PID"), &evaluation);
     println!("{}", serde_json::to_string_pretty(&result).unwrap());
     if all {
         let broken = ResultDoc::not_judged(entry("broken"), result.options, "not a module".into());
-        println!("{}", serde_json::to_string(&TracesDoc::new(&evaluation)).unwrap());
+        println!("{}", serde_json::to_string(&TracesDoc::new(&evaluation, result.inputs())).unwrap());
         println!("{}", serde_json::to_string(&broken).unwrap());
         let board =
             LeaderboardDoc::rank(&[("pid".into(), result, true), ("broken".into(), broken, false)]);

@@ -16,10 +16,15 @@ use serde::{Deserialize, Deserializer, Serialize, Serializer, de};
 use armbench_core::closed_loop::{RunEnd, Trace};
 use armbench_core::controller::StepCost;
 use armbench_core::criteria::{Criteria, Criterion};
-use armbench_core::evaluation::{Evaluation, Requirement, RunResult, SetScore};
+use armbench_core::evaluation::{
+    Evaluation, JudgeOptions, Requirement, RequirementKind, Roles, RunResult, Scope, SetScore, Verdict,
+};
 
+pub mod keyed;
 pub mod report;
 pub mod schema;
+
+use keyed::{ModelKey, ModelLabel};
 
 /// The README's example, run as a doc test.
 #[cfg(doctest)]
@@ -27,14 +32,17 @@ pub mod schema;
 struct ReadmeExample;
 
 /// `schema` of a result document.
-pub const RESULT_SCHEMA: &str = "armbench-result/v1";
+pub const RESULT_SCHEMA: &str = "armbench-result/v2";
 /// `schema` of a trace document.
-pub const TRACES_SCHEMA: &str = "armbench-traces/v1";
+pub const TRACES_SCHEMA: &str = "armbench-traces/v2";
 /// `schema` of a leaderboard.
-pub const LEADERBOARD_SCHEMA: &str = "armbench-leaderboard/v1";
+pub const LEADERBOARD_SCHEMA: &str = "armbench-leaderboard/v2";
 
-/// The judge's version, recorded in every document (results are re-judged when it changes).
+/// The judge's version, recorded in every document for people. What decides whether a stored
+/// result is still valid is [`SCORING_REVISION`], not this.
 pub const JUDGE_VERSION: &str = env!("CARGO_PKG_VERSION");
+
+pub use armbench_core::SCORING_REVISION;
 
 /// The criteria of one run (or, for M1/M2, their maxima over the ten models): a JSON object
 /// with one number per criterion, keyed by [`Criterion::key`] in [`Criterion::ALL`] order.
@@ -154,7 +162,9 @@ impl JsonSchema for CriteriaDoc {
 #[schemars(deny_unknown_fields)]
 pub struct ModelScoreDoc {
     /// `m1.1` … `m2.10`.
-    pub model: String,
+    #[serde(with = "keyed")]
+    #[schemars(schema_with = "keyed::schema::<ModelKey>")]
+    pub model: ModelKey,
     /// The run cost K of the model's run; null if the run was not scored.
     pub k: Option<f64>,
     /// The run's criteria; null if the run was not scored.
@@ -194,13 +204,21 @@ pub struct SetsDoc {
 #[schemars(deny_unknown_fields)]
 pub struct RequirementDoc {
     /// `ts1`..`ts4`, `t_noise`, `stable`.
-    pub name: String,
+    #[serde(with = "keyed")]
+    #[schemars(schema_with = "keyed::schema::<RequirementKind>")]
+    pub name: RequirementKind,
     /// `R1`, `R2` or `R1=R2`.
-    pub controller: String,
+    #[serde(with = "keyed")]
+    #[schemars(schema_with = "keyed::schema::<Roles>")]
+    pub controller: Roles,
     /// What it covers: `M_nom`, `M1`, `M2`, `M_nom, loop gain x2.5`, `M_nom, delay x4`.
-    pub scope: String,
-    /// The model with the worst figure.
-    pub model: String,
+    #[serde(with = "keyed")]
+    #[schemars(schema_with = "keyed::schema::<Scope>")]
+    pub scope: Scope,
+    /// The model with the worst figure (`M_nom`, `M1 #3`, …).
+    #[serde(with = "keyed")]
+    #[schemars(schema_with = "keyed::schema::<ModelLabel>")]
+    pub model: ModelLabel,
     /// The worst figure is below the limit.
     pub passed: bool,
     /// The worst figure (s, Nm, or mm of sustained oscillation); null if a run gave none.
@@ -212,10 +230,10 @@ pub struct RequirementDoc {
 impl From<&Requirement> for RequirementDoc {
     fn from(r: &Requirement) -> Self {
         RequirementDoc {
-            name: r.kind.key().into(),
-            controller: r.controller.to_string(),
-            scope: r.scope.label(),
-            model: r.model.to_string(),
+            name: r.kind,
+            controller: r.controller,
+            scope: r.scope,
+            model: ModelLabel(r.model),
             passed: r.passed,
             value: r.value,
             limit: r.limit,
@@ -255,14 +273,31 @@ pub struct FuelByController {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
 #[schemars(deny_unknown_fields)]
 pub struct DisqualifiedDoc {
-    /// `R1`, `R2`, `R1=R2`, or `entry` when the entry could not be loaded at all.
-    pub controller: String,
+    /// `R1`, `R2` or `R1=R2`; null when the entry could not be loaded at all (verdict
+    /// `not_judged`).
+    #[serde(with = "keyed::option")]
+    #[schemars(schema_with = "keyed::option_schema::<Roles>")]
+    pub controller: Option<Roles>,
     /// The run's model key (`nom`, `m1.3`, …); null when the entry could not be loaded.
-    pub run: Option<String>,
+    #[serde(with = "keyed::option")]
+    #[schemars(schema_with = "keyed::option_schema::<ModelKey>")]
+    pub run: Option<ModelKey>,
     /// The sample at which the controller failed, if it failed during a run.
     pub sample: Option<usize>,
     /// One line, naming the cause.
     pub reason: String,
+}
+
+/// How a run ended.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, JsonSchema)]
+#[serde(rename_all = "snake_case")]
+pub enum RunEnded {
+    /// All 110 001 samples simulated.
+    Completed,
+    /// The plant's state became non-finite or the tool ran away.
+    Diverged,
+    /// The controller failed (the entry is disqualified).
+    ControllerFailed,
 }
 
 /// One run as listed in a result document.
@@ -270,11 +305,15 @@ pub struct DisqualifiedDoc {
 #[schemars(deny_unknown_fields)]
 pub struct RunDoc {
     /// `nom`, `m1.1` … `m2.10`, `nom.gain_x2.5`, `nom.delay_x4`.
-    pub model: String,
+    #[serde(with = "keyed")]
+    #[schemars(schema_with = "keyed::schema::<ModelKey>")]
+    pub model: ModelKey,
     /// The controller that ran: `R1`, `R2` or `R1=R2`.
-    pub controller: String,
-    /// `completed`, `diverged` or `controller_failed`.
-    pub ended: String,
+    #[serde(with = "keyed")]
+    #[schemars(schema_with = "keyed::schema::<Roles>")]
+    pub controller: Roles,
+    /// How the run ended.
+    pub ended: RunEnded,
     /// The run completed and shows no sustained oscillation.
     pub stable: bool,
     /// One line: stable, limit cycle, diverged, or unknown.
@@ -289,14 +328,13 @@ impl From<&RunResult> for RunDoc {
     fn from(r: &RunResult) -> Self {
         use armbench_core::evaluation::Stability;
         RunDoc {
-            model: r.model.key(),
-            controller: r.roles.to_string(),
+            model: ModelKey(r.model),
+            controller: r.roles,
             ended: match r.end {
-                RunEnd::Completed => "completed",
-                RunEnd::Diverged { .. } => "diverged",
-                RunEnd::ControllerFailed { .. } => "controller_failed",
-            }
-            .into(),
+                RunEnd::Completed => RunEnded::Completed,
+                RunEnd::Diverged { .. } => RunEnded::Diverged,
+                RunEnd::ControllerFailed { .. } => RunEnded::ControllerFailed,
+            },
             stable: r.stability.is_stable(),
             stability: r.stability.to_string(),
             sustained_oscillation_mm: match r.stability {
@@ -337,6 +375,10 @@ pub struct EntryDoc {
     pub r2: ModuleDoc,
     /// R1 and R2 are one controller (`R1=R2`).
     pub same_controller: bool,
+    /// SHA-256 of the entry's manifest (`entry.json`) as judged; null outside a batch or when
+    /// the manifest could not be read.
+    #[serde(default)]
+    pub manifest_sha256: Option<String>,
 }
 
 /// How the entry was judged.
@@ -349,20 +391,70 @@ pub struct OptionsDoc {
     pub substeps: usize,
 }
 
+impl From<JudgeOptions> for OptionsDoc {
+    /// The options that change results (keeping traces does not).
+    fn from(o: JudgeOptions) -> Self {
+        OptionsDoc { noise: o.noise, substeps: o.substeps }
+    }
+}
+
+/// Everything a result depends on, as recorded in it: a stored result whose inputs are the
+/// current ones is the result the judge would produce now. Anything else (thread count, the
+/// folders' locations, other entries, whether traces are kept) changes no result.
+#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize, JsonSchema)]
+#[schemars(deny_unknown_fields)]
+pub struct ResultInputs {
+    /// [`SCORING_REVISION`] of the judge that produced it.
+    pub scoring_revision: u32,
+    /// The options that change results.
+    pub options: OptionsDoc,
+    /// SHA-256 of the manifest, when judged from one.
+    pub manifest_sha256: Option<String>,
+    /// SHA-256 of R1's and R2's modules; null for built-in controllers.
+    pub r1_sha256: Option<String>,
+    pub r2_sha256: Option<String>,
+}
+
+impl ResultInputs {
+    /// The inputs of judging `entry` now with `options`.
+    pub fn of(entry: &EntryDoc, options: OptionsDoc) -> Self {
+        ResultInputs {
+            scoring_revision: SCORING_REVISION,
+            options,
+            manifest_sha256: entry.manifest_sha256.clone(),
+            r1_sha256: entry.r1.sha256.clone(),
+            r2_sha256: entry.r2.sha256.clone(),
+        }
+    }
+
+    /// Every input is known (a batch entry whose manifest and modules were read and hashed):
+    /// only then may a result be reused.
+    pub fn complete(&self) -> bool {
+        self.manifest_sha256.is_some() && self.r1_sha256.is_some() && self.r2_sha256.is_some()
+    }
+}
+
 /// The result of judging one entry (`armbench judge --json`, and one file per entry in a batch).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
 #[schemars(deny_unknown_fields)]
 pub struct ResultDoc {
-    /// Always `armbench-result/v1` ([`RESULT_SCHEMA`]).
+    /// Always `armbench-result/v2` ([`RESULT_SCHEMA`]).
     #[schemars(extend("const" = RESULT_SCHEMA))]
     pub schema: String,
     /// The judge's version ([`JUDGE_VERSION`]).
     pub judge_version: String,
+    /// The revision of the scoring that produced this result ([`SCORING_REVISION`]); a
+    /// batch re-judges results of another revision.
+    pub scoring_revision: u32,
     /// What was judged.
     pub entry: EntryDoc,
     /// How it was judged.
     pub options: OptionsDoc,
-    /// Judged to the end and every requirement met.
+    /// `valid`, `requirement_missed`, `disqualified` or `not_judged`.
+    #[serde(with = "keyed")]
+    #[schemars(schema_with = "keyed::schema::<Verdict>")]
+    pub verdict: Verdict,
+    /// Judged to the end and every requirement met (the verdict is `valid`).
     pub valid: bool,
     /// Why the entry was disqualified; null if it was not.
     pub disqualified: Option<DisqualifiedDoc>,
@@ -394,7 +486,7 @@ fn set_doc(score: &SetScore, with_models: bool) -> SetDoc {
                 .into_iter()
                 .zip(&score.models)
                 .map(|(id, c)| ModelScoreDoc {
-                    model: id.key(),
+                    model: ModelKey(id),
                     k: c.map(|c| c.cost()),
                     criteria: c.as_ref().map(CriteriaDoc::from),
                 })
@@ -408,15 +500,14 @@ impl ResultDoc {
         ResultDoc {
             schema: RESULT_SCHEMA.into(),
             judge_version: JUDGE_VERSION.into(),
+            scoring_revision: SCORING_REVISION,
             entry,
-            options: OptionsDoc {
-                noise: evaluation.options.noise,
-                substeps: evaluation.options.substeps,
-            },
+            options: OptionsDoc::from(evaluation.options),
+            verdict: evaluation.verdict,
             valid: evaluation.valid(),
             disqualified: evaluation.disqualification.as_ref().map(|d| DisqualifiedDoc {
-                controller: d.controller.to_string(),
-                run: Some(d.model.key()),
+                controller: Some(d.controller),
+                run: Some(ModelKey(d.model)),
                 sample: d.sample,
                 reason: d.to_string(),
             }),
@@ -446,11 +537,13 @@ impl ResultDoc {
         ResultDoc {
             schema: RESULT_SCHEMA.into(),
             judge_version: JUDGE_VERSION.into(),
+            scoring_revision: SCORING_REVISION,
             entry,
             options,
+            verdict: Verdict::NotJudged,
             valid: false,
             disqualified: Some(DisqualifiedDoc {
-                controller: "entry".into(),
+                controller: None,
                 run: None,
                 sample: None,
                 reason,
@@ -466,6 +559,11 @@ impl ResultDoc {
         }
     }
 
+    /// What this result was judged from.
+    pub fn inputs(&self) -> ResultInputs {
+        ResultInputs { scoring_revision: self.scoring_revision, ..ResultInputs::of(&self.entry, self.options) }
+    }
+
     /// One line per reason the entry does not rank (empty when valid).
     pub fn reasons(&self) -> Vec<String> {
         let mut out = Vec::new();
@@ -476,7 +574,12 @@ impl ResultDoc {
             let value = r.value.map_or("none".to_string(), |v| format!("{v:.4}"));
             out.push(format!(
                 "{} {} on {} ({}): {} not below {}",
-                r.controller, r.name, r.scope, r.model, value, r.limit
+                r.controller,
+                r.name.key(),
+                r.scope,
+                r.model.0,
+                value,
+                r.limit
             ));
         }
         out
@@ -489,9 +592,13 @@ impl ResultDoc {
 #[schemars(deny_unknown_fields)]
 pub struct RunTraceDoc {
     /// The run's model key, as in the result document's `runs`.
-    pub model: String,
+    #[serde(with = "keyed")]
+    #[schemars(schema_with = "keyed::schema::<ModelKey>")]
+    pub model: ModelKey,
     /// The controller that ran: `R1`, `R2` or `R1=R2`.
-    pub controller: String,
+    #[serde(with = "keyed")]
+    #[schemars(schema_with = "keyed::schema::<Roles>")]
+    pub controller: Roles,
     /// Per bucket, the smallest tool position z (mm).
     pub tool_position_mm_min: Vec<f64>,
     /// Per bucket, the largest tool position z (mm).
@@ -509,9 +616,12 @@ pub const TRACE_BUCKET_SAMPLES: usize = 100;
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
 #[schemars(deny_unknown_fields)]
 pub struct TracesDoc {
-    /// Always `armbench-traces/v1` ([`TRACES_SCHEMA`]).
+    /// Always `armbench-traces/v2` ([`TRACES_SCHEMA`]).
     #[schemars(extend("const" = TRACES_SCHEMA))]
     pub schema: String,
+    /// What the result these traces belong to was judged from (a batch reuses traces only
+    /// with a result of the same inputs).
+    pub inputs: ResultInputs,
     /// The time of bucket i is `i * bucket_s` (its first sample).
     pub bucket_s: f64,
     /// Every run that kept its trace.
@@ -528,8 +638,9 @@ fn envelope(values: &[f64]) -> (Vec<f64>, Vec<f64>) {
 }
 
 impl TracesDoc {
-    /// The traces of every run that kept one (see `JudgeOptions::keep_traces`).
-    pub fn new(evaluation: &Evaluation) -> Self {
+    /// The traces of every run that kept one (see `JudgeOptions::keep_traces`), of a result
+    /// judged from `inputs`.
+    pub fn new(evaluation: &Evaluation, inputs: ResultInputs) -> Self {
         let runs = evaluation
             .runs
             .iter()
@@ -538,8 +649,8 @@ impl TracesDoc {
                 let (z_min, z_max) = envelope(&t.tool_position_mm);
                 let (u_min, u_max) = envelope(&t.motor_torque_nm);
                 RunTraceDoc {
-                    model: r.model.key(),
-                    controller: r.roles.to_string(),
+                    model: ModelKey(r.model),
+                    controller: r.roles,
                     tool_position_mm_min: z_min,
                     tool_position_mm_max: z_max,
                     motor_torque_nm_min: u_min,
@@ -549,6 +660,7 @@ impl TracesDoc {
             .collect();
         TracesDoc {
             schema: TRACES_SCHEMA.into(),
+            inputs,
             bucket_s: TRACE_BUCKET_SAMPLES as f64 * armbench_core::scenario::SAMPLE_TIME_S,
             runs,
         }
@@ -565,6 +677,10 @@ pub struct LeaderboardRow {
     pub name: String,
     /// The team that sent it in.
     pub team: Option<String>,
+    /// As in the result document: `valid`, `requirement_missed`, `disqualified`, `not_judged`.
+    #[serde(with = "keyed")]
+    #[schemars(schema_with = "keyed::schema::<Verdict>")]
+    pub verdict: Verdict,
     /// Judged to the end and every requirement met.
     pub valid: bool,
     /// The entry's controller failed or it could not be loaded (it was not judged to the end).
@@ -602,11 +718,17 @@ pub struct LeaderboardRow {
 #[schemars(deny_unknown_fields)]
 pub struct RequirementBadge {
     /// As in the result document's requirement.
-    pub name: String,
+    #[serde(with = "keyed")]
+    #[schemars(schema_with = "keyed::schema::<RequirementKind>")]
+    pub name: RequirementKind,
     /// As in the result document's requirement.
-    pub controller: String,
+    #[serde(with = "keyed")]
+    #[schemars(schema_with = "keyed::schema::<Roles>")]
+    pub controller: Roles,
     /// As in the result document's requirement.
-    pub scope: String,
+    #[serde(with = "keyed")]
+    #[schemars(schema_with = "keyed::schema::<Scope>")]
+    pub scope: Scope,
     /// As in the result document's requirement.
     pub passed: bool,
 }
@@ -615,7 +737,7 @@ pub struct RequirementBadge {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
 #[schemars(deny_unknown_fields)]
 pub struct LeaderboardDoc {
-    /// Always `armbench-leaderboard/v1` ([`LEADERBOARD_SCHEMA`]).
+    /// Always `armbench-leaderboard/v2` ([`LEADERBOARD_SCHEMA`]).
     #[schemars(extend("const" = LEADERBOARD_SCHEMA))]
     pub schema: String,
     /// The judge's version ([`JUDGE_VERSION`]).
@@ -626,7 +748,7 @@ pub struct LeaderboardDoc {
 
 impl LeaderboardDoc {
     /// Ranks judged entries: valid ones by K_total, then those that missed a requirement (by
-    /// K_total), then the disqualified ones; ties by name and id, so the order never depends
+    /// K_total), then the disqualified and not judged ones; ties by name and id, so the order never depends
     /// on the order of judging.
     /// `results` holds `(id, result, has_traces)`.
     pub fn rank(results: &[(String, ResultDoc, bool)]) -> LeaderboardDoc {
@@ -636,6 +758,7 @@ impl LeaderboardDoc {
                 rank: None,
                 name: r.entry.name.clone(),
                 team: r.entry.team.clone(),
+                verdict: r.verdict,
                 valid: r.valid,
                 disqualified: r.disqualified.is_some(),
                 k_total: r.k_total,
@@ -654,19 +777,15 @@ impl LeaderboardDoc {
                     .requirements
                     .iter()
                     .map(|q| RequirementBadge {
-                        name: q.name.clone(),
-                        controller: q.controller.clone(),
-                        scope: q.scope.clone(),
+                        name: q.name,
+                        controller: q.controller,
+                        scope: q.scope,
                         passed: q.passed,
                     })
                     .collect(),
             })
             .collect();
-        let class = |r: &LeaderboardRow| match (r.valid && r.k_total.is_some(), r.disqualified) {
-            (true, _) => 0,
-            (false, false) => 1,
-            (false, true) => 2,
-        };
+        let class = |r: &LeaderboardRow| r.verdict.ranking_class();
         rows.sort_by(|a, b| {
             class(a)
                 .cmp(&class(b))

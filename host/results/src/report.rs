@@ -4,7 +4,7 @@
 use std::fmt::Write;
 
 use armbench_core::criteria::{Criteria, Criterion};
-use armbench_core::evaluation::{Evaluation, K_TOTAL_WEIGHTS, RequirementKind, SetScore};
+use armbench_core::evaluation::{Evaluation, K_TOTAL_WEIGHTS, RequirementKind, SetScore, Verdict};
 use armbench_core::model::ModelId;
 
 /// How much the report shows.
@@ -113,12 +113,12 @@ pub fn render(entry: &str, evaluation: &Evaluation, options: ReportOptions) -> S
             );
         }
     }
-    let verdict = if evaluation.valid() {
-        "valid: every requirement met".to_string()
-    } else if evaluation.disqualification.is_some() {
-        "disqualified".to_string()
-    } else {
-        format!("not valid: {} requirement(s) missed", evaluation.failed_requirements().count())
+    let verdict = match evaluation.verdict {
+        Verdict::Valid => "valid: every requirement met".to_string(),
+        Verdict::RequirementMissed => {
+            format!("not valid: {} requirement(s) missed", evaluation.failed_requirements().count())
+        }
+        other => other.label().to_string(),
     };
     let _ = writeln!(out, "\nVerdict: {verdict}");
     out

@@ -30,13 +30,13 @@ use crate::{
 /// leaderboard, entry manifest.
 pub fn schemas() -> Vec<(&'static str, Value)> {
     vec![
-        ("result-v1.json", written::<ResultDoc>(RESULT_SCHEMA, "armbench result of one entry")),
+        ("result-v2.json", written::<ResultDoc>(RESULT_SCHEMA, "armbench result of one entry")),
         (
-            "traces-v1.json",
+            "traces-v2.json",
             written::<TracesDoc>(TRACES_SCHEMA, "armbench plot traces of one entry"),
         ),
         (
-            "leaderboard-v1.json",
+            "leaderboard-v2.json",
             written::<LeaderboardDoc>(LEADERBOARD_SCHEMA, "armbench leaderboard"),
         ),
         (
@@ -56,7 +56,7 @@ fn written<T: JsonSchema>(version: &str, title: &str) -> Value {
     schema_of::<T>(SchemaSettings::draft2020_12().for_serialize(), version, title)
 }
 
-/// `T`'s root schema, with an `$id` and a title naming `version` (`armbench-result/v1`).
+/// `T`'s root schema, with an `$id` and a title naming `version` (`armbench-result/v2`).
 /// (serde_json sorts object keys, so the files list properties alphabetically; `required` keeps
 /// the fields' order.)
 fn schema_of<T: JsonSchema>(settings: SchemaSettings, version: &str, title: &str) -> Value {

@@ -1,0 +1,47 @@
+//! `armbench batch ENTRIES_DIR --out OUT_DIR`.
+
+use std::io::IsTerminal;
+use std::path::PathBuf;
+
+use anyhow::Result;
+use clap::Args;
+
+use armbench::batch::{BatchOptions, ConsoleProgress, run_batch};
+use armbench::evaluation::DEFAULT_SUBSTEPS;
+use armbench::exit_code;
+
+#[derive(Args)]
+pub struct BatchArgs {
+    /// A folder of entry folders, each with entry.json and its modules.
+    entries_dir: PathBuf,
+    /// Where results, traces and the leaderboard go (created if missing).
+    #[arg(long, value_name = "OUT_DIR")]
+    out: PathBuf,
+    /// Switch the measurement noise off (the deterministic figures of SPEC §8).
+    #[arg(long)]
+    no_noise: bool,
+    /// Do not write traces/<id>.json (the web page's plots).
+    #[arg(long)]
+    no_traces: bool,
+    /// RK4 sub-steps per 0.5 ms sample.
+    #[arg(long, default_value_t = DEFAULT_SUBSTEPS as u16, value_parser = clap::value_parser!(u16).range(1..=64))]
+    substeps: u16,
+    /// Entries judged at once (default: one per CPU thread).
+    #[arg(long, value_parser = clap::value_parser!(u16).range(1..))]
+    jobs: Option<u16>,
+}
+
+pub fn run(args: BatchArgs) -> Result<i32> {
+    let options = BatchOptions {
+        noise: !args.no_noise,
+        substeps: args.substeps as usize,
+        keep_traces: !args.no_traces,
+        jobs: args.jobs.map(usize::from),
+        ..BatchOptions::new(args.entries_dir, args.out)
+    };
+    let console = ConsoleProgress::new(std::io::stderr().is_terminal());
+    let summary = run_batch(&options, &|p| console.report(p));
+    console.finish();
+    println!("{}", summary?);
+    Ok(exit_code::VALID)
+}

@@ -1,0 +1,103 @@
+//! `armbench judge`: one entry, judged through the same loading path as a batch entry.
+
+use std::path::PathBuf;
+
+use anyhow::{Context, Result, bail};
+use clap::Args;
+
+use armbench::batch::submission::{Builtin, ControllerSource, ReadEntry};
+use armbench::evaluation::{DEFAULT_SUBSTEPS, Judge, JudgeOptions};
+use armbench::exit_code::{self, OutputNotWritten};
+use armbench::output::{EntryDoc, ResultDoc, TracesDoc};
+use armbench::report::{self, ReportOptions};
+use armbench::sandbox::WasmEngine;
+
+#[derive(Args)]
+pub struct JudgeArgs {
+    /// A module to judge as both R1 and R2.
+    #[arg(conflicts_with_all = ["r1", "r2", "builtin"])]
+    entry: Option<PathBuf>,
+    /// The module judged as R1 (M_nom).
+    #[arg(long, requires = "r2")]
+    r1: Option<PathBuf>,
+    /// The module judged as R2 (M_nom, M1, M2).
+    #[arg(long, requires = "r1")]
+    r2: Option<PathBuf>,
+    /// A built-in controller as R1 and R2: `pid` (the organisers' example, SPEC §7).
+    #[arg(long, value_name = "NAME")]
+    builtin: Option<String>,
+    /// Print one JSON document (schema armbench-result) instead of the report.
+    #[arg(long)]
+    json: bool,
+    /// Switch the measurement noise off (the deterministic figures of SPEC §8).
+    #[arg(long)]
+    no_noise: bool,
+    /// RK4 sub-steps per 0.5 ms sample.
+    #[arg(long, default_value_t = DEFAULT_SUBSTEPS as u16, value_parser = clap::value_parser!(u16).range(1..=64))]
+    substeps: u16,
+    /// Also list every model of M1 and M2 in the report.
+    #[arg(long)]
+    per_model: bool,
+    /// Write every run's tool position and torque (min/max per 50 ms) to this JSON file.
+    #[arg(long, value_name = "FILE")]
+    traces: Option<PathBuf>,
+}
+
+fn sources(args: &JudgeArgs) -> Result<(ControllerSource, ControllerSource)> {
+    if let Some(name) = &args.builtin {
+        let known: Vec<&str> = Builtin::ALL.iter().map(|b| b.name()).collect();
+        let builtin = Builtin::parse(name)
+            .with_context(|| format!("unknown built-in controller `{name}` (known: {})", known.join(", ")))?;
+        return Ok((ControllerSource::Builtin(builtin), ControllerSource::Builtin(builtin)));
+    }
+    match (&args.entry, &args.r1, &args.r2) {
+        (Some(e), None, None) => Ok((ControllerSource::module_file(e), ControllerSource::module_file(e))),
+        (None, Some(a), Some(b)) => Ok((ControllerSource::module_file(a), ControllerSource::module_file(b))),
+        _ => bail!("name what to judge: ENTRY.wasm, --r1 A.wasm --r2 B.wasm, or --builtin pid"),
+    }
+}
+
+pub fn run(args: JudgeArgs) -> Result<i32> {
+    let (r1_source, r2_source) = sources(&args)?;
+    let engine = WasmEngine::new().context("starting the WebAssembly engine")?;
+    let read = ReadEntry::read(&r1_source, &r2_source, engine.limits().max_module_bytes)?;
+    let loaded = read.compile(&engine)?;
+
+    let options = JudgeOptions {
+        noise: !args.no_noise,
+        substeps: args.substeps as usize,
+        keep_traces: args.traces.is_some(),
+    };
+    let evaluation = Judge::new(options).evaluate(loaded.entry());
+
+    let (r1_doc, r2_doc) = read.docs(&r2_source);
+    let description = if read.same_controller() {
+        format!("{} as R1 and R2", r1_doc.source)
+    } else {
+        format!("R1 {}, R2 {}", r1_doc.source, r2_doc.source)
+    };
+    let entry_doc = EntryDoc {
+        name: description.clone(),
+        team: None,
+        source_url: None,
+        r1: r1_doc,
+        r2: r2_doc,
+        same_controller: read.same_controller(),
+        manifest_sha256: None,
+    };
+    let doc = ResultDoc::new(entry_doc, &evaluation);
+    if args.json {
+        println!("{}", serde_json::to_string_pretty(&doc).context("encoding the result")?);
+    } else {
+        print!("{}", report::render(&description, &evaluation, ReportOptions { per_model: args.per_model }));
+    }
+    if let Some(path) = &args.traces {
+        let written = serde_json::to_string(&TracesDoc::new(&evaluation, doc.inputs()))
+            .map_err(anyhow::Error::from)
+            .and_then(|text| std::fs::write(path, text).map_err(anyhow::Error::from));
+        if let Err(source) = written {
+            return Err(OutputNotWritten { what: format!("the traces to {}", path.display()), source }.into());
+        }
+    }
+    Ok(exit_code::of_verdict(evaluation.verdict))
+}

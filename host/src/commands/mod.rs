@@ -1,0 +1,4 @@
+//! One module per subcommand (`bench` is in `../bench.rs`).
+pub mod batch;
+pub mod inspect;
+pub mod judge;
