@@ -11,7 +11,7 @@ use super::manifest::{check_manifest, one_line, read_manifest_bytes};
 use super::store::{EntryFiles, remove_if_present, write_atomic};
 use super::EntryReport;
 use crate::submission::{ReadEntry, sha256_hex};
-use armbench_core::evaluation::Judge;
+use armbench_core::evaluation::{Judge, Verdict};
 use armbench_results::{EntryDoc, EntryManifest, ModuleDoc, OptionsDoc, ResultDoc, ResultInputs, TracesDoc};
 use armbench_sandbox::WasmEngine;
 
@@ -147,7 +147,8 @@ fn reusable(ctx: &Context<'_>, files: &EntryFiles, inputs: &ResultInputs) -> Opt
     if result.inputs() != *inputs {
         return None;
     }
-    let has_traces = if ctx.keep_traces() {
+    // An entry that was not judged has no traces to keep.
+    let has_traces = if ctx.keep_traces() && result.verdict != Verdict::NotJudged {
         let traces: TracesDoc = serde_json::from_slice(&std::fs::read(&files.traces).ok()?).ok()?;
         if traces.inputs != *inputs {
             return None;
