@@ -1,13 +1,26 @@
 #!/usr/bin/env bash
 # The whole test suite, as CI runs it (.ci/run calls exactly this). Installs what the tests
-# need on a fresh machine first: the wasm32 target (for the sample controllers) and Debian's
-# Chromium (for the leaderboard's browser test).
+# need on a fresh machine first: the wasm32 target (the end-to-end tests build the sample
+# controllers with it themselves, into target/e2e-wasm) and Debian's Chromium (for the
+# leaderboard's browser test, which this script makes required: without Chromium it fails
+# instead of skipping as it does under a plain `cargo test` on a developer's machine).
 set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 cd "$root"
 
-scripts/build-sample-controllers.sh "$root/target/sample-controllers"
+target=wasm32-unknown-unknown
+if command -v rustup >/dev/null 2>&1; then
+    rustup target list --installed | grep -qx "$target" || rustup target add "$target"
+else
+    echo "note: rustup not found; assuming the $target target is installed" >&2
+fi
 scripts/install-chromium.sh
+
+# The browser test fails, rather than skips, without Chromium (CI=true, which CI sets, does too).
+export ARMBENCH_REQUIRE_BROWSER=1
+
+start=$SECONDS
 cargo test --workspace --all-targets
 # Doctests (the crate docs' runnable examples) are not part of --all-targets.
 cargo test --workspace --doc
+echo "scripts/test.sh: the whole suite passed in $((SECONDS - start)) s"

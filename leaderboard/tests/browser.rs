@@ -4,12 +4,16 @@
 //! ran, that the column sort works, that the style sheet applies, and that an entry page lays
 //! out its plots. It also takes two screenshots to look at.
 //!
-//! Needs /usr/bin/chromium (`scripts/install-chromium.sh`); fails without it, unless
-//! `ARMBENCH_SKIP_BROWSER=1`, which skips it with a note.
+//! Needs /usr/bin/chromium (`scripts/install-chromium.sh`; `ARMBENCH_CHROMIUM` names another
+//! binary). Without it the test is skipped with a note on stderr, so `cargo test --workspace`
+//! passes on a developer's machine, unless it is required: `CI` or `ARMBENCH_REQUIRE_BROWSER`
+//! set (scripts/test.sh sets the latter), and then it fails. `ARMBENCH_SKIP_BROWSER=1` skips
+//! it in any case.
 
 mod common;
 
 use std::fs::File;
+use std::io::Write as _;
 use std::os::unix::process::CommandExt as _;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
@@ -20,6 +24,14 @@ use common::{TempBatch, attr, documents, read, rows_in};
 
 const CHROMIUM: &str = "/usr/bin/chromium";
 const TIMEOUT: Duration = Duration::from_secs(60);
+
+/// The browser binary: `ARMBENCH_CHROMIUM` when set, else [`CHROMIUM`].
+fn chromium_path() -> PathBuf {
+    match std::env::var_os("ARMBENCH_CHROMIUM") {
+        Some(p) if !p.is_empty() => PathBuf::from(p),
+        _ => PathBuf::from(CHROMIUM),
+    }
+}
 
 struct Run {
     stdout: String,
@@ -46,7 +58,8 @@ fn chromium(work: &Path, name: &str, extra: &[String], url: &str) -> Run {
         work.join(format!("{name}.out")),
         work.join(format!("{name}.err")),
     );
-    let mut child = Command::new(CHROMIUM)
+    let browser = chromium_path();
+    let mut child = Command::new(&browser)
         .args([
             "--headless",
             "--no-sandbox",
@@ -67,7 +80,7 @@ fn chromium(work: &Path, name: &str, extra: &[String], url: &str) -> Run {
         .stderr(File::create(&err_path).unwrap())
         .process_group(0)
         .spawn()
-        .unwrap_or_else(|e| panic!("cannot start {CHROMIUM}: {e}"));
+        .unwrap_or_else(|e| panic!("cannot start {}: {e}", browser.display()));
     let started = Instant::now();
     let status = loop {
         if let Some(status) = child.try_wait().unwrap() {
@@ -179,19 +192,42 @@ window.addEventListener('load', function () {
 </body></html>
 "#;
 
+/// Whether to run the test: false when it is skipped (after a note written straight to stderr,
+/// past the test harness's capture, so that the skip shows), a failure when Chromium is
+/// missing but required.
 fn skip_or_require_chromium() -> bool {
     if std::env::var_os("ARMBENCH_SKIP_BROWSER").is_some_and(|v| v == "1") {
-        eprintln!(
+        let _ = writeln!(
+            std::io::stderr(),
             "note: ARMBENCH_SKIP_BROWSER=1: skipped the browser test of the leaderboard site"
         );
         return false;
     }
-    assert!(
-        Path::new(CHROMIUM).exists(),
-        "{CHROMIUM} is missing: run scripts/install-chromium.sh (as root), or set \
-         ARMBENCH_SKIP_BROWSER=1 to skip the browser test"
+    let browser = chromium_path();
+    if browser.is_file() {
+        return true;
+    }
+    let missing = format!(
+        "Chromium not found at {}: run scripts/install-chromium.sh",
+        browser.display()
     );
-    true
+    let required = ["CI", "ARMBENCH_REQUIRE_BROWSER"]
+        .into_iter()
+        .filter(|var| {
+            std::env::var_os(var).is_some_and(|v| !v.is_empty() && v != "0" && v != "false")
+        })
+        .collect::<Vec<_>>();
+    assert!(
+        required.is_empty(),
+        "{missing} (required: {} set)",
+        required.join(" and ")
+    );
+    let _ = writeln!(
+        std::io::stderr(),
+        "note: skipped the browser test of the leaderboard site: {missing} \
+         (set CI or ARMBENCH_REQUIRE_BROWSER to make this a failure)"
+    );
+    false
 }
 
 #[test]
