@@ -23,6 +23,7 @@
 //! assert!(evaluation.valid());
 //! # Ok::<(), anyhow::Error>(())
 //! ```
+pub use armbench_core::SCORING_REVISION;
 pub use armbench_core::{
     Entry, Evaluation, Judge, JudgeOptions, closed_loop, controller, criteria, evaluation,
     gear_spring, judge_native, model, model_sets, noise, plant, scenario,

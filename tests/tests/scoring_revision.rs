@@ -1,0 +1,71 @@
+//! `SCORING_REVISION` changes whenever results can change. This test judges the samples (the
+//! native example PID with and without noise, the WAT PID and the filtered PID as WebAssembly)
+//! and reduces every figure a result holds (criteria, costs, stability, requirements, the
+//! verdict, fuel) to one SHA-256. It fails when that changes while the revision stays.
+//!
+//! If it fails after a change that is meant to change results: bump
+//! `armbench_core::SCORING_REVISION` (with a line in its doc comment saying why) and record the
+//! printed fingerprint here under the new revision. If results changed and should not have,
+//! that is the bug this test exists to catch. (A change to a document's shape alone does not
+//! move the fingerprint: it is computed from the evaluation, not from JSON.)
+
+use armbench::SCORING_REVISION;
+use armbench::evaluation::{Entry, Evaluation, Judge, JudgeOptions};
+use armbench::sandbox::{WasmEngine, WasmModule};
+use armbench_e2e::sample_module;
+use sha2::{Digest, Sha256};
+
+/// The fingerprint of the samples' results under each revision. A revision may keep the
+/// previous fingerprint: 2 changed what a module can observe of NaN bits, which no sample does.
+const FINGERPRINTS: &[(u32, &str)] = &[
+    (1, "a97dc346969c5c1239975551b750ec26de95273f79edc91afa1e474d12dc5fe6"),
+    (2, "a97dc346969c5c1239975551b750ec26de95273f79edc91afa1e474d12dc5fe6"),
+];
+
+/// Every figure of an evaluation, as exact bits, in a fixed order.
+fn figures(e: &Evaluation, out: &mut Vec<String>) {
+    let bits = |v: Option<f64>| v.map_or("-".to_string(), |v| format!("{:016x}", v.to_bits()));
+    out.push(format!("verdict {:?}", e.verdict));
+    out.push(format!("k {} {} {} {}", bits(e.k_nom()), bits(e.k1()), bits(e.k2()), bits(e.k_total())));
+    for r in &e.runs {
+        let criteria = r.criteria.map(|c| c.values().iter().map(|v| format!("{:016x}", v.to_bits())).collect::<Vec<_>>());
+        out.push(format!("run {} {} {:?} {:?} {:?} {:?}", r.model.key(), r.roles, r.end, r.stability, criteria, r.step_cost));
+    }
+    for q in &e.requirements {
+        out.push(format!(
+            "req {} {} {} {} {} {:016x} {}",
+            q.kind.key(),
+            q.controller,
+            q.scope,
+            q.model,
+            bits(q.value),
+            q.limit.to_bits(),
+            q.passed
+        ));
+    }
+    out.push(format!("disq {:?}", e.disqualification));
+    out.push(format!("fuel {:?} {:?}", e.fuel_r1, e.fuel_r2));
+}
+
+#[test]
+fn the_scoring_revision_changes_when_the_samples_results_do() {
+    let engine = WasmEngine::new().unwrap();
+    let mut lines = Vec::new();
+    for noise in [true, false] {
+        let judge = Judge::new(JudgeOptions { noise, ..Default::default() });
+        figures(&judge.evaluate(Entry::single(&armbench_sdk::ExamplePid::new)), &mut lines);
+        for file in ["pid.wat", "sample_filtered_pid.wasm"] {
+            let module = WasmModule::from_file(&engine, sample_module(file)).unwrap();
+            figures(&judge.evaluate(Entry::single(&module)), &mut lines);
+        }
+    }
+    let fingerprint: String =
+        Sha256::digest(lines.join("\n").as_bytes()).iter().map(|b| format!("{b:02x}")).collect();
+    let recorded = FINGERPRINTS.iter().find(|(r, _)| *r == SCORING_REVISION).map(|(_, f)| *f);
+    assert_eq!(
+        recorded,
+        Some(fingerprint.as_str()),
+        "the samples' results under SCORING_REVISION {SCORING_REVISION} are {fingerprint}; if results were \
+         meant to change, bump SCORING_REVISION and record the new fingerprint in FINGERPRINTS"
+    );
+}
