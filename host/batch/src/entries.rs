@@ -21,9 +21,7 @@ pub struct EntryFolder {
     pub path: PathBuf,
 }
 
-fn allowed(c: char) -> bool {
-    c.is_ascii_alphanumeric() || matches!(c, '.' | '_' | '-')
-}
+use armbench_results::entry_id::{is_entry_id_char as allowed, is_valid_entry_id};
 
 fn name_hash(name: &OsStr) -> String {
     sha256_hex(name.as_encoded_bytes())[..8].to_string()
@@ -43,6 +41,7 @@ pub fn entry_id(name: &OsStr) -> String {
     if id != raw.as_ref() || id.is_empty() {
         id = format!("{id}-{}", name_hash(name));
     }
+    debug_assert!(is_valid_entry_id(&id), "{id:?} breaks the entry-id rule the site reads ids with");
     id
 }
 
@@ -119,7 +118,7 @@ mod tests {
         let long = "x".repeat(300);
         assert_eq!(entry_id(OsStr::new(&long)).len(), MAX_ID_BASE_CHARS + 9);
         for id in [a, b] {
-            assert!(id.chars().all(allowed) && !id.starts_with('.'));
+            assert!(is_valid_entry_id(&id), "{id}");
         }
     }
 }

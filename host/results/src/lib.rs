@@ -20,6 +20,7 @@ use armbench_core::evaluation::{
     Evaluation, JudgeOptions, Requirement, RequirementKind, Roles, RunResult, Scope, SetScore, Verdict,
 };
 
+pub mod entry_id;
 pub mod keyed;
 pub mod report;
 pub mod schema;
