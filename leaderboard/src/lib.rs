@@ -29,11 +29,13 @@
 //! let module = ModuleDoc { source: "builtin:pid".into(), sha256: None };
 //! let entry = EntryDoc {
 //!     name: "Example PID".into(), team: None, source_url: None,
-//!     r1: module.clone(), r2: module, same_controller: true,
+//!     r1: module.clone(), r2: module, same_controller: true, manifest_sha256: None,
 //! };
 //! let result = ResultDoc::new(entry, &evaluation);
+//! // The traces record what their result was judged from.
+//! let traces = TracesDoc::new(&evaluation, result.inputs());
 //! std::fs::write(out.join("results/pid.json"), serde_json::to_string(&result)?)?;
-//! std::fs::write(out.join("traces/pid.json"), serde_json::to_string(&TracesDoc::new(&evaluation))?)?;
+//! std::fs::write(out.join("traces/pid.json"), serde_json::to_string(&traces)?)?;
 //! let board = LeaderboardDoc::rank(&[("pid".into(), result, true)]);
 //! std::fs::write(out.join("leaderboard.json"), serde_json::to_string(&board)?)?;
 //!

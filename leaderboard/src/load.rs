@@ -6,6 +6,8 @@ use std::collections::HashSet;
 use std::path::{Component, Path, PathBuf};
 
 use anyhow::{Context, Result, bail, ensure};
+use armbench_core::evaluation::Roles;
+use armbench_core::model::ModelId;
 use armbench_results::{
     LEADERBOARD_SCHEMA, LeaderboardDoc, LeaderboardRow, RESULT_SCHEMA, ResultDoc, TRACES_SCHEMA,
 };
@@ -18,8 +20,8 @@ pub const LEADERBOARD_FILE: &str = "leaderboard.json";
 /// into `null`; such a bucket is drawn as a gap.
 #[derive(Debug, Clone)]
 pub struct RunTrace {
-    pub model: String,
-    pub controller: String,
+    pub model: ModelId,
+    pub controller: Roles,
     pub z_min: Vec<Option<f64>>,
     pub z_max: Vec<Option<f64>>,
     pub u_min: Vec<Option<f64>>,
@@ -112,6 +114,17 @@ fn string_field<'a>(v: &'a Value, field: &str) -> Result<&'a str> {
         .with_context(|| format!("{field}: missing or not a string"))
 }
 
+/// A keyed word of the documents (a model key, a controller), read with the core's own rule.
+fn word_field<T>(
+    v: &Value,
+    field: &str,
+    what: &str,
+    from_key: impl Fn(&str) -> Option<T>,
+) -> Result<T> {
+    let key = string_field(v, field)?;
+    from_key(key).with_context(|| format!("{field}: {key:?} is not {what}"))
+}
+
 fn parse_traces_text(text: &str) -> Result<Traces> {
     let doc: Value = serde_json::from_str(text).context("not JSON")?;
     let schema = string_field(&doc, "schema")?;
@@ -137,8 +150,13 @@ fn parse_traces_text(text: &str) -> Result<Traces> {
         .map(|(i, run)| {
             let parse = || -> Result<RunTrace> {
                 let t = RunTrace {
-                    model: string_field(run, "model")?.to_string(),
-                    controller: string_field(run, "controller")?.to_string(),
+                    model: word_field(run, "model", "a model key", ModelId::from_key)?,
+                    controller: word_field(
+                        run,
+                        "controller",
+                        "a controller role",
+                        Roles::from_key,
+                    )?,
                     z_min: number_array(run, "tool_position_mm_min")?,
                     z_max: number_array(run, "tool_position_mm_max")?,
                     u_min: number_array(run, "motor_torque_nm_min")?,
@@ -233,18 +251,33 @@ mod tests {
 
     #[test]
     fn traces_accept_null_as_a_gap_and_name_the_bad_field() {
-        let good = r#"{"schema":"armbench-traces/v1","bucket_s":0.05,"runs":[{"model":"nom",
+        let good = r#"{"schema":"SCHEMA","bucket_s":0.05,"runs":[{"model":"m1.10",
             "controller":"R1=R2","tool_position_mm_min":[0,null],"tool_position_mm_max":[1,null],
-            "motor_torque_nm_min":[],"motor_torque_nm_max":[]}]}"#;
+            "motor_torque_nm_min":[],"motor_torque_nm_max":[]}]}"#
+            .replace("SCHEMA", TRACES_SCHEMA);
+        let good = good.as_str();
         let t = parse_traces_text(good).unwrap();
         assert_eq!(t.runs[0].z_min, vec![Some(0.0), None]);
+        assert_eq!(
+            (t.runs[0].model, t.runs[0].controller),
+            (ModelId::M1(9), Roles::Both)
+        );
         let bad = good.replace("[1,null]", "[1,\"x\"]");
         let err = format!("{:#}", parse_traces_text(&bad).unwrap_err());
         assert!(
             err.contains("runs[0]") && err.contains("tool_position_mm_max"),
             "{err}"
         );
-        let bad = good.replace("traces/v1", "traces/v9");
+        let bad = good.replace(TRACES_SCHEMA, "armbench-traces/v0");
         assert!(format!("{:#}", parse_traces_text(&bad).unwrap_err()).contains("schema"));
+        // Words the core does not know are refused, naming the field.
+        for (from, to, field) in [("m1.10", "m1.11", "model"), ("R1=R2", "R3", "controller")] {
+            let bad = good.replace(&format!("\"{from}\""), &format!("\"{to}\""));
+            let err = format!("{:#}", parse_traces_text(&bad).unwrap_err());
+            assert!(
+                err.contains("runs[0]") && err.contains(&format!("{field}: \"{to}\"")),
+                "{err}"
+            );
+        }
     }
 }

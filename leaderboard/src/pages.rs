@@ -3,9 +3,9 @@
 use std::fmt::Write as _;
 
 use armbench_core::criteria::Criterion;
-use armbench_core::evaluation::TORQUE_NOISE_LIMIT_NM;
-use armbench_core::model::ModelSet;
-use armbench_results::{CriteriaDoc, FuelDoc, ModuleDoc, RequirementDoc, SetDoc};
+use armbench_core::evaluation::{RequirementKind, Scope, Verdict};
+use armbench_core::model::{ModelId, ModelSet};
+use armbench_results::{CriteriaDoc, FuelDoc, ModuleDoc, RequirementDoc, RunEnded, SetDoc};
 
 use crate::html::{data_num, esc, esc_multiline_attr, grouped, head, num, safe_http_url};
 use crate::load::{LoadedEntry, RunTrace, Traces};
@@ -23,44 +23,58 @@ fn top_bar(home_href: &str, here: &str) -> String {
     )
 }
 
-/// `ts1` → `Ts1`, `t_noise` → `T_NOISE`, other names as they are.
-fn requirement_label(name: &str) -> String {
-    Criterion::ALL
-        .iter()
-        .find(|c| c.key() == name)
-        .map_or_else(|| name.to_string(), |c| c.heading().to_string())
-}
-
-fn requirement_unit(name: &str) -> &'static str {
-    match name {
-        "stable" => "mm",
-        n => Criterion::ALL
-            .iter()
-            .find(|c| c.key() == n)
-            .map_or("", |c| c.unit()),
+/// A requirement's name on the page: its criterion's heading (`Ts1`, `T_NOISE`), or `stable`.
+fn requirement_label(kind: RequirementKind) -> &'static str {
+    match kind {
+        RequirementKind::Criterion(c) => c.heading(),
+        RequirementKind::Stable => kind.key(),
     }
 }
 
-/// What the requirement's figure is, for the requirements table.
-fn requirement_meaning(name: &str) -> &'static str {
-    match name {
-        "stable" => "sustained oscillation (p-p z, last 3 s)",
-        "t_noise" => "torque noise",
-        _ => "settling time",
+/// A margin run's short name, from the core's factors: `gain ×2.5`, `delay ×4`.
+fn margin_label(model: ModelId) -> Option<String> {
+    match model {
+        ModelId::GainMargin => Some(format!("gain ×{}", ModelId::GAIN_MARGIN_FACTOR)),
+        ModelId::DelayMargin => Some(format!("delay ×{}", ModelId::DELAY_MARGIN_FACTOR)),
+        ModelId::Nominal | ModelId::M1(_) | ModelId::M2(_) => None,
     }
 }
 
-/// A scope's short badge text.
-fn scope_badge(scope: &str) -> String {
+/// A scope's short badge text: the set (`M_nom`, `M1`, `M2`) or the margin run.
+fn scope_badge(scope: Scope) -> String {
     match scope {
-        "M_nom, loop gain x2.5" => "gain ×2.5".into(),
-        "M_nom, delay x4" => "delay ×4".into(),
-        s => s.into(),
+        Scope::Set(set) => set.label().into(),
+        Scope::Run(model) => margin_label(model).unwrap_or_else(|| model.to_string()),
     }
+}
+
+/// A model of a set within its set's plot: `#3`.
+fn member_label(model: ModelId) -> String {
+    match model {
+        ModelId::M1(i) | ModelId::M2(i) => format!("#{}", u32::from(i) + 1),
+        other => other.to_string(),
+    }
+}
+
+fn run_ended(ended: RunEnded) -> &'static str {
+    match ended {
+        RunEnded::Completed => "completed",
+        RunEnded::Diverged => "diverged",
+        RunEnded::ControllerFailed => "controller failed",
+    }
+}
+
+/// `text` with its first letter in upper case (a label at the start of a sentence).
+fn capitalised(text: &str) -> String {
+    let mut chars = text.chars();
+    chars
+        .next()
+        .map(|c| c.to_uppercase().chain(chars).collect())
+        .unwrap_or_default()
 }
 
 fn requirement_line(r: &RequirementDoc) -> String {
-    let unit = requirement_unit(&r.name);
+    let unit = r.name.unit();
     let value = r
         .value
         .map_or_else(|| "no value".to_string(), |v| format!("{v:.4} {unit}"));
@@ -68,7 +82,7 @@ fn requirement_line(r: &RequirementDoc) -> String {
         "{} {} {} (worst: {}): {} — limit {} {unit}",
         if r.passed { "✓" } else { "✗" },
         r.controller,
-        requirement_label(&r.name),
+        requirement_label(r.name),
         r.model,
         value,
         r.limit
@@ -77,10 +91,10 @@ fn requirement_line(r: &RequirementDoc) -> String {
 
 /// One badge per scope, green when every requirement in it passed; the tooltip lists them.
 fn requirement_badges(reqs: &[RequirementDoc]) -> String {
-    let mut scopes: Vec<&str> = Vec::new();
+    let mut scopes: Vec<Scope> = Vec::new();
     for r in reqs {
-        if !scopes.contains(&r.scope.as_str()) {
-            scopes.push(&r.scope);
+        if !scopes.contains(&r.scope) {
+            scopes.push(r.scope);
         }
     }
     let mut out = String::new();
@@ -100,7 +114,7 @@ fn requirement_badges(reqs: &[RequirementDoc]) -> String {
             out,
             "<span class=\"badge {}\" data-scope=\"{}\" title=\"{}\">{} {}</span>",
             if failed == 0 { "pass" } else { "fail" },
-            esc(scope),
+            esc(&scope.label()),
             esc_multiline_attr(&tip),
             if failed == 0 { "✓" } else { "✗" },
             esc(&scope_badge(scope))
@@ -149,10 +163,9 @@ fn index_row(e: &LoadedEntry, order: usize) -> String {
             let _ = write!(s, "<td class=\"num rank\" data-v=\"{r}\">{r}</td>");
         }
         None => {
-            let label = if e.result.disqualified.is_some() {
-                "DQ"
-            } else {
-                "—"
+            let label = match row.verdict {
+                Verdict::Disqualified | Verdict::NotJudged => "DQ",
+                Verdict::Valid | Verdict::RequirementMissed => "—",
             };
             let _ = write!(s, "<td class=\"num rank\" data-v=\"\">{label}</td>");
         }
@@ -172,8 +185,9 @@ fn index_row(e: &LoadedEntry, order: usize) -> String {
     if let Some(d) = &e.result.disqualified {
         let _ = write!(
             s,
-            "<span class=\"badge fail\" title=\"{}\">✗ disqualified</span>",
-            esc_multiline_attr(&d.reason)
+            "<span class=\"badge fail\" title=\"{}\">✗ {}</span>",
+            esc_multiline_attr(&d.reason),
+            esc(row.verdict.label())
         );
     }
     s.push_str(&requirement_badges(&e.result.requirements));
@@ -271,15 +285,9 @@ fn card(label: &str, value: &str, class: &str) -> String {
     )
 }
 
-/// The limit a criterion value is held to in `set`, if any.
+/// The limit a criterion value is held to in `set`, if any (the criteria table's requirement).
 fn criterion_limit(c: Criterion, set: ModelSet) -> Option<f64> {
-    match c {
-        Criterion::Ts1 | Criterion::Ts2 | Criterion::Ts3 | Criterion::Ts4 => {
-            Some(set.settling_limit_s())
-        }
-        Criterion::TNoise => Some(TORQUE_NOISE_LIMIT_NM),
-        _ => None,
-    }
+    c.spec().requirement.map(|limit| limit.for_set(set))
 }
 
 fn criteria_head(first: &str) -> String {
@@ -353,10 +361,11 @@ fn criteria_table(e: &LoadedEntry) -> String {
     s
 }
 
-fn per_model_table(label: &str, set: &SetDoc, ms: ModelSet) -> String {
+fn per_model_table(set: &SetDoc, ms: ModelSet) -> String {
     let Some(models) = &set.models else {
         return String::new();
     };
+    let label = ms.label();
     let worst = set.criteria.as_ref();
     let mut s = format!(
         "<details open class=\"per-model\"><summary>{label}: each model (the worst value of each \
@@ -367,7 +376,7 @@ fn per_model_table(label: &str, set: &SetDoc, ms: ModelSet) -> String {
     s.push_str(&criteria_head("model"));
     s.push_str("<tbody>");
     for m in models {
-        let _ = write!(s, "<tr><th>{}</th>", esc(&m.model));
+        let _ = write!(s, "<tr><th>{}</th>", esc(&m.model.0.to_string()));
         s.push_str(&criteria_cells(m.criteria.as_ref(), ms, worst));
         let _ = write!(s, "<td class=\"num k\">{}</td></tr>", num(m.k, 2));
     }
@@ -391,7 +400,7 @@ fn requirements_table(reqs: &[RequirementDoc]) -> String {
          <th class=\"num\">value</th><th class=\"num\">limit</th><th>result</th></tr></thead><tbody>",
     );
     for r in reqs {
-        let unit = requirement_unit(&r.name);
+        let unit = r.name.unit();
         let value = match r.value {
             Some(v) => format!("{} {unit}", num(Some(v), 4)),
             None => "none".into(),
@@ -401,11 +410,11 @@ fn requirements_table(reqs: &[RequirementDoc]) -> String {
             "<tr class=\"{}\"><td>{}</td><td class=\"muted\">{}</td><td>{}</td><td>{}</td><td>{}</td>\
              <td class=\"num\">{}</td><td class=\"num\">&lt; {} {unit}</td><td>{}</td></tr>",
             if r.passed { "pass" } else { "fail" },
-            esc(&requirement_label(&r.name)),
-            requirement_meaning(&r.name),
-            esc(&r.controller),
-            esc(&r.scope),
-            esc(&r.model),
+            esc(requirement_label(r.name)),
+            esc(r.name.label()),
+            esc(r.controller.key()),
+            esc(&r.scope.label()),
+            esc(&r.model.to_string()),
             esc(&value),
             r.limit,
             if r.passed {
@@ -435,9 +444,9 @@ fn runs_table(e: &LoadedEntry) -> String {
             s,
             "<tr class=\"{}\"><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td class=\"num\">{}</td></tr>",
             if r.stable { "pass" } else { "fail" },
-            esc(&r.model),
-            esc(&r.controller),
-            esc(&r.ended.replace('_', " ")),
+            esc(&r.model.0.to_string()),
+            esc(r.controller.key()),
+            esc(run_ended(r.ended)),
             esc(&r.stability),
             num(r.k, 2)
         );
@@ -493,21 +502,30 @@ fn modules_section(e: &LoadedEntry) -> String {
     s
 }
 
-/// The runs whose model key satisfies `pick`, in the order given.
-fn runs_of(traces: &Traces, pick: impl Fn(&str) -> bool) -> Vec<&RunTrace> {
-    traces.runs.iter().filter(|r| pick(&r.model)).collect()
+/// The runs whose model satisfies `pick`, in the order given.
+fn runs_of(traces: &Traces, pick: impl Fn(ModelId) -> bool) -> Vec<&RunTrace> {
+    traces.runs.iter().filter(|r| pick(r.model)).collect()
 }
 
-fn model_index(key: &str) -> usize {
-    key.rsplit('.')
-        .next()
-        .and_then(|n| n.parse().ok())
-        .unwrap_or(0)
-}
+/// A run's envelope of one signal: per bucket its minimum and maximum.
+type Envelope = fn(&RunTrace) -> (&[Option<f64>], &[Option<f64>]);
+
+/// The plotted signals: key, title, y axis label, envelope.
+const SIGNALS: [(&str, &str, &str, Envelope); 2] = [
+    ("z", "Tool position z", "tool position z (mm)", |r| {
+        (&r.z_min, &r.z_max)
+    }),
+    ("u", "Motor torque u", "motor torque u (Nm)", |r| {
+        (&r.u_min, &r.u_max)
+    }),
+];
 
 struct PlotGroup {
+    /// The start of its plots' `data-plot` keys (`nom`, `m1`, …).
     key: &'static str,
     caption: String,
+    /// What the plots' titles name.
+    title: &'static str,
     runs: Vec<(String, usize)>,
 }
 
@@ -529,16 +547,16 @@ fn plots_section(e: &LoadedEntry) -> String {
                 })
                 .collect()
         };
-    let nom = runs_of(traces, |m| m == "nom");
+    let nom = runs_of(traces, |m| m == ModelId::Nominal);
     let several_nom = nom.len() > 1;
-    let mut m1 = runs_of(traces, |m| m.starts_with("m1."));
-    m1.sort_by_key(|r| model_index(&r.model));
-    let mut m2 = runs_of(traces, |m| m.starts_with("m2."));
-    m2.sort_by_key(|r| model_index(&r.model));
-    let margins = runs_of(traces, |m| m == "nom.gain_x2.5" || m == "nom.delay_x4");
+    let mut m1 = runs_of(traces, |m| matches!(m, ModelId::M1(_)));
+    m1.sort_by_key(|r| r.model);
+    let mut m2 = runs_of(traces, |m| matches!(m, ModelId::M2(_)));
+    m2.sort_by_key(|r| r.model);
+    let margins = runs_of(traces, |m| margin_label(m).is_some());
     let several_margin_controllers = margins
         .iter()
-        .map(|r| &r.controller)
+        .map(|r| r.controller)
         .collect::<std::collections::HashSet<_>>()
         .len()
         > 1;
@@ -546,38 +564,38 @@ fn plots_section(e: &LoadedEntry) -> String {
         PlotGroup {
             key: "nom",
             caption: "M<sub>nom</sub>".into(),
+            title: ModelSet::Nominal.label(),
             runs: label_runs(&nom, &|r| {
                 if several_nom {
-                    r.controller.clone()
+                    r.controller.key().into()
                 } else {
-                    "M_nom".into()
+                    r.model.to_string()
                 }
             }),
         },
         PlotGroup {
             key: "m1",
             caption: "M1, all ten models overlaid".into(),
-            runs: label_runs(&m1, &|r| format!("#{}", model_index(&r.model))),
+            title: ModelSet::M1.label(),
+            runs: label_runs(&m1, &|r| member_label(r.model)),
         },
         PlotGroup {
             key: "m2",
             caption: "M2, all ten models overlaid".into(),
-            runs: label_runs(&m2, &|r| format!("#{}", model_index(&r.model))),
+            title: ModelSet::M2.label(),
+            runs: label_runs(&m2, &|r| member_label(r.model)),
         },
         PlotGroup {
             key: "margins",
             caption: "stability margins: M<sub>nom</sub> with loop gain ×2.5 and with delay ×4"
                 .into(),
+            title: "stability margins",
             runs: label_runs(&margins, &|r| {
-                let what = if r.model.ends_with("gain_x2.5") {
-                    "gain ×2.5"
-                } else {
-                    "delay ×4"
-                };
+                let what = margin_label(r.model).unwrap_or_else(|| r.model.to_string());
                 if several_margin_controllers {
                     format!("{} {what}", r.controller)
                 } else {
-                    what.into()
+                    what
                 }
             }),
         },
@@ -592,27 +610,13 @@ fn plots_section(e: &LoadedEntry) -> String {
             continue;
         }
         let _ = write!(s, "<h3>{}</h3><div class=\"plots\">", g.caption);
-        let title_set = match g.key {
-            "nom" => "M_nom".to_string(),
-            "m1" => "M1".into(),
-            "m2" => "M2".into(),
-            _ => "stability margins".into(),
-        };
-        for (signal, title, y_label) in [
-            ("z", "Tool position z", "tool position z (mm)"),
-            ("u", "Motor torque u", "motor torque u (Nm)"),
-        ] {
+        for (signal, title, y_label, envelope) in SIGNALS {
             let bands: Vec<Band> = g
                 .runs
                 .iter()
                 .enumerate()
                 .map(|(k, (label, i))| {
-                    let r = &traces.runs[*i];
-                    let (min, max) = if signal == "z" {
-                        (&r.z_min, &r.z_max)
-                    } else {
-                        (&r.u_min, &r.u_max)
-                    };
+                    let (min, max) = envelope(&traces.runs[*i]);
                     Band {
                         label: label.clone(),
                         color: PALETTE[k % PALETTE.len()],
@@ -624,7 +628,7 @@ fn plots_section(e: &LoadedEntry) -> String {
             let key = format!("{}-{signal}", g.key);
             let plot = Plot {
                 key: &key,
-                title: format!("{title}, {title_set}"),
+                title: format!("{title}, {}", g.title),
                 y_label,
                 bucket_s: traces.bucket_s,
                 column_px: if bands.len() > 2 { 2.0 } else { 1.0 },
@@ -682,14 +686,18 @@ pub fn entry_page(e: &LoadedEntry, ranked_count: usize, judge_version: &str) -> 
         let _ = writeln!(s, "<p class=\"team\">{}</p>", esc(team));
     }
     s.push_str("<div class=\"cards\">");
-    let status = match (row.rank, &r.disqualified) {
+    let status = match (row.rank, r.verdict) {
         (Some(rank), _) => card(
             "rank",
             &format!("{rank} <small>of {ranked_count}</small>"),
             "status ok",
         ),
-        (None, Some(_)) => card("status", "disqualified", "status bad"),
-        (None, None) => card("status", "not ranked", "status bad"),
+        (None, v @ (Verdict::Disqualified | Verdict::NotJudged)) => {
+            card("status", &esc(v.label()), "status bad")
+        }
+        (None, Verdict::Valid | Verdict::RequirementMissed) => {
+            card("status", "not ranked", "status bad")
+        }
     };
     s.push_str(&status);
     s.push_str(&card("K<sub>total</sub>", &num(r.k_total, 2), "main"));
@@ -710,17 +718,27 @@ pub fn entry_page(e: &LoadedEntry, ranked_count: usize, judge_version: &str) -> 
     ));
     s.push_str("</div>\n");
     if let Some(d) = &r.disqualified {
+        // Which controller, in which run and where; nothing when the entry was not loaded.
         let mut at = String::new();
-        if let Some(run) = &d.run {
-            let _ = write!(at, " in run {}", esc(run));
+        if let Some(controller) = d.controller {
+            at.push_str(controller.key());
+        }
+        if let Some(run) = d.run {
+            let _ = write!(at, " in run {}", run.0);
         }
         if let Some(k) = d.sample {
             let _ = write!(at, " at sample {k}");
         }
+        let at = at.trim_start();
         let _ = writeln!(
             s,
-            "<div class=\"alert bad\" id=\"disqualified\"><b>Disqualified</b> ({}{at}): {}</div>",
-            esc(&d.controller),
+            "<div class=\"alert bad\" id=\"disqualified\"><b>{}</b>{}: {}</div>",
+            esc(&capitalised(r.verdict.label())),
+            if at.is_empty() {
+                String::new()
+            } else {
+                format!(" ({})", esc(at))
+            },
             esc(&d.reason)
         );
     }
@@ -758,8 +776,8 @@ pub fn entry_page(e: &LoadedEntry, ranked_count: usize, judge_version: &str) -> 
     s.push_str("</section>\n");
     if r.sets.m1.models.is_some() || r.sets.m2.models.is_some() {
         s.push_str("<section id=\"models-section\"><h2>Criteria per model</h2>");
-        s.push_str(&per_model_table("M1", &r.sets.m1, ModelSet::M1));
-        s.push_str(&per_model_table("M2", &r.sets.m2, ModelSet::M2));
+        s.push_str(&per_model_table(&r.sets.m1, ModelSet::M1));
+        s.push_str(&per_model_table(&r.sets.m2, ModelSet::M2));
         s.push_str("</section>\n");
     }
     if !r.runs.is_empty() {

@@ -85,10 +85,14 @@ fn index_lists_ranked_rows_by_k_total_then_the_rest() {
         "{noisy_row}"
     );
     assert!(noisy_row.contains("class=\"badge pass\" data-scope=\"M_nom, delay x4\""));
+    assert!(noisy_row.contains(">✓ gain ×2.5</span>") && noisy_row.contains(">✓ delay ×4</span>"));
     assert!(noisy_row.contains("T_NOISE") && noisy_row.contains("<ul class=\"reasons\">"));
     assert!(noisy_row.contains("t_noise on M1"));
     // Fuel of native controllers.
     assert!(noisy_row.contains(">native</td>"));
+    let hostile_row = &html[html.find("id=\"row-hostile\"").unwrap()..];
+    let hostile_row = &hostile_row[..hostile_row.find("</tr>").unwrap()];
+    assert!(hostile_row.contains(">DQ</td>") && hostile_row.contains(">✗ not judged</span>"));
     // Every name links to its entry page.
     for e in &lb.entries {
         assert!(
@@ -170,6 +174,11 @@ fn entry_pages_have_criteria_requirements_and_plots() {
     let hostile = read(&summary.site_dir.join("entries/hostile.html"));
     assert!(hostile.contains("id=\"disqualified\"") && !hostile.contains("<svg"));
     assert!(hostile.contains("was not judged") && !hostile.contains("id=\"criteria\""));
+    // Its verdict in the core's words: not judged (no controller, no run to name).
+    assert!(hostile.contains("<div class=\"v\">not judged</div>"));
+    assert!(hostile.contains("<b>Not judged</b>: module"));
+    // Models under their labels, as in the requirements' "worst model".
+    assert!(tuned.contains("<tr><th>M1 #10</th>") && tuned.contains("<td>M_nom, delay x4</td>"));
     drop(batch);
 }
 

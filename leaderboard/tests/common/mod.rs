@@ -71,7 +71,18 @@ fn entry(name: &str, team: Option<&str>, url: Option<&str>, same: bool) -> Entry
         r1: builtin(),
         r2: builtin(),
         same_controller: same,
+        manifest_sha256: None,
     }
+}
+
+/// A result and the traces of its evaluation, which record what the result was judged from.
+fn judged_with_traces(
+    entry: EntryDoc,
+    ev: &armbench_core::Evaluation,
+) -> (ResultDoc, Option<TracesDoc>) {
+    let result = ResultDoc::new(entry, ev);
+    let traces = TracesDoc::new(ev, result.inputs());
+    (result, Some(traces))
 }
 
 /// The batch as JSON texts: `(id, result, traces)` and the leaderboard.
@@ -91,19 +102,16 @@ pub fn documents() -> &'static Documents {
         let mut judged: Vec<(String, ResultDoc, Option<TracesDoc>)> = Vec::new();
 
         let ev = judge.evaluate(Entry::single(&ExamplePid::new));
-        judged.push((
-            "example-pid".into(),
-            ResultDoc::new(
-                entry(
-                    "Example PID",
-                    Some("Organisers"),
-                    Some("https://example.org/armbench/pid"),
-                    true,
-                ),
-                &ev,
+        let (result, traces) = judged_with_traces(
+            entry(
+                "Example PID",
+                Some("Organisers"),
+                Some("https://example.org/armbench/pid"),
+                true,
             ),
-            Some(TracesDoc::new(&ev)),
-        ));
+            &ev,
+        );
+        judged.push(("example-pid".into(), result, traces));
 
         let r1 = Gains {
             kp: 12.0,
@@ -133,11 +141,8 @@ pub fn documents() -> &'static Documents {
             source: "entries/tuned/r2.wasm".into(),
             sha256: Some("cd".repeat(32)),
         };
-        judged.push((
-            "tuned-pid".into(),
-            ResultDoc::new(doc, &ev),
-            Some(TracesDoc::new(&ev)),
-        ));
+        let (result, traces) = judged_with_traces(doc, &ev);
+        judged.push(("tuned-pid".into(), result, traces));
 
         let noisy = Gains {
             kp: 12.0,
@@ -147,19 +152,16 @@ pub fn documents() -> &'static Documents {
         };
         let f = move || GainPid::new(noisy);
         let ev = judge.evaluate(Entry::single(&f));
-        judged.push((
-            "noisy-pid".into(),
-            ResultDoc::new(
-                entry(
-                    "Noisy PID (KD = 2.5)",
-                    None,
-                    Some("javascript:alert(1)"),
-                    true,
-                ),
-                &ev,
+        let (result, traces) = judged_with_traces(
+            entry(
+                "Noisy PID (KD = 2.5)",
+                None,
+                Some("javascript:alert(1)"),
+                true,
             ),
-            Some(TracesDoc::new(&ev)),
-        ));
+            &ev,
+        );
+        judged.push(("noisy-pid".into(), result, traces));
 
         judged.push((
             "hostile".into(),
