@@ -6,6 +6,7 @@
 use std::path::{Component, Path};
 
 use crate::submission::{ControllerSource, ReadProblem, read_capped};
+pub(crate) use armbench_sandbox::one_line;
 use armbench_results::EntryManifest;
 
 /// The manifest's file name inside an entry folder.
@@ -145,12 +146,6 @@ pub fn check_manifest(entry_dir: &Path, bytes: &[u8]) -> Result<Manifest, Manife
         None => r1.clone(),
     };
     Ok(Manifest { doc, r1, r2 })
-}
-
-/// Collapses any run of whitespace (line breaks included) into one space: reasons are table
-/// cells and log lines.
-pub(crate) fn one_line(s: &str) -> String {
-    s.split_whitespace().collect::<Vec<_>>().join(" ")
 }
 
 pub(crate) fn check_text(field: &'static str, value: Option<&str>, limit: usize) -> Result<(), ManifestProblem> {

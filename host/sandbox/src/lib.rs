@@ -101,7 +101,7 @@ pub use controller::{
 pub use engine::{EPOCH_TICK, WasmEngine};
 pub use inspect::{ExportInfo, ImportInfo, Inspection, inspect, inspect_file};
 pub use limits::{LimitExceeded, SandboxLimits};
-pub use module::{ModuleError, WasmFormat, WasmModule, read_capped};
+pub use module::{ModuleError, WasmFormat, WasmModule, one_line, read_capped};
 
 /// The README's example is run as a doctest too, so it cannot go stale.
 #[cfg(doctest)]

@@ -375,7 +375,7 @@ fn describe_func(f: &FuncType) -> String {
 
 /// Verdicts are table cells and log lines: collapse a multi-line error (wasmtime's WAT errors
 /// quote the source) into one line.
-pub(crate) fn one_line(text: &str) -> String {
+pub fn one_line(text: &str) -> String {
     text.lines()
         .map(str::trim)
         .filter(|l| !l.is_empty())
