@@ -52,15 +52,10 @@ fn read(path: &Path) -> Result<String> {
     std::fs::read_to_string(path).with_context(|| format!("{}: cannot read", path.display()))
 }
 
-/// An entry id is used as a file name: letters, digits, `.`, `_`, `-`, not starting with `.`.
+/// An entry id is used as a file name: the batch's rule ([`armbench_results::entry_id`]).
 fn check_id(id: &str) -> Result<()> {
     ensure!(
-        !id.is_empty()
-            && id.len() <= 200
-            && !id.starts_with('.')
-            && id
-                .chars()
-                .all(|c| c.is_ascii_alphanumeric() || matches!(c, '.' | '_' | '-')),
+        armbench_results::entry_id::is_valid_entry_id(id),
         "entry id {id:?} is not a plain file name (letters, digits, '.', '_', '-')"
     );
     Ok(())
