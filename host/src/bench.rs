@@ -114,6 +114,80 @@ fn time_evaluations(judge: &Judge, entries: &[Entry<'_>], repeat: usize) -> Vec<
     times.into_iter().map(median).collect()
 }
 
+/// The one-thread figures, from runs timed in pairs.
+struct PairedRuns {
+    /// ns per simulated sample of the native and of the wasm runs: for each planned run the
+    /// best of the rounds, then the median over the planned runs.
+    native_ns: f64,
+    wasm_ns: f64,
+    /// For each planned run, best wasm minus best native; the median over the planned runs.
+    added_ns: f64,
+    /// The same difference taken pair by pair: median and quartiles over all pairs, to show
+    /// how noisy the machine was.
+    paired_median_ns: f64,
+    paired_quartiles_ns: (f64, f64),
+    pairs: usize,
+    runs: usize,
+    rounds: usize,
+}
+
+fn quantile(v: &[f64], q: f64) -> f64 {
+    let mut v = v.to_vec();
+    v.sort_by(f64::total_cmp);
+    v[((v.len() - 1) as f64 * q).round() as usize]
+}
+
+/// Times every planned run of an entry once with each controller, back to back on the
+/// calling thread, `rounds` times; which one goes first alternates. Each pair runs the same
+/// model with the same noise and the same torques (the two PIDs are bit-identical), so the
+/// physics and the scoring are the same work and the difference is what the WebAssembly call
+/// costs over the native one. A pair lasts a few tens of milliseconds, so a change in the
+/// machine's speed falls on both of its halves alike; what other processes take only adds
+/// time, so the figure compares each run's best time, wasm against native.
+fn paired_runs(
+    judge: &Judge,
+    native: &dyn armbench::controller::ControllerFactory,
+    wasm: &dyn armbench::controller::ControllerFactory,
+    rounds: usize,
+) -> PairedRuns {
+    let per_sample = |d: Duration| d.as_secs_f64() * 1e9 / SAMPLES as f64;
+    let time = |factory: &dyn armbench::controller::ControllerFactory, run| {
+        let t = Instant::now();
+        std::hint::black_box(judge.run(factory, run));
+        per_sample(t.elapsed())
+    };
+    let planned = Judge::planned_runs(true);
+    let rounds = rounds.max(1);
+    let mut best = vec![(f64::INFINITY, f64::INFINITY); planned.len()];
+    let mut paired = Vec::new();
+    for round in 0..rounds {
+        for (i, &run) in planned.iter().enumerate() {
+            let (n, w) = if (round + i) % 2 == 0 {
+                let n = time(native, run);
+                (n, time(wasm, run))
+            } else {
+                let w = time(wasm, run);
+                (time(native, run), w)
+            };
+            best[i] = (best[i].0.min(n), best[i].1.min(w));
+            paired.push(w - n);
+        }
+    }
+    let native_best: Vec<f64> = best.iter().map(|b| b.0).collect();
+    let wasm_best: Vec<f64> = best.iter().map(|b| b.1).collect();
+    let added: Vec<f64> = best.iter().map(|b| b.1 - b.0).collect();
+    PairedRuns {
+        native_ns: quantile(&native_best, 0.5),
+        wasm_ns: quantile(&wasm_best, 0.5),
+        added_ns: quantile(&added, 0.5),
+        paired_median_ns: quantile(&paired, 0.5),
+        paired_quartiles_ns: (quantile(&paired, 0.25), quantile(&paired, 0.75)),
+        pairs: paired.len(),
+        runs: planned.len(),
+        rounds,
+    }
+}
+
 /// What WebAssembly may add to a step of the example PID, on one thread, over the same PID
 /// run natively: the guard of the sandbox's speed (README, "Speed").
 pub const WASM_STEP_GUARD_NS: f64 = 40.0;
@@ -163,14 +237,22 @@ pub fn run(args: BenchArgs) -> Result<i32> {
             .num_threads(1)
             .build()
             .context("making a one-thread pool")?;
-        let single = one_thread.install(|| time_evaluations(&judge, &entries, args.repeat.div_ceil(2)));
-        let per_sample = |d: Duration| d.as_secs_f64() * 1e9 / samples;
-        let added = per_sample(single[1]) - per_sample(single[0]);
+        let p = one_thread.install(|| paired_runs(&judge, entries[0].r1, entries[1].r1, args.repeat));
+        let added = p.added_ns;
         println!(
             "one thread: native {:.1} ns, wasm {:.1} ns per simulated sample; wasm adds {added:.1} ns per step (guard <= {WASM_STEP_GUARD_NS} ns: {})",
-            per_sample(single[0]),
-            per_sample(single[1]),
+            p.native_ns,
+            p.wasm_ns,
             if added <= WASM_STEP_GUARD_NS { "met" } else { "NOT MET" }
+        );
+        println!(
+            "  (per run, best of {} rounds, wasm minus native; median over the {} runs. Pair by pair: median {:.1} ns, quartiles {:.1} .. {:.1} ns over {} pairs)",
+            p.rounds,
+            p.runs,
+            p.paired_median_ns,
+            p.paired_quartiles_ns.0,
+            p.paired_quartiles_ns.1,
+            p.pairs
         );
     }
     sandbox_overhead_figure()?;
