@@ -28,11 +28,17 @@ pub struct BenchArgs {
 /// The example PID in WebAssembly text, for the batch figure without a built module.
 const PID_WAT: &str = include_str!("../../sample-controllers/pid-wat/pid.wat");
 
+/// A module file, read as the judge reads one (capped at the ABI's size limit).
+fn read_module(path: &std::path::Path) -> Result<Vec<u8>> {
+    armbench::batch::submission::read_capped(path, armbench::sandbox::SandboxLimits::ABI_V1.max_module_bytes)
+        .with_context(|| format!("reading {}", path.display()))
+}
+
 /// Entries judged per second by `armbench::batch` on `n` copies of one module.
 fn batch_figure(n: usize, wasm: Option<&PathBuf>) -> Result<()> {
     let (file, bytes) = match wasm {
         Some(path) => {
-            ("controller.wasm", std::fs::read(path).with_context(|| format!("reading {}", path.display()))?)
+            ("controller.wasm", read_module(path)?)
         }
         None => ("controller.wat", PID_WAT.as_bytes().to_vec()),
     };
@@ -209,7 +215,7 @@ pub fn run(args: BenchArgs) -> Result<i32> {
         Some(path) => {
             let engine =
                 armbench::sandbox::WasmEngine::new().context("starting the WebAssembly engine")?;
-            let bytes = std::fs::read(path).with_context(|| format!("reading {}", path.display()))?;
+            let bytes = read_module(path)?;
             Some(WasmModule::from_bytes(&engine, &bytes).map_err(|e| anyhow::anyhow!("{}: {e}", path.display()))?)
         }
         None => None,
