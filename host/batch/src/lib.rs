@@ -10,6 +10,28 @@
 //! OUT/leaderboard.json    LeaderboardDoc over every entry, written last
 //! ```
 //!
+//! Two entries, one good and one broken, judged twice (the second time nothing is judged):
+//!
+//! ```
+//! use armbench_batch::{BatchOptions, run_batch};
+//! use armbench_core::evaluation::Verdict;
+//!
+//! let tmp = tempfile::tempdir()?;
+//! let entries = tmp.path().join("entries");
+//! for (id, module) in [("pid", include_str!("../../../sample-controllers/pid-wat/pid.wat")), ("broken", "(module")] {
+//!     std::fs::create_dir_all(entries.join(id))?;
+//!     std::fs::write(entries.join(id).join("c.wat"), module)?;
+//!     std::fs::write(entries.join(id).join("entry.json"), format!(r#"{{"name": "{id}", "r1": "c.wat"}}"#))?;
+//! }
+//! let options = BatchOptions { noise: false, keep_traces: false, ..BatchOptions::new(&entries, tmp.path().join("out")) };
+//! let summary = run_batch(&options, &|progress| eprintln!("{progress}"))?;
+//! assert_eq!((summary.count(Verdict::Valid), summary.count(Verdict::NotJudged)), (1, 1));
+//! assert!(summary.leaderboard.is_file());
+//! let again = run_batch(&options, &|_| {})?;
+//! assert_eq!((again.judged(), again.reused()), (0, 2));
+//! # Ok::<(), Box<dyn std::error::Error>>(())
+//! ```
+//!
 //! Nothing is lost and nothing is done twice: every file is written atomically, and a result
 //! is reused when the inputs it records ([`ResultInputs`](armbench_results::ResultInputs): the scoring revision, the options
 //! that change results, the SHA-256 of the manifest and of both modules) are the current ones
