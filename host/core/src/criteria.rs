@@ -45,7 +45,7 @@ pub enum BandCentre {
 }
 
 /// How a criterion is measured on a complete run. Windows are "[a, b)" in s, on the sample
-/// grid as [`window`] says.
+/// grid: from the last sample before a to the last sample before b.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum Measure {
     /// Peak-to-peak tool position z over the window.
