@@ -212,7 +212,7 @@ fn judge_entry(ctx: &Context<'_>, folder: &EntryFolder, files: &EntryFiles) -> O
             return Outcome::Fresh { result, traces: None };
         }
     };
-    let (r1_doc, r2_doc) = read.docs(&manifest.r2);
+    let (r1_doc, r2_doc) = read.docs();
     let mut entry = entry_doc(r1_doc, r2_doc, read.same_controller());
     entry.manifest_sha256 = manifest_sha256;
     let inputs = ResultInputs::of(&entry, ctx.options_doc());

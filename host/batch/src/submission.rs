@@ -92,29 +92,54 @@ pub fn read_capped(path: &Path, limit: usize) -> Result<Vec<u8>, ReadProblem> {
 
 /// One controller, read (and hashed) but not yet compiled.
 #[derive(Debug, Clone, PartialEq)]
-pub struct ReadController {
-    pub source: ControllerSource,
-    /// The module's bytes; `None` for a built-in controller.
-    pub bytes: Option<Vec<u8>>,
-    /// SHA-256 of the bytes; `None` for a built-in controller.
-    pub sha256: Option<String>,
+pub enum ReadController {
+    Builtin(Builtin),
+    Module {
+        /// As the entry named it.
+        given: String,
+        bytes: Vec<u8>,
+        /// SHA-256 of `bytes`.
+        sha256: String,
+    },
 }
 
 impl ReadController {
     pub fn read(source: &ControllerSource, limit: usize) -> Result<ReadController, ReadProblem> {
         match source {
-            ControllerSource::Builtin(_) => {
-                Ok(ReadController { source: source.clone(), bytes: None, sha256: None })
-            }
-            ControllerSource::Module { path, .. } => {
+            ControllerSource::Builtin(b) => Ok(ReadController::Builtin(*b)),
+            ControllerSource::Module { given, path } => {
                 let bytes = read_capped(path, limit)?;
-                Ok(ReadController { source: source.clone(), sha256: Some(sha256_hex(&bytes)), bytes: Some(bytes) })
+                Ok(ReadController::Module { given: given.clone(), sha256: sha256_hex(&bytes), bytes })
             }
         }
     }
 
+    /// SHA-256 of the module's bytes; `None` for a built-in controller.
+    pub fn sha256(&self) -> Option<&str> {
+        match self {
+            ReadController::Builtin(_) => None,
+            ReadController::Module { sha256, .. } => Some(sha256),
+        }
+    }
+
+    fn given(&self) -> String {
+        match self {
+            ReadController::Builtin(b) => ControllerSource::Builtin(*b).given(),
+            ReadController::Module { given, .. } => given.clone(),
+        }
+    }
+
     pub fn doc(&self) -> ModuleDoc {
-        ModuleDoc { source: self.source.given(), sha256: self.sha256.clone() }
+        ModuleDoc { source: self.given(), sha256: self.sha256().map(String::from) }
+    }
+
+    fn compile(&self, engine: &WasmEngine, roles: Roles) -> Result<Box<dyn ControllerFactory + Send>, LoadError> {
+        match self {
+            ReadController::Builtin(b) => Ok(b.factory()),
+            ReadController::Module { given, bytes, .. } => WasmModule::from_bytes(engine, bytes)
+                .map(|m| Box::new(m) as Box<dyn ControllerFactory + Send>)
+                .map_err(|e| LoadError { roles, given: given.clone(), problem: e.into() }),
+        }
     }
 }
 
@@ -145,24 +170,28 @@ pub struct ReadEntry {
     pub r1: ReadController,
     /// `None` when R2 is R1.
     pub r2: Option<ReadController>,
+    /// Where R2 came from, also when it is R1 (documents name R2's source as the entry gave it).
+    r2_source: ControllerSource,
 }
 
 impl ReadEntry {
     /// Reads both controllers. `r2` equal to `r1` (the same source) is read once.
     pub fn read(r1: &ControllerSource, r2: &ControllerSource, limit: usize) -> Result<ReadEntry, LoadError> {
-        let same_source = r1 == r2;
         fn fail(roles: Roles, source: &ControllerSource) -> impl FnOnce(ReadProblem) -> LoadError {
             let given = source.given();
             move |problem| LoadError { roles, given, problem: problem.into() }
         }
+        let same_source = r1 == r2;
         let r1_roles = if same_source { Roles::Both } else { Roles::Only(ControllerRole::R1) };
         let r1_read = ReadController::read(r1, limit).map_err(fail(r1_roles, r1))?;
-        if same_source {
-            return Ok(ReadEntry { r1: r1_read, r2: None });
-        }
-        let r2_read = ReadController::read(r2, limit).map_err(fail(Roles::Only(ControllerRole::R2), r2))?;
-        let same_bytes = r1_read.sha256.is_some() && r1_read.sha256 == r2_read.sha256;
-        Ok(ReadEntry { r1: r1_read, r2: (!same_bytes).then_some(r2_read) })
+        let r2_read = if same_source {
+            None
+        } else {
+            let r2_read = ReadController::read(r2, limit).map_err(fail(Roles::Only(ControllerRole::R2), r2))?;
+            let same_bytes = r1_read.sha256().is_some() && r1_read.sha256() == r2_read.sha256();
+            (!same_bytes).then_some(r2_read)
+        };
+        Ok(ReadEntry { r1: r1_read, r2: r2_read, r2_source: r2.clone() })
     }
 
     pub fn same_controller(&self) -> bool {
@@ -170,34 +199,21 @@ impl ReadEntry {
     }
 
     /// R1's and R2's module documents (R2's names its own source even when it is R1's bytes).
-    pub fn docs(&self, r2_source: &ControllerSource) -> (ModuleDoc, ModuleDoc) {
+    pub fn docs(&self) -> (ModuleDoc, ModuleDoc) {
         let r1 = self.r1.doc();
         let r2 = match &self.r2 {
             Some(r2) => r2.doc(),
-            None => ModuleDoc { source: r2_source.given(), sha256: self.r1.sha256.clone() },
+            None => ModuleDoc { source: self.r2_source.given(), sha256: r1.sha256.clone() },
         };
         (r1, r2)
     }
 
     /// Compiles and checks both controllers.
     pub fn compile(&self, engine: &WasmEngine) -> Result<LoadedEntry, LoadError> {
-        let load = |c: &ReadController, roles: Roles| -> Result<Box<dyn ControllerFactory + Send>, LoadError> {
-            match (&c.source, &c.bytes) {
-                (ControllerSource::Builtin(b), _) => Ok(b.factory()),
-                (ControllerSource::Module { given, .. }, Some(bytes)) => WasmModule::from_bytes(engine, bytes)
-                    .map(|m| Box::new(m) as Box<dyn ControllerFactory + Send>)
-                    .map_err(|e| LoadError { roles, given: given.clone(), problem: e.into() }),
-                (ControllerSource::Module { given, .. }, None) => Err(LoadError {
-                    roles,
-                    given: given.clone(),
-                    problem: ReadProblem::Unreadable("the module was not read".into()).into(),
-                }),
-            }
-        };
         let r1_roles = if self.same_controller() { Roles::Both } else { Roles::Only(ControllerRole::R1) };
-        let r1 = load(&self.r1, r1_roles)?;
+        let r1 = self.r1.compile(engine, r1_roles)?;
         let r2 = match &self.r2 {
-            Some(r2) => Some(load(r2, Roles::Only(ControllerRole::R2))?),
+            Some(r2) => Some(r2.compile(engine, Roles::Only(ControllerRole::R2))?),
             None => None,
         };
         Ok(LoadedEntry { r1, r2 })

@@ -70,7 +70,7 @@ pub fn run(args: JudgeArgs) -> Result<i32> {
     };
     let evaluation = Judge::new(options).evaluate(loaded.entry());
 
-    let (r1_doc, r2_doc) = read.docs(&r2_source);
+    let (r1_doc, r2_doc) = read.docs();
     let description = if read.same_controller() {
         format!("{} as R1 and R2", r1_doc.source)
     } else {
