@@ -148,6 +148,8 @@ pub struct EntryReport {
     pub k_total: Option<f64>,
     /// Why it does not rank (empty when valid), as in the leaderboard.
     pub reasons: Vec<String>,
+    /// Why it was disqualified or not judged, as the result document says.
+    pub disqualified_reason: Option<String>,
     /// Its stored result was reused, not judged again.
     pub reused: bool,
     pub elapsed: Duration,
@@ -162,6 +164,7 @@ impl EntryReport {
             verdict: result.verdict,
             k_total: result.k_total,
             reasons: result.reasons(),
+            disqualified_reason: result.disqualified.as_ref().map(|d| d.reason.clone()),
             reused,
             elapsed,
         }
@@ -179,10 +182,6 @@ impl EntryReport {
 impl fmt::Display for EntryReport {
     /// `K_total 182.6 (valid)`, `K_total 173.0 (requirement missed: …)`, `not judged: …`.
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        let first = self.reasons.first().map(|r| {
-            // The reason already says "disqualified: …" for a disqualification.
-            r.strip_prefix("disqualified: ").unwrap_or(r).to_string()
-        });
         match self.verdict {
             Verdict::Valid => match self.k_total {
                 Some(k) => write!(f, "K_total {k:.1} (valid)"),
@@ -193,7 +192,7 @@ impl fmt::Display for EntryReport {
                     Some(k) => write!(f, "K_total {k:.1} (requirement missed")?,
                     None => write!(f, "no K_total (requirement missed")?,
                 }
-                if let Some(first) = first {
+                if let Some(first) = self.reasons.first() {
                     write!(f, ": {first}")?;
                     if self.reasons.len() > 1 {
                         write!(f, "; {} more", self.reasons.len() - 1)?;
@@ -202,7 +201,7 @@ impl fmt::Display for EntryReport {
                 write!(f, ")")
             }
             Verdict::Disqualified | Verdict::NotJudged => {
-                write!(f, "{}: {}", self.verdict.label(), first.unwrap_or_default())
+                write!(f, "{}: {}", self.verdict.label(), self.disqualified_reason.as_deref().unwrap_or_default())
             }
         }
     }

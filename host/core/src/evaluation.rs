@@ -39,10 +39,7 @@ impl ControllerRole {
 
 impl fmt::Display for ControllerRole {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        f.write_str(match self {
-            ControllerRole::R1 => "R1",
-            ControllerRole::R2 => "R2",
-        })
+        f.write_str(self.key())
     }
 }
 
@@ -54,6 +51,8 @@ pub enum Roles {
 }
 
 impl Roles {
+    pub const ALL: [Roles; 3] = [Roles::Only(ControllerRole::R1), Roles::Only(ControllerRole::R2), Roles::Both];
+
     pub fn includes(self, role: ControllerRole) -> bool {
         match self {
             Roles::Only(r) => r == role,
@@ -70,9 +69,7 @@ impl Roles {
     }
 
     pub fn from_key(key: &str) -> Option<Roles> {
-        [Roles::Only(ControllerRole::R1), Roles::Only(ControllerRole::R2), Roles::Both]
-            .into_iter()
-            .find(|r| r.key() == key)
+        Self::ALL.into_iter().find(|r| r.key() == key)
     }
 }
 
@@ -263,12 +260,13 @@ impl Scope {
         }
     }
 
+    /// Every scope a requirement can have, in report order.
+    pub fn all() -> impl Iterator<Item = Scope> {
+        ModelSet::ALL.into_iter().map(Scope::Set).chain([ModelId::GainMargin, ModelId::DelayMargin].map(Scope::Run))
+    }
+
     pub fn from_label(label: &str) -> Option<Scope> {
-        ModelSet::ALL
-            .into_iter()
-            .map(Scope::Set)
-            .chain([ModelId::GainMargin, ModelId::DelayMargin].map(Scope::Run))
-            .find(|s| s.label() == label)
+        Self::all().find(|s| s.label() == label)
     }
 }
 

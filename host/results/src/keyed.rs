@@ -6,8 +6,8 @@
 use schemars::{Schema, SchemaGenerator, json_schema};
 use serde::{Deserialize, Deserializer, Serializer, de};
 
-use armbench_core::evaluation::{ControllerRole, RequirementKind, Roles, Scope, Verdict};
-use armbench_core::model::{ModelId, ModelSet};
+use armbench_core::evaluation::{RequirementKind, Roles, Scope, Verdict};
+use armbench_core::model::ModelId;
 
 /// A value written as a string and read back from it.
 pub trait Keyed: Sized {
@@ -39,7 +39,7 @@ impl Keyed for Verdict {
 impl Keyed for Roles {
     const WHAT: &'static str = "a controller role";
     fn all() -> Vec<Self> {
-        vec![Roles::Only(ControllerRole::R1), Roles::Only(ControllerRole::R2), Roles::Both]
+        Roles::ALL.to_vec()
     }
     fn to_key(&self) -> String {
         self.key().into()
@@ -65,11 +65,7 @@ impl Keyed for RequirementKind {
 impl Keyed for Scope {
     const WHAT: &'static str = "a requirement's scope";
     fn all() -> Vec<Self> {
-        ModelSet::ALL
-            .into_iter()
-            .map(Scope::Set)
-            .chain([ModelId::GainMargin, ModelId::DelayMargin].map(Scope::Run))
-            .collect()
+        Scope::all().collect()
     }
     fn to_key(&self) -> String {
         self.label()
@@ -181,12 +177,9 @@ mod tests {
     #[test]
     fn every_word_reads_back_as_itself() {
         Verdict::ALL.into_iter().for_each(round_trip);
-        [Roles::Only(ControllerRole::R1), Roles::Only(ControllerRole::R2), Roles::Both]
-            .into_iter()
-            .for_each(round_trip);
+        Roles::ALL.into_iter().for_each(round_trip);
         RequirementKind::all().for_each(round_trip);
-        ModelSet::ALL.into_iter().map(Scope::Set).for_each(round_trip);
-        [ModelId::GainMargin, ModelId::DelayMargin].into_iter().map(Scope::Run).for_each(round_trip);
+        Scope::all().for_each(round_trip);
         ModelId::all().map(ModelKey).for_each(round_trip);
         ModelId::all().map(ModelLabel).for_each(round_trip);
     }
