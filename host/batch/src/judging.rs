@@ -149,7 +149,12 @@ fn reusable(ctx: &Context<'_>, files: &EntryFiles, inputs: &ResultInputs) -> Opt
     }
     // An entry that was not judged has no traces to keep.
     let has_traces = if ctx.keep_traces() && result.verdict != Verdict::NotJudged {
-        let traces: TracesDoc = serde_json::from_slice(&std::fs::read(&files.traces).ok()?).ok()?;
+        // Only the inputs are needed: the signals (a megabyte of numbers) are skipped, not parsed.
+        #[derive(serde::Deserialize)]
+        struct TracesInputs {
+            inputs: ResultInputs,
+        }
+        let traces: TracesInputs = serde_json::from_slice(&std::fs::read(&files.traces).ok()?).ok()?;
         if traces.inputs != *inputs {
             return None;
         }
