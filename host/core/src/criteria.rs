@@ -183,10 +183,6 @@ criteria_table! {
 }
 
 impl Criterion {
-    /// The four settling times.
-    pub const SETTLING_TIMES: [Criterion; 4] =
-        [Criterion::Ts1, Criterion::Ts2, Criterion::Ts3, Criterion::Ts4];
-
     /// The criteria that carry a requirement (settling times, torque noise), in table order.
     pub fn required() -> impl Iterator<Item = Criterion> {
         CRITERIA.iter().filter(|s| s.requirement.is_some()).map(|s| s.criterion)

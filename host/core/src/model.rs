@@ -204,9 +204,6 @@ impl ModelSet {
         }
     }
 
-    pub fn from_label(label: &str) -> Option<ModelSet> {
-        Self::ALL.into_iter().find(|s| s.label() == label)
-    }
 }
 
 /// One simulated model: a member of a set, or one of the two stability-margin variants of M_nom.

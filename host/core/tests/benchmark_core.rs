@@ -2,7 +2,7 @@
 //! the integrator's convergence, determinism, and the requirements.
 
 use armbench_core::controller::Controller;
-use armbench_core::criteria::{Criteria, Criterion};
+use armbench_core::criteria::{Criteria, Criterion, Measure};
 use armbench_core::evaluation::{
     ControllerRole, Entry, Evaluation, Judge, JudgeOptions, RequirementKind, Scope, Stability, Verdict,
 };
@@ -264,7 +264,7 @@ fn a_sluggish_controller_misses_the_settling_time_requirement() {
     assert!(e.disqualification.is_none());
     let missed: Vec<_> = e.failed_requirements().map(|r| r.kind).collect();
     assert!(
-        missed.iter().any(|k| matches!(k, RequirementKind::Criterion(c) if Criterion::SETTLING_TIMES.contains(c))),
+        missed.iter().any(|k| matches!(k, RequirementKind::Criterion(c) if matches!(c.spec().measure, Measure::SettlingTime { .. }))),
         "{missed:?}"
     );
     assert_eq!(e.verdict, Verdict::RequirementMissed);

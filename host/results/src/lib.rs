@@ -107,7 +107,7 @@ impl<'de> Deserialize<'de> for CriteriaDoc {
             fn visit_map<A: de::MapAccess<'de>>(self, mut map: A) -> Result<CriteriaDoc, A::Error> {
                 let mut values = vec![None; Criterion::ALL.len()];
                 while let Some(key) = map.next_key::<std::borrow::Cow<'de, str>>()? {
-                    let Some(i) = Criterion::ALL.iter().position(|c| c.key() == key) else {
+                    let Some(i) = Criterion::from_key(&key).map(|c| c as usize) else {
                         let keys: Vec<_> = Criterion::ALL.iter().map(|c| c.key()).collect();
                         return Err(de::Error::custom(format_args!(
                             "unknown criterion `{key}`, expected one of {}",
