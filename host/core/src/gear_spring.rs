@@ -58,6 +58,13 @@ impl GearSpring {
         self.slopes_nm_per_rad[self.segment(deflection_rad.abs())]
     }
 
+    /// The slope of each segment, Nm/rad, from the one around zero deflection outwards
+    /// (`k_low`, `k_low + dk`, …, `k_high`): the plant is linear within each one, which is what
+    /// `linearisation::LinearPlant::at_every_slope` freezes it at.
+    pub fn slopes_nm_per_rad(&self) -> [f64; SEGMENTS] {
+        self.slopes_nm_per_rad
+    }
+
     /// Where the stiffest segment starts, rad (`4 dx = k1_pos * 0.064 rad` nominally).
     pub fn last_breakpoint_rad(&self) -> f64 {
         4.0 * self.breakpoint_spacing_rad
