@@ -194,6 +194,37 @@ fn paired_runs(
     }
 }
 
+/// The cost of the stability evidence and of the linear analysis, against the evaluation
+/// without them: the noise-free companion is what noise on costs over noise off (the
+/// judged run is then its own companion); the analysis is timed alone.
+fn new_checks_figure(entries: &[Entry<'_>], repeat: usize) {
+    let noise_off = Judge::new(JudgeOptions { noise: false, ..JudgeOptions::default() });
+    let noise_on = Judge::new(JudgeOptions::default());
+    let analysis = |entry: Entry<'_>| {
+        let mut t = Vec::new();
+        for _ in 0..repeat.max(1) {
+            let start = Instant::now();
+            std::hint::black_box(Judge::analyse(entry));
+            t.push(start.elapsed());
+        }
+        median(t)
+    };
+    for (i, entry) in entries.iter().enumerate() {
+        let which = if i == 0 { "native PID" } else { "wasm PID" };
+        let with = time_evaluations(&noise_on, std::slice::from_ref(entry), repeat)[0];
+        let without = time_evaluations(&noise_off, std::slice::from_ref(entry), repeat)[0];
+        let a = analysis(*entry);
+        println!(
+            "{which}: evaluation with noise (judged runs + noise-free companions) {:.1} ms, without noise (no companion needed) {:.1} ms: the companions add {:.0} %; linear analysis (identification + margins on {} models x 5 slopes) {:.2} ms on one thread",
+            with.as_secs_f64() * 1e3,
+            without.as_secs_f64() * 1e3,
+            (with.as_secs_f64() / without.as_secs_f64() - 1.0) * 100.0,
+            armbench::model::ModelId::all().count(),
+            a.as_secs_f64() * 1e3,
+        );
+    }
+}
+
 /// What WebAssembly may add to a step of the example PID, on one thread, over the same PID
 /// run natively: the guard of the sandbox's speed (README, "Speed").
 pub const WASM_STEP_GUARD_NS: f64 = 40.0;
@@ -225,11 +256,12 @@ pub fn run(args: BenchArgs) -> Result<i32> {
     }
     let times = time_evaluations(&judge, &entries, args.repeat);
     println!(
-        "native PID: full evaluation {:.1} ms (median of {}), {:.1} ns per simulated sample (wall / samples)",
+        "native PID: full evaluation {:.1} ms (median of {}; every run with its noise-free companion, and the linear analysis), {:.1} ns per judged sample (wall / samples)",
         times[0].as_secs_f64() * 1e3,
         args.repeat,
         times[0].as_secs_f64() * 1e9 / samples
     );
+    new_checks_figure(&entries, args.repeat);
     if let (Some(path), Some(wasm)) = (&args.wasm, times.get(1)) {
         println!(
             "wasm PID ({}): full evaluation {:.1} ms, {:.1} ns per simulated sample",
@@ -244,7 +276,10 @@ pub fn run(args: BenchArgs) -> Result<i32> {
             .build()
             .context("making a one-thread pool")?;
         let p = one_thread.install(|| paired_runs(&judge, entries[0].r1, entries[1].r1, args.repeat));
-        let added = p.added_ns;
+        // With the noise on, every sample steps the controller twice: the judged run and its
+        // noise-free companion.
+        let steps_per_sample = if judge.options().noise { 2.0 } else { 1.0 };
+        let added = p.added_ns / steps_per_sample;
         println!(
             "one thread: native {:.1} ns, wasm {:.1} ns per simulated sample; wasm adds {added:.1} ns per step (guard <= {WASM_STEP_GUARD_NS} ns: {})",
             p.native_ns,

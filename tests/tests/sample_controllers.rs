@@ -43,7 +43,10 @@ fn assert_bit_identical_to_native(file: &str) {
     assert!(wasm.valid());
     let fuel = wasm.fuel_r1.expect("wasm reports fuel");
     assert!(fuel.mean_fuel() > 0.0 && fuel.max_fuel as f64 >= fuel.mean_fuel());
-    assert_eq!(fuel.steps, 23 * 110_001, "every run's every step is metered");
+    // With the noise on, every run has a noise-free companion (see armbench_core::stability).
+    assert_eq!(fuel.steps, 2 * 23 * 110_001, "every step of every run and companion is metered");
+    // Probing gives the same responses, so the same identified model and margins.
+    assert_eq!(native.analysis, wasm.analysis);
     assert_eq!(native.fuel_r1, None);
 }
 

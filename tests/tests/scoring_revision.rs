@@ -17,9 +17,12 @@ use sha2::{Digest, Sha256};
 
 /// The fingerprint of the samples' results under each revision. A revision may keep the
 /// previous fingerprint: 2 changed what a module can observe of NaN bits, which no sample does.
+/// 3 changed the stability verdict, the fuel counts (companions), added the linear analysis, and
+/// came with the filtered PID's retuning.
 const FINGERPRINTS: &[(u32, &str)] = &[
     (1, "a97dc346969c5c1239975551b750ec26de95273f79edc91afa1e474d12dc5fe6"),
     (2, "a97dc346969c5c1239975551b750ec26de95273f79edc91afa1e474d12dc5fe6"),
+    (3, "1bff74e1b53b0c562447f4c4a57677775d10b67a3bba9b9e2b5df810b830ed29"),
 ];
 
 /// Every figure of an evaluation, as exact bits, in a fixed order.
@@ -44,6 +47,12 @@ fn figures(e: &Evaluation, out: &mut Vec<String>) {
         ));
     }
     out.push(format!("disq {:?}", e.disqualification));
+    for (roles, a) in &e.analysis {
+        out.push(format!("analysis {roles} {:?}", a.identification));
+        for row in &a.margins {
+            out.push(format!("margins {} {:?}", row.model.key(), row.margins));
+        }
+    }
     out.push(format!("fuel {:?} {:?}", e.fuel_r1, e.fuel_r2));
 }
 

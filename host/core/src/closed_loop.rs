@@ -27,6 +27,8 @@ pub struct Trace {
     pub motor_torque_nm: Vec<f64>,
     /// qm at t_k, rad (without noise or delay).
     pub motor_angle_rad: Vec<f64>,
+    /// The gear's deflection `qm - qa1` at t_k, rad.
+    pub gear_deflection_rad: Vec<f64>,
 }
 
 impl Trace {
@@ -35,6 +37,7 @@ impl Trace {
             tool_position_mm: Vec::with_capacity(n),
             motor_torque_nm: Vec::with_capacity(n),
             motor_angle_rad: Vec::with_capacity(n),
+            gear_deflection_rad: Vec::with_capacity(n),
         }
     }
 
@@ -116,71 +119,129 @@ impl MeasurementDelay {
     }
 }
 
+/// One closed loop that [`simulate_lanes`] drives: its controller and its measurement noise
+/// (`None`: noise-free).
+pub struct Lane<'c, 'n> {
+    pub controller: &'c mut dyn FallibleController,
+    pub noise_rad: Option<&'n [f64]>,
+}
+
 /// Simulates one run of `controller` on the model `parameters`.
 pub fn simulate(
     parameters: &PlantParameters,
     controller: &mut dyn FallibleController,
     setup: LoopSetup<'_>,
 ) -> RunRecord {
+    let [record] = simulate_lanes(parameters, [Lane { controller, noise_rad: setup.noise_rad }], setup.disturbances);
+    record
+}
+
+/// Simulates `N` independent loops on the same model and disturbances, sample by sample in one
+/// pass. Each lane does exactly the arithmetic [`simulate`] does alone (the results are
+/// bit-identical); stepping them together only lets the processor overlap their integrators,
+/// whose RK4 stages are a chain of dependent operations. That is what makes the noise-free
+/// companion of every judged run (the stability verdict's evidence) cost far less than a
+/// second run.
+pub fn simulate_lanes<const N: usize>(
+    parameters: &PlantParameters,
+    lanes: [Lane<'_, '_>; N],
+    disturbances: &DisturbanceTable,
+) -> [RunRecord; N] {
     let plant = Plant::new(parameters);
     let delay = MeasurementDelay::new(parameters.measurement_delay_s);
-    let substeps = setup.disturbances.substeps();
+    let substeps = disturbances.substeps();
     let h_s = SAMPLE_TIME_S / substeps as f64;
 
-    let mut trace = Trace::with_capacity(SAMPLES);
-    let mut measured = Vec::with_capacity(SAMPLES);
-    let mut x = PlantState::zeros();
-    let mut end = RunEnd::Completed;
+    let mut traces: [Trace; N] = std::array::from_fn(|_| Trace::with_capacity(SAMPLES));
+    let mut measured: [Vec<f64>; N] = std::array::from_fn(|_| Vec::with_capacity(SAMPLES));
+    let mut states = [PlantState::zeros(); N];
+    let mut ends: [Option<RunEnd>; N] = std::array::from_fn(|_| None);
+    let mut torques_nm = [0.0; N];
 
     for k in 0..SAMPLES {
-        let qm = Plant::motor_angle_rad(&x);
-        let z = plant.tool_position_mm(&x);
-        // Every state feeds qm or z within a step, so checking these two catches any NaN.
-        if !(qm.is_finite() && z.is_finite()) {
-            end = RunEnd::Diverged { sample: k, reason: Divergence::NonFinite };
-            break;
-        }
-        if z.abs() > UNBOUNDED_TOOL_POSITION_MM {
-            end = RunEnd::Diverged { sample: k, reason: Divergence::Unbounded };
-            break;
-        }
-        trace.tool_position_mm.push(z);
-        trace.motor_angle_rad.push(qm);
+        for i in 0..N {
+            if ends[i].is_some() {
+                continue;
+            }
+            let x = &states[i];
+            let qm = Plant::motor_angle_rad(x);
+            let z = plant.tool_position_mm(x);
+            // Every state feeds qm or z within a step, so checking these two catches any NaN.
+            if !(qm.is_finite() && z.is_finite()) {
+                ends[i] = Some(RunEnd::Diverged { sample: k, reason: Divergence::NonFinite });
+                continue;
+            }
+            if z.abs() > UNBOUNDED_TOOL_POSITION_MM {
+                ends[i] = Some(RunEnd::Diverged { sample: k, reason: Divergence::Unbounded });
+                continue;
+            }
+            let trace = &mut traces[i];
+            trace.tool_position_mm.push(z);
+            trace.motor_angle_rad.push(qm);
+            trace.gear_deflection_rad.push(Plant::gear_deflection_rad(x));
 
-        measured.push(qm + setup.noise_rad.map_or(0.0, |n| n[k]));
-        let y = delay.read(&measured, k);
-        let request_nm = match controller.try_step(y) {
-            Ok(u) if u.is_finite() => u,
-            Ok(value) => {
-                let fault = ControllerFault::NonFiniteOutput { value };
-                end = RunEnd::ControllerFailed { sample: Some(k), fault };
-                break;
-            }
-            Err(fault) => {
-                end = RunEnd::ControllerFailed { sample: Some(k), fault };
-                break;
-            }
-        };
-        let torque_nm = request_nm.clamp(-TORQUE_LIMIT_NM, TORQUE_LIMIT_NM);
-        trace.motor_torque_nm.push(torque_nm);
-        if k + 1 == SAMPLES {
+            measured[i].push(qm + lanes[i].noise_rad.map_or(0.0, |n| n[k]));
+            let y = delay.read(&measured[i], k);
+            let request_nm = match lanes[i].controller.try_step(y) {
+                Ok(u) if u.is_finite() => u,
+                Ok(value) => {
+                    let fault = ControllerFault::NonFiniteOutput { value };
+                    ends[i] = Some(RunEnd::ControllerFailed { sample: Some(k), fault });
+                    continue;
+                }
+                Err(fault) => {
+                    ends[i] = Some(RunEnd::ControllerFailed { sample: Some(k), fault });
+                    continue;
+                }
+            };
+            let torque_nm = request_nm.clamp(-TORQUE_LIMIT_NM, TORQUE_LIMIT_NM);
+            trace.motor_torque_nm.push(torque_nm);
+            torques_nm[i] = torque_nm;
+        }
+        if k + 1 == SAMPLES || ends.iter().all(Option::is_some) {
             break;
         }
 
         // Zero-order hold: the torque is constant over [t_k, t_k+1); the disturbances are not.
-        let motor_torque_nm = torque_nm * parameters.loop_gain;
-        let dist = setup.disturbances.interval(k);
-        let inputs = |j: usize| PlantInputs {
+        let dist = disturbances.interval(k);
+        let inputs = |j: usize, motor_torque_nm: f64| PlantInputs {
             motor_torque_nm,
             motor_disturbance_nm: dist[j].0,
             tool_disturbance_nm: dist[j].1,
         };
+        let held_nm = torques_nm.map(|t| t * parameters.loop_gain);
         for s in 0..substeps {
-            x = plant.rk4_step(&x, h_s, &inputs(2 * s), &inputs(2 * s + 1), &inputs(2 * s + 2));
+            let (j0, j1, j2) = (2 * s, 2 * s + 1, 2 * s + 2);
+            if N == 2 && ends[0].is_none() && ends[1].is_none() {
+                let (u0, u1) = (held_nm[0], held_nm[1]);
+                let (a, b) = plant.rk4_step_pair(
+                    &states[0],
+                    &states[1],
+                    h_s,
+                    (&inputs(j0, u0), &inputs(j0, u1)),
+                    (&inputs(j1, u0), &inputs(j1, u1)),
+                    (&inputs(j2, u0), &inputs(j2, u1)),
+                );
+                states[0] = a;
+                states[1] = b;
+                continue;
+            }
+            for i in 0..N {
+                if ends[i].is_none() {
+                    let u = held_nm[i];
+                    states[i] = plant.rk4_step(&states[i], h_s, &inputs(j0, u), &inputs(j1, u), &inputs(j2, u));
+                }
+            }
         }
     }
 
-    RunRecord { end, trace, step_cost: controller.step_cost() }
+    let mut traces = traces.into_iter();
+    let mut ends = ends.into_iter();
+    std::array::from_fn(|i| RunRecord {
+        end: ends.next().flatten().unwrap_or(RunEnd::Completed),
+        trace: traces.next().expect("one trace per lane"),
+        step_cost: lanes[i].controller.step_cost(),
+    })
 }
 
 #[cfg(test)]

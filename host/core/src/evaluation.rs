@@ -5,13 +5,15 @@ use std::fmt;
 
 use rayon::prelude::*;
 
-use crate::closed_loop::{self, Divergence, LoopSetup, RunEnd, Trace};
+use crate::closed_loop::{self, Lane, LoopSetup, RunEnd, RunRecord, Trace};
 use crate::controller::{ControllerFactory, ControllerFault, StepCost};
-use crate::criteria::{Criteria, Criterion, LIMIT_CYCLE_THRESHOLD_MM, sustained_oscillation_mm};
+use crate::criteria::{Criteria, Criterion, LIMIT_CYCLE_THRESHOLD_MM};
 pub use crate::criteria::TORQUE_NOISE_LIMIT_NM;
+use crate::margins::{ControllerAnalysis, analyse};
 use crate::model::{ModelId, ModelSet};
 use crate::noise::benchmark_noise;
 use crate::scenario::DisturbanceTable;
+pub use crate::stability::Stability;
 
 /// `K_total = 0.6 K_nom + 1.0 K1 + 0.3 K2`.
 pub const K_TOTAL_WEIGHTS: (f64, f64, f64) = (0.6, 1.0, 0.3);
@@ -122,46 +124,6 @@ pub struct Judge {
     noise_rad: Vec<f64>,
 }
 
-/// Whether a completed or aborted run was stable.
-#[derive(Debug, Clone, PartialEq)]
-pub enum Stability {
-    Stable { sustained_oscillation_mm: f64 },
-    LimitCycle { sustained_oscillation_mm: f64 },
-    Diverged { sample: usize, reason: Divergence },
-    /// The controller failed before the run could tell.
-    Unknown,
-}
-
-impl Stability {
-    pub fn is_stable(&self) -> bool {
-        matches!(self, Stability::Stable { .. })
-    }
-}
-
-impl fmt::Display for Stability {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        match self {
-            Stability::Stable { sustained_oscillation_mm } => {
-                write!(f, "stable ({:.4} mm peak-to-peak at the end)", sustained_oscillation_mm)
-            }
-            Stability::LimitCycle { sustained_oscillation_mm } => write!(
-                f,
-                "limit cycle of {:.4} mm peak-to-peak (over {} mm)",
-                sustained_oscillation_mm, LIMIT_CYCLE_THRESHOLD_MM
-            ),
-            Stability::Diverged { sample, reason: Divergence::NonFinite } => {
-                write!(f, "diverged: the plant's state became non-finite at sample {sample}")
-            }
-            Stability::Diverged { sample, reason: Divergence::Unbounded } => write!(
-                f,
-                "diverged: the tool passed {} mm at sample {sample}",
-                closed_loop::UNBOUNDED_TOOL_POSITION_MM
-            ),
-            Stability::Unknown => f.write_str("unknown (the controller failed)"),
-        }
-    }
-}
-
 /// One scored run.
 #[derive(Debug, Clone, PartialEq)]
 pub struct RunResult {
@@ -204,8 +166,9 @@ pub enum RequirementKind {
     /// A criterion that carries a limit in the table ([`crate::criteria::CriterionSpec::requirement`]):
     /// the settling times and the torque noise.
     Criterion(Criterion),
-    /// No sustained oscillation of the tool over [`LIMIT_CYCLE_THRESHOLD_MM`] peak to peak, and
-    /// no divergence.
+    /// Every run's whole loop stable ([`crate::stability`]): no divergence, no sustained
+    /// oscillation of the tool over [`LIMIT_CYCLE_THRESHOLD_MM`] peak to peak, and a noise-free
+    /// loop that comes to rest whenever the disturbances are constant.
     Stable,
 }
 
@@ -231,7 +194,7 @@ impl RequirementKind {
     pub fn label(self) -> &'static str {
         match self {
             RequirementKind::Criterion(c) => c.spec().description,
-            RequirementKind::Stable => "sustained oscillation of the tool (peak-to-peak z, last 3 s)",
+            RequirementKind::Stable => "whole loop stable; figure: sustained oscillation of the tool (peak-to-peak z, last 3 s)",
         }
     }
 
@@ -286,9 +249,12 @@ pub struct Requirement {
     pub model: ModelId,
     /// The worst figure (s, Nm, or mm of sustained oscillation); `None` when a run gave none.
     pub value: Option<f64>,
-    /// The figure must be below this.
+    /// The figure must be below this (for [`RequirementKind::Stable`], the published z rule;
+    /// the verdict also weighs the whole loop, see [`crate::stability`]).
     pub limit: f64,
     pub passed: bool,
+    /// Why, in words (the stability reason of the run the row names).
+    pub detail: Option<String>,
 }
 
 /// How an entry came out. An evaluation decides it once ([`Evaluation::verdict`]); documents,
@@ -389,6 +355,10 @@ pub struct Evaluation {
     /// Fuel per step over all runs of each controller (WebAssembly only).
     pub fuel_r1: Option<StepCost>,
     pub fuel_r2: Option<StepCost>,
+    /// The linear analysis of each controller (one entry when R1 = R2): identified from fresh
+    /// instances, with its loop margins on every model it is judged on, at every gear slope.
+    /// Reported, never part of the verdict (see [`crate::margins`]).
+    pub analysis: Vec<(Roles, ControllerAnalysis)>,
 }
 
 impl Evaluation {
@@ -463,56 +433,92 @@ impl Judge {
         }
     }
 
-    /// Simulates and scores one run with a fresh controller.
+    /// Simulates and scores one run with a fresh controller; with the noise on, also its
+    /// noise-free companion (another fresh instance), the evidence of the stability verdict
+    /// (see [`crate::stability`]).
     pub fn run(&self, factory: &dyn ControllerFactory, planned: PlannedRun) -> RunResult {
-        let record = match factory.instantiate() {
-            Ok(mut controller) => {
-                closed_loop::simulate(&planned.model.parameters(), controller.as_mut(), self.setup())
+        let parameters = planned.model.parameters();
+        let failed = |fault| RunRecord {
+            end: RunEnd::ControllerFailed { sample: None, fault },
+            trace: Trace::default(),
+            step_cost: None,
+        };
+        let (record, companion) = match (factory.instantiate(), self.options.noise) {
+            (Err(fault), _) => (failed(fault), None),
+            (Ok(mut controller), false) => {
+                (closed_loop::simulate(&parameters, controller.as_mut(), self.setup()), None)
             }
-            Err(fault) => closed_loop::RunRecord {
-                end: RunEnd::ControllerFailed { sample: None, fault },
-                trace: Trace::default(),
-                step_cost: None,
+            (Ok(mut controller), true) => match factory.instantiate() {
+                Err(fault) => (failed(fault), None),
+                Ok(mut twin) => {
+                    let [judged, companion] = closed_loop::simulate_lanes(
+                        &parameters,
+                        [
+                            Lane { controller: controller.as_mut(), noise_rad: Some(&self.noise_rad) },
+                            Lane { controller: twin.as_mut(), noise_rad: None },
+                        ],
+                        &self.disturbances,
+                    );
+                    (judged, Some(companion))
+                }
             },
         };
-        let (criteria, stability) = match &record.end {
-            RunEnd::Completed => {
-                let sustained = sustained_oscillation_mm(&record.trace);
-                let stability = if sustained > LIMIT_CYCLE_THRESHOLD_MM {
-                    Stability::LimitCycle { sustained_oscillation_mm: sustained }
-                } else {
-                    Stability::Stable { sustained_oscillation_mm: sustained }
-                };
-                (Some(Criteria::of_run(&record.trace, planned.model.set())), stability)
-            }
-            RunEnd::Diverged { sample, reason } => {
-                (None, Stability::Diverged { sample: *sample, reason: *reason })
-            }
-            RunEnd::ControllerFailed { .. } => (None, Stability::Unknown),
+        let stability = crate::stability::assess(&parameters, &record, companion.as_ref());
+        // A controller that fails in the companion fails the run: the judge needs both.
+        let end = match companion.as_ref().map(|c| &c.end) {
+            Some(failed @ RunEnd::ControllerFailed { .. }) if record.end == RunEnd::Completed => failed.clone(),
+            _ => record.end.clone(),
+        };
+        let criteria = (end == RunEnd::Completed).then(|| Criteria::of_run(&record.trace, planned.model.set()));
+        let step_cost = match (record.step_cost, companion.as_ref().and_then(|c| c.step_cost)) {
+            (Some(a), Some(b)) => Some(a.merge(b)),
+            (a, b) => a.or(b),
         };
         RunResult {
             model: planned.model,
             roles: planned.roles,
-            end: record.end,
+            end,
             stability,
             criteria,
-            step_cost: record.step_cost,
+            step_cost,
             trace: self.options.keep_traces.then_some(record.trace),
         }
     }
 
     /// Judges an entry: every run in parallel (rayon), then costs and requirements. The result
     /// does not depend on the number of threads: runs are independent and collected in order.
+    ///
+    /// The linear analysis of each controller runs alongside; it probes fresh instances of its
+    /// own and does not enter the verdict.
     pub fn evaluate(&self, entry: Entry<'_>) -> Evaluation {
         let planned = Self::planned_runs(entry.same_controller);
-        let runs: Vec<RunResult> = planned
-            .par_iter()
-            .map(|p| {
-                let factory = if p.roles.includes(ControllerRole::R1) { entry.r1 } else { entry.r2 };
-                self.run(factory, *p)
-            })
-            .collect();
-        score(self.options, runs)
+        let (runs, analysis) = rayon::join(
+            || -> Vec<RunResult> {
+                planned
+                    .par_iter()
+                    .map(|p| {
+                        let factory = if p.roles.includes(ControllerRole::R1) { entry.r1 } else { entry.r2 };
+                        self.run(factory, *p)
+                    })
+                    .collect()
+            },
+            || Self::analyse(entry),
+        );
+        let mut evaluation = score(self.options, runs);
+        evaluation.analysis = analysis;
+        evaluation
+    }
+
+    /// The linear analysis of an entry's controllers on the models each is judged on.
+    pub fn analyse(entry: Entry<'_>) -> Vec<(Roles, ControllerAnalysis)> {
+        let margin_runs = [ModelId::Nominal, ModelId::GainMargin, ModelId::DelayMargin];
+        let every_model: Vec<ModelId> = ModelId::all().collect();
+        if entry.same_controller {
+            vec![(Roles::Both, analyse(entry.r1, &every_model))]
+        } else {
+            let (r1, r2) = rayon::join(|| analyse(entry.r1, &margin_runs), || analyse(entry.r2, &every_model));
+            vec![(Roles::Only(ControllerRole::R1), r1), (Roles::Only(ControllerRole::R2), r2)]
+        }
     }
 }
 
@@ -570,6 +576,7 @@ fn score(options: JudgeOptions, runs: Vec<RunResult>) -> Evaluation {
         fuel_r1: fuel_of(ControllerRole::R1),
         fuel_r2: fuel_of(ControllerRole::R2),
         runs,
+        analysis: Vec::new(),
     }
 }
 
@@ -603,14 +610,32 @@ fn worst_requirement(
         value,
         limit,
         passed: value.is_some_and(|v| v < limit),
+        detail: None,
     }
 }
 
-fn stability_figure(r: &RunResult) -> Option<f64> {
-    match r.stability {
-        Stability::Stable { sustained_oscillation_mm }
-        | Stability::LimitCycle { sustained_oscillation_mm } => Some(sustained_oscillation_mm),
-        Stability::Diverged { .. } | Stability::Unknown => None,
+/// Every run of `runs` stable; the row names the first unstable run (or, when all are stable,
+/// the one with the largest z tail) and carries its z tail figure and its reason.
+fn stability_requirement(controller: Roles, scope: Scope, runs: &[&RunResult]) -> Requirement {
+    let unstable = runs.iter().find(|r| !r.stability.is_stable());
+    let shown = unstable.copied().unwrap_or_else(|| {
+        runs.iter()
+            .copied()
+            .max_by(|a, b| {
+                let tail = |r: &RunResult| r.stability.tool_tail_mm().unwrap_or(f64::INFINITY);
+                tail(a).total_cmp(&tail(b))
+            })
+            .expect("a requirement covers at least one run")
+    });
+    Requirement {
+        kind: RequirementKind::Stable,
+        controller,
+        scope,
+        model: shown.model,
+        value: shown.stability.tool_tail_mm(),
+        limit: LIMIT_CYCLE_THRESHOLD_MM,
+        passed: unstable.is_none(),
+        detail: Some(shown.stability.to_string()),
     }
 }
 
@@ -639,27 +664,13 @@ fn requirements(runs: &[RunResult]) -> Vec<Requirement> {
                         limit.for_set(*set),
                     )
                 }
-                RequirementKind::Stable => worst_requirement(
-                    kind,
-                    *roles,
-                    Scope::Set(*set),
-                    members,
-                    stability_figure,
-                    LIMIT_CYCLE_THRESHOLD_MM,
-                ),
+                RequirementKind::Stable => stability_requirement(*roles, Scope::Set(*set), members),
             };
             out.push(requirement);
         }
     }
     for r in runs.iter().filter(|r| matches!(r.model, ModelId::GainMargin | ModelId::DelayMargin)) {
-        out.push(worst_requirement(
-            RequirementKind::Stable,
-            r.roles,
-            Scope::Run(r.model),
-            &[r],
-            stability_figure,
-            LIMIT_CYCLE_THRESHOLD_MM,
-        ));
+        out.push(stability_requirement(r.roles, Scope::Run(r.model), &[r]));
     }
     out
 }

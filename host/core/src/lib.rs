@@ -31,6 +31,7 @@ pub mod model_sets;
 pub mod noise;
 pub mod plant;
 pub mod scenario;
+pub mod stability;
 
 pub use evaluation::{Entry, Evaluation, Judge, JudgeOptions, judge_native};
 
@@ -46,4 +47,8 @@ pub use evaluation::{Entry, Evaluation, Judge, JudgeOptions, judge_native};
 /// - 1: the judge as of armbench 0.1 (RK4, two sub-steps; the NaN rewrite).
 /// - 2: one wasm engine with wasmtime's NaN canonicalisation for every module (a module can
 ///   now observe NaN sign and payload bits exactly as the WebAssembly spec defines them).
-pub const SCORING_REVISION: u32 = 2;
+/// - 3: stability of the whole loop (`stability`): every run has a noise-free companion that
+///   must come to rest whenever the disturbances are constant, so a loop held by the clamp is
+///   unstable however calm z looks; fuel counts include the companions; results carry the
+///   linear analysis (identified controller, loop margins).
+pub const SCORING_REVISION: u32 = 3;

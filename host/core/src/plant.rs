@@ -93,10 +93,45 @@ impl Plant {
         x + (k1 + (k2 + k3) * 2.0 + k4) * (h_s / 6.0)
     }
 
+    /// [`rk4_step`](Self::rk4_step) on two independent states, stage by stage, each with
+    /// exactly the arithmetic of `rk4_step` (bit-identical results). One state's stages depend
+    /// on each other; the two states' do not, so interleaving them lets the processor overlap
+    /// two dependency chains (a run and its noise-free companion cost far less than two runs).
+    #[allow(clippy::too_many_arguments)]
+    #[inline(always)]
+    pub fn rk4_step_pair(
+        &self,
+        a: &PlantState,
+        b: &PlantState,
+        h_s: f64,
+        start: (&PlantInputs, &PlantInputs),
+        middle: (&PlantInputs, &PlantInputs),
+        end: (&PlantInputs, &PlantInputs),
+    ) -> (PlantState, PlantState) {
+        let k1a = self.derivative(a, start.0);
+        let k1b = self.derivative(b, start.1);
+        let k2a = self.derivative(&(a + k1a * (0.5 * h_s)), middle.0);
+        let k2b = self.derivative(&(b + k1b * (0.5 * h_s)), middle.1);
+        let k3a = self.derivative(&(a + k2a * (0.5 * h_s)), middle.0);
+        let k3b = self.derivative(&(b + k2b * (0.5 * h_s)), middle.1);
+        let k4a = self.derivative(&(a + k3a * h_s), end.0);
+        let k4b = self.derivative(&(b + k3b * h_s), end.1);
+        (
+            a + (k1a + (k2a + k3a) * 2.0 + k4a) * (h_s / 6.0),
+            b + (k1b + (k2b + k3b) * 2.0 + k4b) * (h_s / 6.0),
+        )
+    }
+
     /// The motor angle, the measured output, rad.
     #[inline(always)]
     pub fn motor_angle_rad(x: &PlantState) -> f64 {
         x[0]
+    }
+
+    /// The gear spring's deflection `qm - qa1`, rad.
+    #[inline(always)]
+    pub fn gear_deflection_rad(x: &PlantState) -> f64 {
+        x[0] - x[1]
     }
 
     /// The controlled output `z = (l1 qa1 + l2 qa2 + l3 qa3) / n`, mm.

@@ -129,6 +129,34 @@ pub fn tool_disturbance() -> Disturbance {
     }
 }
 
+/// The intervals `[a, b)` in which both disturbances are constant (between two pulse edges, with
+/// no chirp running), in time order: where a stable loop must come to rest. The last one ends
+/// at the end of the run.
+pub fn quiet_intervals_s() -> Vec<(f64, f64)> {
+    let signals = [motor_disturbance(), tool_disturbance()];
+    let mut edges = vec![0.0, DURATION_S];
+    let mut chirping = Vec::new();
+    for d in &signals {
+        for p in &d.pulses {
+            edges.push(p.start_s);
+            if p.end_s.is_finite() {
+                edges.push(p.end_s);
+            }
+        }
+        for c in &d.chirps {
+            edges.extend([c.start_s, c.end_s]);
+            chirping.push((c.start_s, c.end_s));
+        }
+    }
+    edges.sort_by(f64::total_cmp);
+    edges.dedup();
+    edges
+        .windows(2)
+        .map(|w| (w[0], w[1]))
+        .filter(|&(a, b)| !chirping.iter().any(|&(c0, c1)| a < c1 && b > c0))
+        .collect()
+}
+
 /// The motor pulse p(t) that T_RMS credits (3.5 Nm on [6, 25)): holding that load costs nothing.
 pub const RMS_CREDITED_PULSE: Pulse = pulse(3.5, 6.0, 25.0);
 
@@ -210,6 +238,26 @@ mod tests {
         assert_eq!(v.torque_nm(27.2), -2.0);
         assert_eq!(v.torque_nm(42.0), -7.0);
         assert_eq!(v.last_change_s(), 42.0);
+    }
+
+    #[test]
+    fn the_disturbances_are_constant_between_the_edges_of_section_4() {
+        let quiet = quiet_intervals_s();
+        let expected = [
+            (0.0, 0.5), (0.5, 5.0), (5.0, 5.5), (5.5, 6.0), (6.0, 10.5), (15.5, 16.5), (21.5, 25.0),
+            (25.0, 27.0), (27.0, 27.5), (27.5, 32.0), (32.0, 32.5), (32.5, 37.0), (42.0, 43.0),
+            (48.0, 55.0),
+        ];
+        assert_eq!(quiet, expected);
+        let (w, v) = (motor_disturbance(), tool_disturbance());
+        for (a, b) in quiet {
+            let mut t = a;
+            while t < b {
+                assert_eq!(w.torque_nm(t), w.torque_nm(a), "w changes at {t} in [{a}, {b})");
+                assert_eq!(v.torque_nm(t), v.torque_nm(a), "v changes at {t} in [{a}, {b})");
+                t += 0.01;
+            }
+        }
     }
 
     #[test]

@@ -305,9 +305,9 @@ impl Controller for Relay {
 fn a_sustained_oscillation_above_10_um_is_a_limit_cycle() {
     let e = judge(false, 2).evaluate(Entry::single(&|| Relay));
     let run = e.runs.iter().find(|r| r.model == ModelId::Nominal).unwrap();
-    match run.stability {
-        Stability::LimitCycle { sustained_oscillation_mm } => assert!(sustained_oscillation_mm > 0.010),
-        ref other => panic!("expected a limit cycle, got {other:?}"),
+    match &run.stability {
+        Stability::Unstable { evidence, .. } => assert!(evidence.tool_tail_mm > 0.010),
+        other => panic!("expected a limit cycle, got {other:?}"),
     }
     assert!(!e.valid());
 }

@@ -33,7 +33,7 @@ use keyed::{ModelKey, ModelLabel};
 struct ReadmeExample;
 
 /// `schema` of a result document.
-pub const RESULT_SCHEMA: &str = "armbench-result/v2";
+pub const RESULT_SCHEMA: &str = "armbench-result/v3";
 /// `schema` of a trace document.
 pub const TRACES_SCHEMA: &str = "armbench-traces/v2";
 /// `schema` of a leaderboard.
@@ -226,6 +226,8 @@ pub struct RequirementDoc {
     pub value: Option<f64>,
     /// The figure must be below this.
     pub limit: f64,
+    /// Why, in words: for `stable`, the stability of the run named by `model`.
+    pub detail: Option<String>,
 }
 
 impl From<&Requirement> for RequirementDoc {
@@ -238,6 +240,7 @@ impl From<&Requirement> for RequirementDoc {
             passed: r.passed,
             value: r.value,
             limit: r.limit,
+            detail: r.detail.clone(),
         }
     }
 }
@@ -321,13 +324,100 @@ pub struct RunDoc {
     pub stability: String,
     /// Smallest peak-to-peak z over the last three one-second windows, mm.
     pub sustained_oscillation_mm: Option<f64>,
+    /// What the stability verdict was decided on; null when the run did not complete.
+    pub stability_evidence: Option<StabilityEvidenceDoc>,
     /// The run cost K; null if the run was not scored.
     pub k: Option<f64>,
 }
 
+/// The evidence of a run's stability verdict: the rest checks of its noise-free companion.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[schemars(deny_unknown_fields)]
+pub struct StabilityEvidenceDoc {
+    /// The checks ran on a separate noise-free companion run (the judged run had noise);
+    /// false: on the judged run itself.
+    pub companion: bool,
+    /// The quiet tail (the last 2 s of the run).
+    pub quiet_tail: RestCheckDoc,
+    /// The first quiet interval in which the loop did not come to rest; null if none.
+    pub failed: Option<RestCheckDoc>,
+}
+
+/// Whether the noise-free loop came to rest in one interval of constant disturbances.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[schemars(deny_unknown_fields)]
+pub struct RestCheckDoc {
+    /// The interval in which both disturbances are constant, s.
+    pub quiet_interval_s: [f64; 2],
+    /// The part checked (its last 2 s, four 0.5 s windows), s.
+    pub checked_s: [f64; 2],
+    /// Samples of the last window with the torque at the ±20 Nm clamp.
+    pub clamped_samples: usize,
+    /// `held_by_clamp` or `sustained:<signal>` (e.g. `sustained:motor_torque_nm`); null: at rest.
+    pub failure: Option<String>,
+    pub tool_position_mm: SignalRestDoc,
+    pub motor_torque_nm: SignalRestDoc,
+    pub motor_angle_rad: SignalRestDoc,
+    pub gear_deflection_rad: SignalRestDoc,
+}
+
+/// One signal's oscillation in a rest check, in the unit its name gives.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[schemars(deny_unknown_fields)]
+pub struct SignalRestDoc {
+    /// Peak-to-peak over the last window.
+    pub peak_to_peak: f64,
+    /// Peak-to-peak over the first window.
+    pub first_peak_to_peak: f64,
+    /// The last window's peak-to-peak is under half the first's (or zero).
+    pub decaying: bool,
+    /// Frequency of the oscillation in the last window, from its crossings of the mean, Hz.
+    pub frequency_hz: Option<f64>,
+    /// A sustained (not decaying) oscillation above this makes the run unstable.
+    pub limit: f64,
+}
+
+impl From<&armbench_core::stability::RestCheck> for RestCheckDoc {
+    fn from(r: &armbench_core::stability::RestCheck) -> Self {
+        use armbench_core::stability::{RestFailure, Signal};
+        let signal = |s: Signal| {
+            let x = r.signal(s);
+            SignalRestDoc {
+                peak_to_peak: x.peak_to_peak,
+                first_peak_to_peak: x.first_peak_to_peak,
+                decaying: x.decaying(),
+                frequency_hz: x.frequency_hz,
+                limit: x.limit,
+            }
+        };
+        RestCheckDoc {
+            quiet_interval_s: [r.quiet_interval_s.0, r.quiet_interval_s.1],
+            checked_s: [r.checked_s.0, r.checked_s.1],
+            clamped_samples: r.clamped_samples,
+            failure: r.failure.map(|f| match f {
+                RestFailure::HeldByClamp => "held_by_clamp".to_string(),
+                RestFailure::Sustained(s) => format!("sustained:{}", s.key()),
+            }),
+            tool_position_mm: signal(Signal::ToolPosition),
+            motor_torque_nm: signal(Signal::MotorTorque),
+            motor_angle_rad: signal(Signal::MotorAngle),
+            gear_deflection_rad: signal(Signal::GearDeflection),
+        }
+    }
+}
+
+impl From<&armbench_core::stability::StabilityEvidence> for StabilityEvidenceDoc {
+    fn from(e: &armbench_core::stability::StabilityEvidence) -> Self {
+        StabilityEvidenceDoc {
+            companion: e.companion,
+            quiet_tail: e.tail().into(),
+            failed: e.rest.iter().find(|r| r.failure.is_some()).map(RestCheckDoc::from),
+        }
+    }
+}
+
 impl From<&RunResult> for RunDoc {
     fn from(r: &RunResult) -> Self {
-        use armbench_core::evaluation::Stability;
         RunDoc {
             model: ModelKey(r.model),
             controller: r.roles,
@@ -338,11 +428,8 @@ impl From<&RunResult> for RunDoc {
             },
             stable: r.stability.is_stable(),
             stability: r.stability.to_string(),
-            sustained_oscillation_mm: match r.stability {
-                Stability::Stable { sustained_oscillation_mm }
-                | Stability::LimitCycle { sustained_oscillation_mm } => Some(sustained_oscillation_mm),
-                _ => None,
-            },
+            sustained_oscillation_mm: r.stability.tool_tail_mm(),
+            stability_evidence: r.stability.evidence().map(StabilityEvidenceDoc::from),
             k: r.criteria.map(|c| c.cost()),
         }
     }
@@ -439,7 +526,7 @@ impl ResultInputs {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
 #[schemars(deny_unknown_fields)]
 pub struct ResultDoc {
-    /// Always `armbench-result/v2` ([`RESULT_SCHEMA`]).
+    /// Always `armbench-result/v3` ([`RESULT_SCHEMA`]).
     #[schemars(extend("const" = RESULT_SCHEMA))]
     pub schema: String,
     /// The judge's version ([`JUDGE_VERSION`]).
@@ -476,6 +563,171 @@ pub struct ResultDoc {
     pub fuel: FuelByController,
     /// Every run, in the order judged.
     pub runs: Vec<RunDoc>,
+    /// Each controller as the linear analysis identified it (one entry when R1 = R2).
+    pub controllers: Vec<ControllerDoc>,
+    /// The loop margins of SPEC §9, one row per controller, model and gear-spring slope (for
+    /// R1 its three runs on M_nom, for R2 every model). Reported, not part of the verdict.
+    pub margins: Vec<MarginDoc>,
+}
+
+/// A controller identified from its response to probes of fresh instances.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[schemars(deny_unknown_fields)]
+pub struct ControllerDoc {
+    /// `R1`, `R2` or `R1=R2`.
+    #[serde(with = "keyed")]
+    #[schemars(schema_with = "keyed::schema::<Roles>")]
+    pub controller: Roles,
+    /// `linear`, `not_linear`, `not_identified` or `failed`.
+    pub identification: String,
+    /// The controller is linear and time-invariant near rest, as far as the probes show.
+    pub linear: bool,
+    /// Why it is not linear or not identified, in words; null when identified.
+    pub reason: Option<String>,
+    /// The identified model from y to u at 0.5 ms, `x+ = A x + B y`, `u = C x + D y`; null
+    /// when not identified.
+    pub state_space: Option<StateSpaceDoc>,
+    /// The model's impulse-response error relative to the measured one.
+    pub fit_error: Option<f64>,
+}
+
+/// A discrete state-space model (row-major `a`).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[schemars(deny_unknown_fields)]
+pub struct StateSpaceDoc {
+    pub a: Vec<Vec<f64>>,
+    pub b: Vec<f64>,
+    pub c: Vec<f64>,
+    pub d: f64,
+}
+
+impl StateSpaceDoc {
+    pub fn of(m: &armbench_core::identification::DiscreteStateSpace) -> Self {
+        let n = m.order();
+        StateSpaceDoc {
+            a: (0..n).map(|i| (0..n).map(|j| m.a[(i, j)]).collect()).collect(),
+            b: m.b.iter().copied().collect(),
+            c: m.c.iter().copied().collect(),
+            d: m.d,
+        }
+    }
+
+    /// Back to the core's model (for plots).
+    pub fn to_model(&self) -> armbench_core::identification::DiscreteStateSpace {
+        use nalgebra::{DMatrix, DVector, RowDVector};
+        let n = self.b.len();
+        armbench_core::identification::DiscreteStateSpace::new(
+            DMatrix::from_fn(n, n, |i, j| self.a[i][j]),
+            DVector::from_column_slice(&self.b),
+            RowDVector::from_row_slice(&self.c),
+            self.d,
+        )
+    }
+}
+
+/// The loop margins of one controller on one model frozen at one gear-spring slope (SPEC §9).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[schemars(deny_unknown_fields)]
+pub struct MarginDoc {
+    /// `R1`, `R2` or `R1=R2`.
+    #[serde(with = "keyed")]
+    #[schemars(schema_with = "keyed::schema::<Roles>")]
+    pub controller: Roles,
+    /// `M_nom`, `M1 #3`, `M_nom, loop gain x2.5`, …
+    #[serde(with = "keyed")]
+    #[schemars(schema_with = "keyed::schema::<ModelLabel>")]
+    pub model: ModelLabel,
+    /// The slope the gear spring was frozen at, Nm/rad.
+    pub spring_slope_nm_per_rad: f64,
+    /// The controller was identified as linear; if not, every figure is null.
+    pub linear: bool,
+    /// Every eigenvalue of the frozen-slope closed loop is inside the unit circle; null when
+    /// not linear.
+    pub closed_loop_stable: Option<bool>,
+    /// The smallest gain factor above 1 that makes the loop reach -1; null: none (infinite),
+    /// not linear, or the closed loop is unstable.
+    pub gain_margin: Option<f64>,
+    /// The smallest phase margin over the gain crossings, degrees.
+    pub phase_margin_deg: Option<f64>,
+    /// Extra delay the loop tolerates, s.
+    pub delay_margin_s: Option<f64>,
+    /// `max |1 / (1 + L)|`.
+    pub sensitivity_peak: Option<f64>,
+    /// Where the phase margin is taken, Hz.
+    pub gain_crossover_hz: Option<f64>,
+    /// Where the gain margin is taken, Hz.
+    pub phase_crossover_hz: Option<f64>,
+}
+
+fn analysis_docs(evaluation: &Evaluation) -> (Vec<ControllerDoc>, Vec<MarginDoc>) {
+    use armbench_core::identification::Identification;
+    use armbench_core::linearisation::LinearPlant;
+    let mut controllers = Vec::new();
+    let mut margins = Vec::new();
+    for (roles, analysis) in &evaluation.analysis {
+        let (identification, reason) = match &analysis.identification {
+            Identification::Linear(_) => ("linear", None),
+            Identification::NotLinear { reason } => ("not_linear", Some(reason.clone())),
+            Identification::NotIdentified { reason } => ("not_identified", Some(reason.clone())),
+            Identification::Failed(fault) => ("failed", Some(fault.to_string())),
+        };
+        let identified = match &analysis.identification {
+            Identification::Linear(c) => Some(c),
+            _ => None,
+        };
+        controllers.push(ControllerDoc {
+            controller: *roles,
+            identification: identification.into(),
+            linear: identified.is_some(),
+            reason,
+            state_space: identified.map(|c| StateSpaceDoc::of(&c.model)),
+            fit_error: identified.map(|c| c.fit_error),
+        });
+        if identified.is_some() {
+            margins.extend(analysis.margins.iter().map(|row| {
+                let m = &row.margins;
+                MarginDoc {
+                    controller: *roles,
+                    model: ModelLabel(row.model),
+                    spring_slope_nm_per_rad: m.spring_slope_nm_per_rad,
+                    linear: true,
+                    closed_loop_stable: Some(m.closed_loop_stable),
+                    gain_margin: m.gain_margin,
+                    phase_margin_deg: m.phase_margin_deg,
+                    delay_margin_s: m.delay_margin_s,
+                    sensitivity_peak: m.sensitivity_peak,
+                    gain_crossover_hz: m.gain_crossover_hz,
+                    phase_crossover_hz: m.phase_crossover_hz,
+                }
+            }));
+        } else {
+            // Not linear: the rows are there, saying so, instead of numbers.
+            let models: Vec<armbench_core::model::ModelId> = match roles {
+                Roles::Only(armbench_core::evaluation::ControllerRole::R1) => {
+                    evaluation.runs.iter().filter(|r| r.roles == *roles).map(|r| r.model).collect()
+                }
+                _ => armbench_core::model::ModelId::all().collect(),
+            };
+            for model in models {
+                for plant in LinearPlant::at_every_slope(&model.parameters()) {
+                    margins.push(MarginDoc {
+                        controller: *roles,
+                        model: ModelLabel(model),
+                        spring_slope_nm_per_rad: plant.spring_slope_nm_per_rad,
+                        linear: false,
+                        closed_loop_stable: None,
+                        gain_margin: None,
+                        phase_margin_deg: None,
+                        delay_margin_s: None,
+                        sensitivity_peak: None,
+                        gain_crossover_hz: None,
+                        phase_crossover_hz: None,
+                    });
+                }
+            }
+        }
+    }
+    (controllers, margins)
 }
 
 fn set_doc(score: &SetScore, with_models: bool) -> SetDoc {
@@ -498,6 +750,7 @@ fn set_doc(score: &SetScore, with_models: bool) -> SetDoc {
 
 impl ResultDoc {
     pub fn new(entry: EntryDoc, evaluation: &Evaluation) -> Self {
+        let (controllers, margins) = analysis_docs(evaluation);
         ResultDoc {
             schema: RESULT_SCHEMA.into(),
             judge_version: JUDGE_VERSION.into(),
@@ -528,6 +781,8 @@ impl ResultDoc {
                 r2: evaluation.fuel_r2.map(FuelDoc::from),
             },
             runs: evaluation.runs.iter().map(RunDoc::from).collect(),
+            controllers,
+            margins,
         }
     }
 
@@ -557,6 +812,8 @@ impl ResultDoc {
             requirements: Vec::new(),
             fuel: FuelByController::default(),
             runs: Vec::new(),
+            controllers: Vec::new(),
+            margins: Vec::new(),
         }
     }
 

@@ -98,7 +98,12 @@ pub fn render(entry: &str, evaluation: &Evaluation, options: ReportOptions) -> S
             unit,
             r.model
         );
+        // A failed stability row says why in words: "torque limit cycle held by the clamp …".
+        if let (true, false, Some(detail)) = (stable, r.passed, &r.detail) {
+            let _ = writeln!(out, "         {detail}");
+        }
     }
+    margins_section(&mut out, evaluation);
     if let Some(d) = &evaluation.disqualification {
         let _ = writeln!(out, "\nDisqualified: {d}");
     }
@@ -122,4 +127,69 @@ pub fn render(entry: &str, evaluation: &Evaluation, options: ReportOptions) -> S
     };
     let _ = writeln!(out, "\nVerdict: {verdict}");
     out
+}
+
+/// The linear analysis: how each controller was identified, its margins on M_nom at the least
+/// and the most stiff gear slope, and the worst over every other model and slope.
+fn margins_section(out: &mut String, evaluation: &Evaluation) {
+    use armbench_core::identification::Identification;
+    use armbench_core::margins::MarginRow;
+    if evaluation.analysis.is_empty() {
+        return;
+    }
+    let _ = writeln!(out, "\nLoop margins (SPEC §9, the controller identified by probing; reported, not part of the verdict)");
+    let show = |v: Option<f64>, scale: f64, digits: usize| v.map_or("inf".to_string(), |v| format!("{:.digits$}", v * scale));
+    for (roles, analysis) in &evaluation.analysis {
+        match &analysis.identification {
+            Identification::Linear(c) => {
+                let _ = writeln!(out, "  {roles}: linear, order {} (fit error {:.1e})", c.model.order(), c.fit_error);
+            }
+            Identification::NotLinear { reason } => {
+                let _ = writeln!(out, "  {roles}: not linear near rest, no margins: {reason}");
+                continue;
+            }
+            Identification::NotIdentified { reason } => {
+                let _ = writeln!(out, "  {roles}: not identified, no margins: {reason}");
+                continue;
+            }
+            Identification::Failed(fault) => {
+                let _ = writeln!(out, "  {roles}: probing failed, no margins: {fault}");
+                continue;
+            }
+        }
+        let line = |out: &mut String, label: &str, rows: &[&MarginRow]| {
+            let stable = rows.iter().filter(|r| r.margins.closed_loop_stable).count();
+            let m = |f: fn(&MarginRow) -> Option<f64>, worst_is_min: bool| {
+                let values: Vec<Option<f64>> = rows.iter().filter(|r| r.margins.closed_loop_stable).map(|r| f(r)).collect();
+                // None is infinite: the best for a margin.
+                let finite = values.iter().flatten().copied();
+                if worst_is_min { finite.reduce(f64::min) } else { finite.reduce(f64::max) }
+            };
+            let _ = writeln!(
+                out,
+                "    {label:<38} GM {:>6}  PM {:>6}°  DM {:>6} ms  Ms {:>5}  closed loop stable {stable}/{}",
+                show(m(|r| r.margins.gain_margin, true), 1.0, 2),
+                show(m(|r| r.margins.phase_margin_deg, true), 1.0, 1),
+                show(m(|r| r.margins.delay_margin_s, true), 1e3, 2),
+                show(m(|r| r.margins.sensitivity_peak, false), 1.0, 2),
+                rows.len(),
+            );
+        };
+        let nominal: Vec<&MarginRow> = analysis.margins.iter().filter(|r| r.model == ModelId::Nominal).collect();
+        for row in [nominal.first(), nominal.last()].into_iter().flatten() {
+            line(out, &format!("M_nom, slope {:.1} Nm/rad", row.margins.spring_slope_nm_per_rad), &[row]);
+        }
+        for model in [ModelId::GainMargin, ModelId::DelayMargin] {
+            let rows: Vec<&MarginRow> = analysis.margins.iter().filter(|r| r.model == model).collect();
+            if !rows.is_empty() {
+                line(out, &format!("{model} (worst slope)"), &rows);
+            }
+        }
+        for set in [armbench_core::model::ModelSet::M1, armbench_core::model::ModelSet::M2] {
+            let rows: Vec<&MarginRow> = analysis.margins.iter().filter(|r| r.model.set() == set && r.model != ModelId::Nominal).collect();
+            if !rows.is_empty() {
+                line(out, &format!("{} (worst model and slope)", set.label()), &rows);
+            }
+        }
+    }
 }

@@ -8,37 +8,106 @@
 //! ```
 //!
 //! `cargo build -p sample-filtered-pid --release --target wasm32-unknown-unknown` gives
-//! `sample_filtered_pid.wasm` (no imports). Its tests judge it natively against the example PID.
+//! `sample_filtered_pid.wasm` (no imports). Its tests judge it natively against the example PID,
+//! with the noise on and off, and check its loop margins on every model (SPEC §9); the comment
+//! above the constants says how they were found and what limits them.
 #![cfg_attr(target_arch = "wasm32", no_std)]
 
 use armbench_sdk::{Biquad, Controller, Pid, TS};
 
-// The constants were found by a coordinate descent (multiplicative steps of 30 % halved down to
-// 1 %, a few hundred evaluations) with the real judge, noise on, default options, starting
-// from the example PID (KP 12, KI 30, KD 1.2, TF = TS), first over the PID alone (which
-// reached K_total 142.5), then together with the notch. The judge scored the result
-// K_total 141.7 (K_nom 62.8, K1 79.7, K2 81.2) against the example PID's 182.6, with every
-// requirement met. What stops the gains from rising further is the stability requirement on
-// M_nom with loop gain x2.5 (8.9 µm of sustained oscillation against the 10 µm limit here)
-// and delay x4, not the torque noise (about 1.1 Nm of the 5 allowed). The wasm module costs
-// about 132 units of fuel per step (170 at most).
+// How the constants were found. A coordinate descent (`examples/tune.rs`, `cargo run --release
+// -p sample-filtered-pid --example tune -- tune`: multiplicative steps of 20 % halved down to
+// about 1 %, along each constant and along three combined directions, a step taken only if it
+// lowers K_total by at least 0.01) on K_total with the real judge, noise on, default options,
+// under constraints checked for every candidate:
+// - on every model of M_nom, M1 and M2, with the gear spring frozen at each of its slopes
+//   (`armbench_core::margins::analyse`, SPEC §9's conventions): closed loop stable, gain margin
+//   ≥ 3.5 (so the "loop gain x2.5" run keeps a factor 1.4), delay margin ≥ 2 ms (the "delay
+//   x4" run adds 1.5 ms), phase margin ≥ 30° (checked first: it costs milliseconds);
+// - valid with the noise on and with the noise off (every run stable under the whole-loop
+//   verdict of `armbench_core::stability`, every requirement met);
+// - a notch of at least 5 % damping, depth at least 0.2, within 5–300 Hz (without these bounds
+//   the search wore the notch down to a needle at 54 Hz, 0.01 % damping, whose poles take
+//   tens of seconds to decay and which did nothing measurable).
+// A first search from the example PID (KP 12, KI 30, KD 1.2, TF = TS) with a 0.9-deep notch at
+// 34 Hz reached K_total 163.3 (304 candidates judged); from its PID with a 0.7-deep notch at
+// 35 Hz the second reached these constants (103 judged; a restart from them with the combined
+// directions found no step). A third start, with a notch at 25 Hz, ended at 161.5.
+//
+// The figures. The judge scores this controller K_total 161.2 (K_nom 74.4, K1 89.2, K2 91.4)
+// with the noise on and 157.5 (72.3, 87.2, 89.6) with it off, every requirement met both ways,
+// against the example PID's 182.6 (171.9 without noise). Its worst loop margins over every
+// slope: M_nom gain margin 4.78, phase margin 41.8°, delay margin 3.02 ms, sensitivity peak
+// 1.69; M1 3.57, 35.1°, 2.14 ms, 2.02; M2 3.60, 31.0°, 2.00 ms, 1.99 (the example PID: M_nom
+// 6.12, 53.7°, 4.99 ms; M1 4.75, 45.6°, 2.95 ms; M2 4.77, 32.1°, 3.11 ms). Without noise the
+// torque's peak-to-peak falls over the last 1.5 s of every quiet interval by a factor of about
+// 20 in the "loop gain x2.5" run and 180 in the "delay x4" run (to 1e-14 Nm by 55 s in both);
+// the slowest decay of any run is M2 #7's with the gear in its softest segment (a factor 3.7,
+// not oscillating; the example PID's is 4.9 there). With noise the torque noise is about
+// 1.1 Nm peak-to-peak of the 5 allowed, in the margin runs too.
+//
+// What limits the gains. The margins, not the judge's verdict and not the noise: at the end
+// of the search three floors are within a few per cent: the delay margin at the high gain
+// crossover (M2 #6, stiffest segment, 49 Hz: 2.002 ms, where the motor alone is moving against
+// the derivative's high-frequency gain KD / (TF + TS)), the phase margin at the low crossover
+// (M2 #7, least stiff segment, 1.4 Hz: 31.0°) and the gain margin at the phase crossover near
+// 100 Hz (M1 #6, stiffest: 3.57). An earlier tuning of this controller (K_total 141.7) was
+// found against a judge that looked only at the tool position: it had gain margin 1.66 and
+// delay margin 0.53 ms on M1/M2, and on "M_nom, loop gain x2.5" and "M_nom, delay x4" it kept
+// a 40 Nm (clamp to clamp) and a 30 Nm peak-to-peak torque limit cycle while the tool stayed
+// within a few µm. The wasm module costs about 131 units of fuel per step (133 at most).
 
 /// Proportional gain, Nm/rad.
-pub const KP: f64 = 19.906_748_466_257_67;
+pub const KP: f64 = 14.885_268_75;
 /// Integral gain, Nm/(rad s).
-pub const KI: f64 = 54.502_5;
+pub const KI: f64 = 44.1045;
 /// Derivative gain, Nm s/rad.
-pub const KD: f64 = 3.364_240_490_797_546;
-/// Time constant of the derivative's first-order low-pass, s (a corner near 22 Hz).
-pub const TF: f64 = 0.007_377_761_144_914_044;
+pub const KD: f64 = 1.44;
+/// Time constant of the derivative's first-order low-pass, s (a corner near 60 Hz).
+pub const TF: f64 = 0.002_644_401_6;
 /// Centre of the notch, Hz.
-pub const NOTCH_HZ: f64 = 34.119_766_823_236_2;
+pub const NOTCH_HZ: f64 = 50.4;
 /// Damping of the notch's poles (its width).
-pub const NOTCH_POLE_DAMPING: f64 = 0.100_991_505_561_220_8;
+pub const NOTCH_POLE_DAMPING: f64 = 0.122_88;
 /// Depth of the notch: its gain at `NOTCH_HZ` (zero damping / pole damping).
-pub const NOTCH_DEPTH: f64 = 0.600_514_508_550_108_5;
+pub const NOTCH_DEPTH: f64 = 0.882;
 /// The PID's output limits, Nm: the judge's clamp, so the integrator does not wind up past it.
 pub const TORQUE_LIMIT: f64 = 20.0;
+
+/// The seven constants of the controller, so that a tuning program can try others.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Tuning {
+    pub kp: f64,
+    pub ki: f64,
+    pub kd: f64,
+    pub tf: f64,
+    pub notch_hz: f64,
+    pub notch_pole_damping: f64,
+    pub notch_depth: f64,
+}
+
+impl Tuning {
+    /// The constants above.
+    pub const TUNED: Tuning = Tuning {
+        kp: KP,
+        ki: KI,
+        kd: KD,
+        tf: TF,
+        notch_hz: NOTCH_HZ,
+        notch_pole_damping: NOTCH_POLE_DAMPING,
+        notch_depth: NOTCH_DEPTH,
+    };
+
+    /// The notch with these constants.
+    pub fn notch(&self) -> Biquad {
+        Biquad::notch_finite_depth(
+            self.notch_hz,
+            self.notch_depth * self.notch_pole_damping,
+            self.notch_pole_damping,
+            TS,
+        )
+    }
+}
 
 /// The PID followed by the notch. Every state is zero at the start of a run.
 #[derive(Debug, Clone)]
@@ -50,17 +119,22 @@ pub struct FilteredPid {
 impl FilteredPid {
     /// The tuned controller.
     pub fn new() -> Self {
+        Self::with_tuning(&Tuning::TUNED)
+    }
+
+    /// The same structure with other constants.
+    pub fn with_tuning(t: &Tuning) -> Self {
         FilteredPid {
-            pid: Pid::new(KP, KI, KD, TS)
-                .with_derivative_filter(TF)
+            pid: Pid::new(t.kp, t.ki, t.kd, TS)
+                .with_derivative_filter(t.tf)
                 .with_output_limits(-TORQUE_LIMIT, TORQUE_LIMIT),
-            notch: Self::notch(),
+            notch: t.notch(),
         }
     }
 
     /// The notch alone, as the controller uses it.
     pub fn notch() -> Biquad {
-        Biquad::notch_finite_depth(NOTCH_HZ, NOTCH_DEPTH * NOTCH_POLE_DAMPING, NOTCH_POLE_DAMPING, TS)
+        Tuning::TUNED.notch()
     }
 }
 
