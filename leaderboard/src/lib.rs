@@ -5,7 +5,9 @@
 //! OUT/results/<id>.json         ResultDoc of each entry
 //! OUT/traces/<id>.json          TracesDoc of each entry (optional)
 //! OUT/site/index.html           written: the ranking
-//! OUT/site/entries/<id>.html    written: one page per entry, criteria, requirements, plots
+//! OUT/site/plant.html           written: the plant's amplitude spectra (Figs. 4–6 of the paper)
+//! OUT/site/entries/<id>.html    written: one page per entry, criteria, requirements, plots,
+//!                               the controllers' Bode and Nyquist plots and loop margins
 //! OUT/site/style.css            written
 //! ```
 //!
@@ -50,7 +52,9 @@ use std::path::{Path, PathBuf};
 
 use anyhow::{Context, Result};
 
+mod analysis;
 mod csp_hash;
+mod freq_plot;
 mod html;
 mod load;
 mod pages;
@@ -71,6 +75,8 @@ pub struct SiteSummary {
     pub site_dir: PathBuf,
     /// `OUT/site/index.html`.
     pub index: PathBuf,
+    /// `OUT/site/plant.html`: the plant's amplitude spectra, shared by every entry page.
+    pub plant_page: PathBuf,
     /// `OUT/site/entries/<id>.html`, in the leaderboard's order.
     pub entry_pages: Vec<PathBuf>,
     /// Entries with a rank.
@@ -125,6 +131,13 @@ pub fn render_site(out_dir: &Path) -> Result<SiteSummary> {
         &pages::index_page(&all, judge_version, &csp_hash::csp_sha256(pages::SORT_JS)),
     )?;
 
+    // The plant's spectra depend on the plant only: computed and written once per site.
+    let plant_page = site.join(analysis::PLANT_PAGE);
+    write(
+        &plant_page,
+        &pages::plant_page(&analysis::plant_figures(), judge_version),
+    )?;
+
     let ranked = all.iter().filter(|e| e.row.rank.is_some()).count();
     let mut entry_pages = Vec::with_capacity(all.len());
     for e in &all {
@@ -145,6 +158,7 @@ pub fn render_site(out_dir: &Path) -> Result<SiteSummary> {
     Ok(SiteSummary {
         site_dir: site,
         index,
+        plant_page,
         entry_pages,
         ranked,
         not_ranked: all.len() - ranked,

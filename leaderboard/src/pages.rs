@@ -3,10 +3,11 @@
 use std::fmt::Write as _;
 
 use armbench_core::criteria::Criterion;
-use armbench_core::evaluation::{RequirementKind, Scope, Verdict};
+use armbench_core::evaluation::{RequirementKind, Roles, Scope, Verdict};
 use armbench_core::model::{ModelId, ModelSet};
-use armbench_results::{CriteriaDoc, FuelDoc, ModuleDoc, RequirementDoc, RunEnded, SetDoc};
+use armbench_results::{CriteriaDoc, FuelDoc, ModuleDoc, RequirementDoc, RunDoc, RunEnded, SetDoc};
 
+use crate::analysis::{self, PLANT_PAGE};
 use crate::html::{data_num, esc, esc_multiline_attr, grouped, head, num, safe_http_url};
 use crate::load::{LoadedEntry, RunTrace, Traces};
 use crate::plot::{self, Band, PALETTE, Plot};
@@ -268,6 +269,12 @@ pub fn index_page(entries: &[&LoadedEntry], judge_version: &str, script_hash: &s
          and delay ×4. Fuel: the sandbox's deterministic cost per call of <code>step</code>; \
          <i>native</i> for built-in controllers.</p>\n",
     );
+    let _ = writeln!(
+        s,
+        "<p class=\"note\">The plant: <a class=\"plant-link\" href=\"{PLANT_PAGE}\">amplitude \
+         spectra of M<sub>nom</sub>, M1 and M2</a> (the benchmark paper's Figures 4–6). Each \
+         entry's page has its controllers' Bode and Nyquist plots and loop margins.</p>"
+    );
     let _ = write!(
         s,
         "</main>\n<footer class=\"wrap\">Judged by armbench {}.</footer>\n",
@@ -527,12 +534,63 @@ struct PlotGroup {
     /// What the plots' titles name.
     title: &'static str,
     runs: Vec<(String, usize)>,
+    /// List every run's stability sentence (the margin runs), not only the unstable ones'.
+    every_stability: bool,
+}
+
+/// The run document of a traced run.
+fn run_doc(e: &LoadedEntry, model: ModelId, controller: Roles) -> Option<&RunDoc> {
+    e.result
+        .runs
+        .iter()
+        .find(|r| r.model.0 == model && r.controller == controller)
+}
+
+/// The stability sentences of runs, unstable ones in red with a badge; with `every` false only
+/// the unstable ones (nothing when all are stable).
+fn stability_notes(runs: &[(String, &RunDoc)], every: bool) -> String {
+    let shown: Vec<&(String, &RunDoc)> = runs.iter().filter(|(_, r)| every || !r.stable).collect();
+    if shown.is_empty() {
+        return String::new();
+    }
+    let mut s = String::from("<ul class=\"stability\">");
+    for (label, r) in shown {
+        let (class, badge) = if r.stable {
+            ("stable", "<span class=\"badge pass\">✓ stable</span>")
+        } else {
+            ("unstable", "<span class=\"badge fail\">✗ UNSTABLE</span>")
+        };
+        let _ = write!(
+            s,
+            "<li class=\"{class}\" data-run=\"{}\">{badge} <b>{}</b>: {}</li>",
+            esc(&r.model.0.key()),
+            esc(label),
+            esc(&r.stability)
+        );
+    }
+    s.push_str("</ul>");
+    s
+}
+
+/// The margin runs' stability sentences, for an entry without traces (so without plots).
+fn margin_run_notes(e: &LoadedEntry) -> String {
+    let runs: Vec<(String, &RunDoc)> = e
+        .result
+        .runs
+        .iter()
+        .filter_map(|r| {
+            margin_label(r.model.0).map(|what| (format!("{what} ({})", r.controller), r))
+        })
+        .collect();
+    stability_notes(&runs, true)
 }
 
 fn plots_section(e: &LoadedEntry) -> String {
     let Some(traces) = &e.traces else {
-        return "<p class=\"note\">No traces were kept for this entry, so there are no plots.</p>"
-            .into();
+        return format!(
+            "<p class=\"note\">No traces were kept for this entry, so there are no plots.</p>{}",
+            margin_run_notes(e)
+        );
     };
     let label_runs =
         |runs: &[&RunTrace], label: &dyn Fn(&RunTrace) -> String| -> Vec<(String, usize)> {
@@ -565,6 +623,7 @@ fn plots_section(e: &LoadedEntry) -> String {
             key: "nom",
             caption: "M<sub>nom</sub>".into(),
             title: ModelSet::Nominal.label(),
+            every_stability: false,
             runs: label_runs(&nom, &|r| {
                 if several_nom {
                     r.controller.key().into()
@@ -577,19 +636,23 @@ fn plots_section(e: &LoadedEntry) -> String {
             key: "m1",
             caption: "M1, all ten models overlaid".into(),
             title: ModelSet::M1.label(),
+            every_stability: false,
             runs: label_runs(&m1, &|r| member_label(r.model)),
         },
         PlotGroup {
             key: "m2",
             caption: "M2, all ten models overlaid".into(),
             title: ModelSet::M2.label(),
+            every_stability: false,
             runs: label_runs(&m2, &|r| member_label(r.model)),
         },
         PlotGroup {
             key: "margins",
-            caption: "stability margins: M<sub>nom</sub> with loop gain ×2.5 and with delay ×4"
+            caption: "stability margins: M<sub>nom</sub> with loop gain ×2.5 and with delay ×4 \
+                      (tool position and motor torque; each run's stability verdict below)"
                 .into(),
             title: "stability margins",
+            every_stability: true,
             runs: label_runs(&margins, &|r| {
                 let what = margin_label(r.model).unwrap_or_else(|| r.model.to_string());
                 if several_margin_controllers {
@@ -648,6 +711,15 @@ fn plots_section(e: &LoadedEntry) -> String {
             }
         }
         s.push_str("</div>");
+        let notes: Vec<(String, &RunDoc)> = g
+            .runs
+            .iter()
+            .filter_map(|(label, i)| {
+                let t = &traces.runs[*i];
+                run_doc(e, t.model, t.controller).map(|r| (label.clone(), r))
+            })
+            .collect();
+        s.push_str(&stability_notes(&notes, g.every_stability));
     }
     s
 }
@@ -680,7 +752,12 @@ pub fn entry_page(e: &LoadedEntry, ranked_count: usize, judge_version: &str) -> 
     );
     s.push_str("<body class=\"entry\">\n");
     s.push_str(&top_bar("../index.html", "entry"));
-    s.push_str("<main class=\"wrap\">\n<p class=\"back\"><a href=\"../index.html\">← Leaderboard</a></p>\n");
+    let _ = writeln!(
+        s,
+        "<main class=\"wrap\">\n<p class=\"back\"><a href=\"../index.html\">← Leaderboard</a> · \
+         <a class=\"plant-link\" href=\"../{PLANT_PAGE}\">The plant: amplitude spectra of M_nom, M1 \
+         and M2 (Figs. 4–6)</a></p>"
+    );
     let _ = writeln!(s, "<h1>{}</h1>", esc(&r.entry.name));
     if let Some(team) = &r.entry.team {
         let _ = writeln!(s, "<p class=\"team\">{}</p>", esc(team));
@@ -771,6 +848,9 @@ pub fn entry_page(e: &LoadedEntry, ranked_count: usize, judge_version: &str) -> 
     s.push_str("<section id=\"plots-section\"><h2>Responses</h2>");
     s.push_str(&plots_section(e));
     s.push_str("</section>\n");
+    s.push_str("<section id=\"analysis-section\"><h2>Loop analysis</h2>");
+    s.push_str(&analysis::analysis_section(r, &format!("../{PLANT_PAGE}")));
+    s.push_str("</section>\n");
     s.push_str("<section id=\"requirements-section\"><h2>Requirements</h2>");
     s.push_str(&requirements_table(&r.requirements));
     s.push_str("</section>\n");
@@ -789,5 +869,35 @@ pub fn entry_page(e: &LoadedEntry, ranked_count: usize, judge_version: &str) -> 
     s.push_str(&modules_section(e));
     s.push_str("</section>\n");
     s.push_str(&footer(e, judge_version));
+    s
+}
+
+/// The shared page of the plant's amplitude spectra (the same for every entry, so one page
+/// rather than a copy on each); `figures` is [`analysis::plant_figures`], computed once.
+pub fn plant_page(figures: &str, judge_version: &str) -> String {
+    let mut s = head("The plant — armbench", "style.css", None);
+    s.push_str("<body class=\"plant\">\n");
+    s.push_str(&top_bar("index.html", "the plant"));
+    s.push_str(
+        "<main class=\"wrap\">\n<p class=\"back\"><a href=\"index.html\">← Leaderboard</a></p>\n\
+         <h1>The plant: amplitude spectra</h1>\n\
+         <p class=\"lede\">The magnitude of motor acceleration per motor torque, \
+         |s² Q<sub>m</sub>(s) / U(s)|, with the gear spring frozen at one slope (SPEC §1, §9), as \
+         in the benchmark paper's Figures 4–6: M<sub>nom</sub> at its least and its most stiff \
+         slope, and each model of M1 (small variations) and M2 (large variations) at its own \
+         least and most stiff slope. At high frequency the curves tend to 1/J<sub>m</sub> \
+         (46 dB), at low frequency to 1/(J<sub>m</sub> + J<sub>a1</sub> + J<sub>a2</sub> + \
+         J<sub>a3</sub>); between them the arm's antiresonances and resonances. They depend on \
+         the plant only, not on any entry.</p>\n",
+    );
+    s.push_str("<section id=\"spectra-section\">");
+    s.push_str(figures);
+    s.push_str("</section>\n");
+    let _ = write!(
+        s,
+        "</main>\n<footer class=\"wrap\">Computed by armbench {} from the benchmark's model \
+         tables.</footer>\n</body>\n</html>\n",
+        esc(judge_version)
+    );
     s
 }

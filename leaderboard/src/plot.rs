@@ -61,7 +61,7 @@ pub struct Plot<'a> {
 }
 
 /// A coordinate rounded to 0.1 px, written without a trailing `.0`.
-fn px(out: &mut String, v: f64) {
+pub(crate) fn px(out: &mut String, v: f64) {
     let r = (v * 10.0).round() / 10.0;
     if r == r.trunc() {
         let _ = write!(out, "{}", r as i64);
@@ -70,14 +70,14 @@ fn px(out: &mut String, v: f64) {
     }
 }
 
-fn pt(out: &mut String, x: f64, y: f64) {
+pub(crate) fn pt(out: &mut String, x: f64, y: f64) {
     px(out, x);
     out.push(',');
     px(out, y);
 }
 
 /// Ticks at 1, 2 or 5 times a power of ten covering `[lo, hi]`: `(start, step, count)`.
-fn nice_ticks(lo: f64, hi: f64, target: usize) -> (f64, f64, usize) {
+pub(crate) fn nice_ticks(lo: f64, hi: f64, target: usize) -> (f64, f64, usize) {
     let raw = (hi - lo) / target as f64;
     let mag = 10f64.powf(raw.log10().floor());
     let step = [1.0, 2.0, 2.5, 5.0, 10.0]
@@ -92,7 +92,7 @@ fn nice_ticks(lo: f64, hi: f64, target: usize) -> (f64, f64, usize) {
 }
 
 /// The fewest decimals that print every multiple of `step` exactly.
-fn decimals_for(step: f64) -> usize {
+pub(crate) fn decimals_for(step: f64) -> usize {
     (0..6)
         .find(|&d| {
             let scaled = step * 10f64.powi(d as i32);
@@ -101,7 +101,7 @@ fn decimals_for(step: f64) -> usize {
         .unwrap_or(6)
 }
 
-fn tick_label(v: f64, decimals: usize) -> String {
+pub(crate) fn tick_label(v: f64, decimals: usize) -> String {
     let s = format!("{v:.decimals$}");
     match s.strip_prefix('-') {
         // -0.0 is 0.0.
@@ -136,7 +136,7 @@ fn columns(band: &Band, bucket_s: f64, n: usize) -> Vec<Option<(f64, f64)>> {
 
 /// Ramer–Douglas–Peucker: the points of `line` to keep so that no dropped point is more than
 /// `tolerance` px from the kept polyline.
-fn simplify(line: &[(f64, f64)], tolerance: f64) -> Vec<(f64, f64)> {
+pub(crate) fn simplify(line: &[(f64, f64)], tolerance: f64) -> Vec<(f64, f64)> {
     if line.len() < 3 {
         return line.to_vec();
     }

@@ -151,6 +151,7 @@ const CHECK_PAGE: &str = r#"<!DOCTYPE html>
 <html><head><meta charset="utf-8"><title>site check</title></head><body>
 <iframe id="index" src="site/index.html" width="1360" height="900"></iframe>
 <iframe id="entry" src="site/entries/tuned-pid.html" width="1360" height="900"></iframe>
+<iframe id="plant" src="site/plant.html" width="1360" height="900"></iframe>
 <pre id="result">pending</pre>
 <script>
 window.addEventListener('load', function () {
@@ -183,6 +184,15 @@ window.addEventListener('load', function () {
       return { key: svg.getAttribute('data-plot'), width: svg.getBoundingClientRect().width,
                band_width: band.width, band_height: band.height };
     });
+    var fplots = function (d) {
+      return map(d.querySelectorAll('svg.fplot'), function (svg) {
+        var curve = svg.querySelector('g.curve path').getBBox();
+        return { key: svg.getAttribute('data-plot'), width: svg.getBoundingClientRect().width,
+                 curve_width: curve.width, curve_height: curve.height };
+      });
+    };
+    out.fplots = fplots(entry);
+    out.spectra = fplots(document.getElementById('plant').contentDocument);
   } catch (e) {
     out.error = String(e);
   }
@@ -246,9 +256,12 @@ fn site_works_in_headless_chromium() {
 
     let index_url = summary.index_url();
     let entry_url = file_url(&summary.site_dir.join("entries/tuned-pid.html"));
+    let plant_url = file_url(&summary.plant_page);
     let check_url = file_url(&batch.path("check.html"));
     let (index, entry, check) = std::thread::scope(|s| {
         let work = &work;
+        // The plant page: no console message either (its DOM is checked by the check page).
+        s.spawn(|| dump_dom(work, "plant", &plant_url, &[]));
         let index = s.spawn(|| dump_dom(work, "index", &index_url, &[]));
         let entry = s.spawn(|| dump_dom(work, "entry", &entry_url, &[]));
         let check = s.spawn(|| {
@@ -391,6 +404,17 @@ fn site_works_in_headless_chromium() {
         // A band spans the run: nearly the plot area's 588 units.
         assert!(p["band_width"].as_f64().unwrap() > 550.0, "{p}");
         assert!(p["band_height"].as_f64().unwrap() > 10.0, "{p}");
+    }
+    // The frequency plots: the pair's two Bode and two Nyquist plots, the plant's three spectra.
+    let fplots = out["fplots"].as_array().unwrap();
+    let keys: Vec<&str> = fplots.iter().map(|p| p["key"].as_str().unwrap()).collect();
+    assert_eq!(keys, ["bode-r1", "nyquist-r1", "bode-r2", "nyquist-r2"], "{out}");
+    let spectra = out["spectra"].as_array().unwrap();
+    assert_eq!(spectra.len(), 3, "{out}");
+    for p in fplots.iter().chain(spectra) {
+        assert!(p["width"].as_f64().unwrap() > 300.0, "{p}");
+        assert!(p["curve_width"].as_f64().unwrap() > 100.0, "{p}");
+        assert!(p["curve_height"].as_f64().unwrap() > 10.0, "{p}");
     }
     eprintln!(
         "browser test: {:.1} s; screenshots: {} and {}",

@@ -195,7 +195,11 @@ fn an_entry_judged_without_traces_has_tables_but_no_plots() {
     std::fs::write(&lb_path, serde_json::to_string(&lb).unwrap()).unwrap();
     let summary = render_site(&batch.dir).unwrap();
     let page = read(&summary.site_dir.join("entries/noisy-pid.html"));
-    assert!(page.contains("No traces were kept") && !page.contains("<svg"));
+    assert!(page.contains("No traces were kept") && !page.contains("<svg class=\"plot\""));
+    // The loop analysis needs the result document only: its plots are there.
+    assert!(page.contains("data-plot=\"bode-r1-r2\"") && page.contains("data-plot=\"nyquist-r1-r2\""));
+    // And the margin runs' stability sentences, without their plots.
+    assert!(page.contains("<li class=\"stable\" data-run=\"nom.gain_x2.5\">"));
     assert!(page.contains("id=\"criteria\"") && page.contains("id=\"requirements\""));
     drop(batch);
 }
