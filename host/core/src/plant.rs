@@ -174,6 +174,28 @@ mod tests {
         assert!((x[7] - rigid).abs() / rigid < 0.1, "dqa3 = {}", x[7]);
     }
 
+    proptest::proptest! {
+        #[test]
+        fn a_pair_step_is_two_single_steps_to_the_bit(
+            a in proptest::array::uniform8(-0.2f64..0.2),
+            b in proptest::array::uniform8(-0.2f64..0.2),
+            u in (-20.0f64..20.0, -20.0f64..20.0),
+            w in -10.0f64..10.0,
+        ) {
+            let plant = Plant::new(&PlantParameters::nominal());
+            let (a, b) = (PlantState::from(a), PlantState::from(b));
+            let ia = PlantInputs { motor_torque_nm: u.0, motor_disturbance_nm: w, tool_disturbance_nm: -w };
+            let ib = PlantInputs { motor_torque_nm: u.1, motor_disturbance_nm: w * 0.5, tool_disturbance_nm: w };
+            let (pa, pb) = plant.rk4_step_pair(&a, &b, 2.5e-4, (&ia, &ib), (&ia, &ib), (&ib, &ia));
+            let sa = plant.rk4_step(&a, 2.5e-4, &ia, &ia, &ib);
+            let sb = plant.rk4_step(&b, 2.5e-4, &ib, &ib, &ia);
+            for i in 0..8 {
+                proptest::prop_assert_eq!(pa[i].to_bits(), sa[i].to_bits());
+                proptest::prop_assert_eq!(pb[i].to_bits(), sb[i].to_bits());
+            }
+        }
+    }
+
     #[test]
     fn tool_position_weights_the_arm_angles_by_lever_over_gear_ratio() {
         let plant = Plant::new(&PlantParameters::nominal());
