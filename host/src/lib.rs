@@ -26,7 +26,8 @@
 pub use armbench_core::SCORING_REVISION;
 pub use armbench_core::{
     Entry, Evaluation, Judge, JudgeOptions, closed_loop, controller, criteria, evaluation,
-    gear_spring, judge_native, model, model_sets, noise, plant, scenario,
+    gear_spring, identification, judge_native, linearisation, margins, model, model_sets, noise,
+    plant, scenario, stability,
 };
 pub use armbench_batch as batch;
 pub use armbench_results as output;

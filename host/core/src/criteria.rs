@@ -315,6 +315,27 @@ impl Criteria {
         &self.0
     }
 
+    /// What each criterion adds to the cost, `0.702 * alpha_i * e_i`, in table order: the
+    /// breakdown that explains a K (the cost is their sum up to rounding; [`cost`](Self::cost)
+    /// is the figure).
+    pub fn contributions(&self) -> Criteria {
+        let mut c = *self;
+        for k in Criterion::ALL {
+            c[k] = COST_SCALE * k.weight() * self[k];
+        }
+        c
+    }
+
+    /// Each criterion's share of the cost (its contribution over K), in table order.
+    pub fn shares(&self) -> Criteria {
+        let k = self.cost();
+        let mut c = self.contributions();
+        for x in c.0.iter_mut() {
+            *x = if k > 0.0 { *x / k } else { 0.0 };
+        }
+        c
+    }
+
     /// `K = 0.702 * sum(alpha_i * e_i)`.
     pub fn cost(&self) -> f64 {
         COST_SCALE * Criterion::ALL.iter().map(|&c| c.weight() * self[c]).sum::<f64>()

@@ -180,6 +180,10 @@ pub struct SetDoc {
     pub k: Option<f64>,
     /// For M1/M2, criterion by criterion the maximum over the ten models.
     pub criteria: Option<CriteriaDoc>,
+    /// What each criterion adds to k, `0.702 · α · e` (they sum to k up to rounding).
+    pub contributions: Option<CriteriaDoc>,
+    /// Each criterion's share of k (its contribution over k).
+    pub shares: Option<CriteriaDoc>,
     /// For M1/M2, every model in table order.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub models: Option<Vec<ModelScoreDoc>>,
@@ -734,6 +738,8 @@ fn set_doc(score: &SetScore, with_models: bool) -> SetDoc {
     SetDoc {
         k: score.k,
         criteria: score.worst.as_ref().map(CriteriaDoc::from),
+        contributions: score.worst.as_ref().map(|c| c.contributions().into()),
+        shares: score.worst.as_ref().map(|c| c.shares().into()),
         models: with_models.then(|| {
             armbench_core::model::ModelId::all_of(score.set)
                 .into_iter()
@@ -789,7 +795,7 @@ impl ResultDoc {
     /// A document for an entry that could not be judged at all (unloadable module, bad
     /// manifest): disqualified, with the reason, so a batch still lists it.
     pub fn not_judged(entry: EntryDoc, options: OptionsDoc, reason: String) -> Self {
-        let empty = || SetDoc { k: None, criteria: None, models: None };
+        let empty = || SetDoc { k: None, criteria: None, contributions: None, shares: None, models: None };
         ResultDoc {
             schema: RESULT_SCHEMA.into(),
             judge_version: JUDGE_VERSION.into(),

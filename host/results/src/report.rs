@@ -32,7 +32,7 @@ fn row(out: &mut String, label: &str, criteria: Option<&Criteria>) {
             let _ = writeln!(out, "{:>8.1}", c.cost());
         }
         None => {
-            let _ = writeln!(out, "  (not scored: a run did not complete)");
+            let _ = writeln!(out, "  (not scored: a run did not complete, see below)");
         }
     }
 }
@@ -78,6 +78,9 @@ pub fn render(entry: &str, evaluation: &Evaluation, options: ReportOptions) -> S
         figure(evaluation.k2()),
         figure(evaluation.k_total()),
     );
+
+    breakdown(&mut out, evaluation);
+    incomplete_runs(&mut out, evaluation);
 
     let _ = writeln!(out, "\nRequirements");
     for r in &evaluation.requirements {
@@ -191,5 +194,59 @@ fn margins_section(out: &mut String, evaluation: &Evaluation) {
                 line(out, &format!("{} (worst model and slope)", set.label()), &rows);
             }
         }
+    }
+}
+
+/// What each criterion costs in each set, and its share of the set's K: what to improve.
+fn breakdown(out: &mut String, evaluation: &Evaluation) {
+    let sets: Vec<(&str, &SetScore)> = [("M_nom", Some(&evaluation.nominal)), ("M1 (max)", Some(&evaluation.m1)), ("M2 (max)", Some(&evaluation.m2))]
+        .into_iter()
+        .filter_map(|(l, s)| s.map(|s| (l, s)))
+        .filter(|(_, s)| s.worst.is_some())
+        .collect();
+    if sets.is_empty() {
+        return;
+    }
+    let _ = writeln!(out, "\nCost per criterion, 0.702 · weight · value (and its share of the set's K; definitions: docs/benchmark.md §5)");
+    header(out);
+    let _ = write!(out, "{:<14}", "weight");
+    for c in Criterion::ALL {
+        let _ = write!(out, "{:>8}", c.weight());
+    }
+    let _ = writeln!(out);
+    for (label, score) in sets {
+        let worst = score.worst.expect("filtered");
+        let contributions = worst.contributions();
+        let shares = worst.shares();
+        let _ = write!(out, "{label:<14}");
+        for c in Criterion::ALL {
+            let _ = write!(out, "{:>8.2}", contributions[c]);
+        }
+        let _ = writeln!(out, "{:>8.1}", worst.cost());
+        let _ = write!(out, "{:<14}", "  share");
+        for c in Criterion::ALL {
+            let _ = write!(out, "{:>7.1}%", shares[c] * 100.0);
+        }
+        let _ = writeln!(out);
+    }
+}
+
+/// Every run that did not run to the end, with why: a set without a score says no more.
+fn incomplete_runs(out: &mut String, evaluation: &Evaluation) {
+    use armbench_core::closed_loop::RunEnd;
+    let incomplete: Vec<_> = evaluation.runs.iter().filter(|r| r.end != RunEnd::Completed).collect();
+    if incomplete.is_empty() {
+        return;
+    }
+    let _ = writeln!(out, "\nRuns that did not complete");
+    for r in incomplete {
+        let why = match &r.end {
+            RunEnd::ControllerFailed { sample, fault } => match sample {
+                Some(k) => format!("the controller failed at sample {k}: {fault}"),
+                None => format!("the controller failed before the run: {fault}"),
+            },
+            _ => r.stability.to_string(),
+        };
+        let _ = writeln!(out, "  {} on {}: {why}", r.roles, r.model);
     }
 }

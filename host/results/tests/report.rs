@@ -1,0 +1,55 @@
+//! The text report explains a score: each criterion's weighted cost and share, and why a run did
+//! not complete.
+
+use armbench_core::controller::Controller;
+use armbench_core::criteria::Criterion;
+use armbench_core::evaluation::{Entry, Judge, JudgeOptions};
+use armbench_results::report::{ReportOptions, render};
+
+fn judge_noise_free(controller: &(dyn Fn() -> Box<dyn Controller> + Sync)) -> armbench_core::Evaluation {
+    let factory = || Boxed(controller());
+    Judge::new(JudgeOptions { noise: false, ..Default::default() }).evaluate(Entry::single(&factory))
+}
+
+struct Boxed(Box<dyn Controller>);
+impl Controller for Boxed {
+    fn step(&mut self, y: f64) -> f64 {
+        self.0.step(y)
+    }
+}
+
+#[test]
+fn the_breakdown_gives_every_criterion_its_weighted_cost_and_share_summing_to_k() {
+    let e = judge_noise_free(&|| Box::new(armbench_sdk::ExamplePid::new()));
+    let worst = e.nominal.worst.unwrap();
+    let contributions = worst.contributions();
+    let total: f64 = Criterion::ALL.iter().map(|&c| contributions[c]).sum();
+    assert!((total - worst.cost()).abs() < 1e-12 * worst.cost());
+    let shares = worst.shares();
+    let share_sum: f64 = Criterion::ALL.iter().map(|&c| shares[c]).sum();
+    assert!((share_sum - 1.0).abs() < 1e-12);
+    // e1 on M_nom: 0.702 · 1 · 9.75 mm.
+    assert!((contributions[Criterion::E1] - 0.702 * worst[Criterion::E1]).abs() < 1e-15);
+    let text = render("pid", &e, ReportOptions::default());
+    assert!(text.contains("Cost per criterion, 0.702 · weight · value"), "{text}");
+    let line = text.lines().find(|l| l.starts_with("weight")).expect("a weight row");
+    assert_eq!(line.split_whitespace().count(), 1 + Criterion::COUNT, "{line}");
+    assert!(text.contains("  share"), "{text}");
+}
+
+/// Positive feedback: the tool runs away on every model.
+struct Runaway;
+impl Controller for Runaway {
+    fn step(&mut self, y: f64) -> f64 {
+        50.0 * y
+    }
+}
+
+#[test]
+fn a_run_that_did_not_complete_is_listed_with_its_reason() {
+    let e = judge_noise_free(&|| Box::new(Runaway));
+    let text = render("runaway", &e, ReportOptions::default());
+    assert!(text.contains("(not scored: a run did not complete, see below)"), "{text}");
+    let section = text.split("Runs that did not complete").nth(1).expect("the section");
+    assert!(section.contains("R1=R2 on M_nom: diverged: the tool passed"), "{section}");
+}
