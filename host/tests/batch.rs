@@ -212,12 +212,12 @@ fn a_batch_ranks_the_valid_entries_and_gives_every_other_one_its_reason() {
         "{}",
         reasons("x-noisy")
     );
-    expect("x-unstable", &["stable on M_nom", "none not below"]);
+    expect("x-unstable", &["R1=R2 unstable on M_nom (M_nom): diverged"]);
     assert_eq!(rows["x-unstable"].k_total, None);
     expect("z-trap", &["disqualified: R1=R2 on", "trapped"]);
     expect("z-loop", &["disqualified: R1=R2 on", "ran out of fuel in step"]);
     expect("z-r2-trap", &["disqualified: R2 on", "trapped"]);
-    expect("z-import", &["disqualified: R1=R2 controller.wat: imports are not allowed: env.print"]);
+    expect("z-import", &["not judged: R1=R2 controller.wat: imports are not allowed: env.print"]);
     expect("z-random", &["R1=R2 controller.wasm: not a WebAssembly module"]);
     expect("z-missing", &[r#"z-missing/entry.json: "r1": module file "controller.wasm" is missing"#]);
     expect("z-malformed", &["z-malformed/entry.json: not JSON: EOF while parsing"]);

@@ -832,9 +832,17 @@ impl ResultDoc {
     pub fn reasons(&self) -> Vec<String> {
         let mut out = Vec::new();
         if let Some(d) = &self.disqualified {
-            out.push(format!("disqualified: {}", d.reason));
+            // The verdict's own word: an entry that could not be loaded was not judged at all,
+            // one whose controller failed in a run was disqualified.
+            out.push(format!("{}: {}", self.verdict.label(), d.reason));
         }
         for r in self.requirements.iter().filter(|r| !r.passed) {
+            // A failed stability row is explained by its reason, not by the z figure (which
+            // may well be below 10 µm: the loop was unstable inside).
+            if let (RequirementKind::Stable, Some(detail)) = (r.name, &r.detail) {
+                out.push(format!("{} unstable on {} ({}): {detail}", r.controller, r.scope, r.model.0));
+                continue;
+            }
             let value = r.value.map_or("none".to_string(), |v| format!("{v:.4}"));
             out.push(format!(
                 "{} {} on {} ({}): {} not below {}",
