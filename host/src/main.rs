@@ -37,6 +37,11 @@ enum Command {
     /// Exit code 0: the batch ran to the end, whatever the entries' verdicts; 2: bad arguments
     /// or an unusable folder; 3: a result or the leaderboard could not be written.
     Batch(commands::batch::BatchArgs),
+    /// Export the plant linearised at every gear-spring slope, for every model: continuous and
+    /// 0.5 ms zero-order-hold matrices, the measurement delay's states, poles, frequency responses.
+    ///
+    /// Exit code 0: printed (or written); 2: an unknown --model; 3: --out could not be written.
+    Model(commands::model::ModelArgs),
 }
 
 fn main() -> ExitCode {
@@ -45,6 +50,7 @@ fn main() -> ExitCode {
         Command::Inspect(args) => commands::inspect::run(args),
         Command::Bench(args) => bench::run(args),
         Command::Batch(args) => commands::batch::run(args),
+        Command::Model(args) => commands::model::run(args),
     };
     match result {
         Ok(code) => ExitCode::from(code as u8),

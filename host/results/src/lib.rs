@@ -22,6 +22,8 @@ use armbench_core::evaluation::{
 
 pub mod entry_id;
 pub mod keyed;
+pub mod model_doc;
+pub use model_doc::{MODEL_SCHEMA, ModelDoc};
 pub mod report;
 pub mod schema;
 

@@ -47,6 +47,7 @@ pub fn schemas() -> Vec<(&'static str, Value)> {
                 "armbench entry manifest",
             ),
         ),
+        ("model-v1.json", written::<crate::ModelDoc>(crate::MODEL_SCHEMA, "armbench plant model")),
     ]
 }
 

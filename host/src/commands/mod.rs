@@ -2,3 +2,4 @@
 pub mod batch;
 pub mod inspect;
 pub mod judge;
+pub mod model;
