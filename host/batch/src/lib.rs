@@ -67,7 +67,7 @@ pub use entries::{EntryFolder, entry_id, list_entries};
 pub use manifest::{MANIFEST_FILE, Manifest, ManifestError, ManifestProblem, load_manifest};
 pub use store::{LOCK_FILE, TEMP_PREFIX, write_atomic};
 
-use armbench_core::evaluation::{DEFAULT_SUBSTEPS, Judge, JudgeOptions, Verdict};
+use armbench_core::evaluation::{DEFAULT_SUBSTEPS, Integrator, Judge, JudgeOptions, Verdict};
 use armbench_results::{LeaderboardDoc, ResultDoc};
 use armbench_sandbox::WasmEngine;
 
@@ -83,6 +83,9 @@ pub struct BatchOptions {
     pub out_dir: PathBuf,
     /// The benchmark's measurement noise (on for a competition).
     pub noise: bool,
+    /// How the plant is integrated (exact per spring segment for a competition).
+    pub integrator: Integrator,
+    /// RK4 sub-steps per sample, with `Integrator::Rk4`.
     pub substeps: usize,
     /// Write `traces/<id>.json` for the web page's plots.
     pub keep_traces: bool,
@@ -91,12 +94,13 @@ pub struct BatchOptions {
 }
 
 impl BatchOptions {
-    /// The competition's settings: noise on, default sub-steps, traces kept.
+    /// The competition's settings: noise on, the default integrator, traces kept.
     pub fn new(entries_dir: impl Into<PathBuf>, out_dir: impl Into<PathBuf>) -> Self {
         BatchOptions {
             entries_dir: entries_dir.into(),
             out_dir: out_dir.into(),
             noise: true,
+            integrator: Integrator::default(),
             substeps: DEFAULT_SUBSTEPS,
             keep_traces: true,
             jobs: None,
@@ -104,7 +108,12 @@ impl BatchOptions {
     }
 
     pub fn judge_options(&self) -> JudgeOptions {
-        JudgeOptions { noise: self.noise, substeps: self.substeps, keep_traces: self.keep_traces }
+        JudgeOptions {
+            noise: self.noise,
+            integrator: self.integrator,
+            substeps: self.substeps,
+            keep_traces: self.keep_traces,
+        }
     }
 }
 

@@ -2,20 +2,61 @@
 //! zero-order hold, loop gain, for 110 001 samples.
 
 use crate::controller::{ControllerFault, FallibleController, StepCost};
+use crate::discretisation::{ExactPlant, Segment};
 use crate::model::PlantParameters;
 use crate::plant::{Plant, PlantInputs, PlantState};
-use crate::scenario::{DisturbanceTable, SAMPLE_TIME_S, SAMPLES, TORQUE_LIMIT_NM};
+use crate::scenario::{DisturbanceTable, HeldDisturbanceTable, SAMPLE_TIME_S, SAMPLES, TORQUE_LIMIT_NM};
 
 /// Past this tool excursion (10 m, some five turns of the arm) a run has clearly lost the tool
 /// and counts as growing without bound; simulating on would only produce infinities later.
 pub const UNBOUNDED_TOOL_POSITION_MM: f64 = 1.0e4;
 
-/// What every run shares: the disturbance table (which fixes the integrator's sub-steps) and
-/// the noise sequence (`None` switches the measurement noise off).
+/// How the plant is advanced over a sample, with the disturbances tabulated for that method.
+#[derive(Debug, Clone, Copy)]
+pub enum Integration<'a> {
+    /// Exact per gear-spring segment ([`crate::discretisation`]): the judge's default.
+    Exact(&'a HeldDisturbanceTable),
+    /// Classic RK4 on `table.substeps()` sub-steps per sample: the cross-check.
+    Rk4(&'a DisturbanceTable),
+}
+
+/// What every run shares: the integration with its disturbance table and the noise sequence
+/// (`None` switches the measurement noise off).
 #[derive(Debug, Clone, Copy)]
 pub struct LoopSetup<'a> {
-    pub disturbances: &'a DisturbanceTable,
+    pub integration: Integration<'a>,
     pub noise_rad: Option<&'a [f64]>,
+}
+
+/// Which compiled copy of the sample loop runs. Both do the same arithmetic in the same order
+/// (no fused multiply-add, fixed sums), so they give the same bits; the AVX2 copy only lets the
+/// compiler use four-wide vector instructions for the exact step's eight rows.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Kernel {
+    /// Compiled for the baseline of the target (SSE2 on x86-64).
+    Portable,
+    /// Compiled with AVX2 enabled; only where the processor has it.
+    Avx2,
+}
+
+impl Kernel {
+    /// The fastest copy this processor runs.
+    pub fn detect() -> Kernel {
+        #[cfg(target_arch = "x86_64")]
+        if std::arch::is_x86_feature_detected!("avx2") {
+            return Kernel::Avx2;
+        }
+        Kernel::Portable
+    }
+
+    /// Every copy this processor runs (for the test that they agree).
+    pub fn available() -> Vec<Kernel> {
+        let mut all = vec![Kernel::Portable];
+        if Kernel::detect() == Kernel::Avx2 {
+            all.push(Kernel::Avx2);
+        }
+        all
+    }
 }
 
 /// The signals of one run at the sample instants.
@@ -132,25 +173,149 @@ pub fn simulate(
     controller: &mut dyn FallibleController,
     setup: LoopSetup<'_>,
 ) -> RunRecord {
-    let [record] = simulate_lanes(parameters, [Lane { controller, noise_rad: setup.noise_rad }], setup.disturbances);
+    let [record] = simulate_lanes(parameters, [Lane { controller, noise_rad: setup.noise_rad }], setup.integration);
     record
 }
 
 /// Simulates `N` independent loops on the same model and disturbances, sample by sample in one
 /// pass. Each lane does exactly the arithmetic [`simulate`] does alone (the results are
 /// bit-identical); stepping them together only lets the processor overlap their integrators,
-/// whose RK4 stages are a chain of dependent operations. That is what makes the noise-free
-/// companion of every judged run (the stability verdict's evidence) cost far less than a
-/// second run.
+/// whose steps are chains of dependent operations. That is what makes the noise-free companion
+/// of every judged run (the stability verdict's evidence) cost far less than a second run.
 pub fn simulate_lanes<const N: usize>(
     parameters: &PlantParameters,
     lanes: [Lane<'_, '_>; N],
-    disturbances: &DisturbanceTable,
+    integration: Integration<'_>,
 ) -> [RunRecord; N] {
-    let plant = Plant::new(parameters);
+    simulate_lanes_on(Kernel::detect(), parameters, lanes, integration)
+}
+
+/// [`simulate_lanes`] on a chosen compiled copy of the loop (the results do not depend on it).
+pub fn simulate_lanes_on<const N: usize>(
+    kernel: Kernel,
+    parameters: &PlantParameters,
+    lanes: [Lane<'_, '_>; N],
+    integration: Integration<'_>,
+) -> [RunRecord; N] {
+    match integration {
+        Integration::Exact(table) => {
+            let exact = ExactPlant::new(parameters);
+            let segments = [Segment::default(); N];
+            match kernel {
+                #[cfg(target_arch = "x86_64")]
+                // SAFETY: `Kernel::Avx2` is only chosen where the processor has AVX2.
+                Kernel::Avx2 => unsafe {
+                    let advance = ExactLanes::<N, true> { plant: &exact, table, segments };
+                    sample_loop_avx2(exact.plant(), parameters, lanes, advance)
+                },
+                _ => {
+                    let advance = ExactLanes::<N, false> { plant: &exact, table, segments };
+                    sample_loop(exact.plant(), parameters, lanes, advance)
+                }
+            }
+        }
+        Integration::Rk4(table) => {
+            let plant = Plant::new(parameters);
+            let advance = Rk4Lanes { plant: &plant, table };
+            sample_loop(&plant, parameters, lanes, advance)
+        }
+    }
+}
+
+/// Advances `N` lanes' plants over sample `k` with the held torques (after the loop gain);
+/// lanes that ended (`live` false) are left alone.
+trait Advance<const N: usize> {
+    fn advance(&mut self, k: usize, states: &mut [PlantState; N], held_nm: &[f64; N], live: [bool; N]);
+}
+
+/// The exact step, each lane carrying its spring segment; with `AVX2`, its AVX2 arithmetic
+/// (made only where the processor has it).
+struct ExactLanes<'a, const N: usize, const AVX2: bool> {
+    plant: &'a ExactPlant,
+    table: &'a HeldDisturbanceTable,
+    segments: [Segment; N],
+}
+
+impl<const N: usize, const AVX2: bool> Advance<N> for ExactLanes<'_, N, AVX2> {
+    #[inline(always)]
+    fn advance(&mut self, k: usize, states: &mut [PlantState; N], held_nm: &[f64; N], live: [bool; N]) {
+        let d = self.table.interval(k);
+        for i in 0..N {
+            if live[i] {
+                // SAFETY: `ExactLanes::<_, true>` is only made where the processor has AVX2.
+                states[i] = unsafe { self.plant.step_avx2::<AVX2>(&states[i], &mut self.segments[i], held_nm[i], d) };
+            }
+        }
+    }
+}
+
+/// RK4 on the table's sub-steps; two live lanes are stepped stage by stage together.
+struct Rk4Lanes<'a> {
+    plant: &'a Plant,
+    table: &'a DisturbanceTable,
+}
+
+impl<const N: usize> Advance<N> for Rk4Lanes<'_> {
+    #[inline(always)]
+    fn advance(&mut self, k: usize, states: &mut [PlantState; N], held_nm: &[f64; N], live: [bool; N]) {
+        let (plant, substeps) = (self.plant, self.table.substeps());
+        let h_s = SAMPLE_TIME_S / substeps as f64;
+        // Zero-order hold: the torque is constant over [t_k, t_k+1); the disturbances are not.
+        let dist = self.table.interval(k);
+        let inputs = |j: usize, motor_torque_nm: f64| PlantInputs {
+            motor_torque_nm,
+            motor_disturbance_nm: dist[j].0,
+            tool_disturbance_nm: dist[j].1,
+        };
+        for s in 0..substeps {
+            let (j0, j1, j2) = (2 * s, 2 * s + 1, 2 * s + 2);
+            if N == 2 && live[0] && live[1] {
+                let (u0, u1) = (held_nm[0], held_nm[1]);
+                let (a, b) = plant.rk4_step_pair(
+                    &states[0],
+                    &states[1],
+                    h_s,
+                    (&inputs(j0, u0), &inputs(j0, u1)),
+                    (&inputs(j1, u0), &inputs(j1, u1)),
+                    (&inputs(j2, u0), &inputs(j2, u1)),
+                );
+                states[0] = a;
+                states[1] = b;
+                continue;
+            }
+            for i in 0..N {
+                if live[i] {
+                    let u = held_nm[i];
+                    states[i] = plant.rk4_step(&states[i], h_s, &inputs(j0, u), &inputs(j1, u), &inputs(j2, u));
+                }
+            }
+        }
+    }
+}
+
+/// [`sample_loop`] compiled with AVX2.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+unsafe fn sample_loop_avx2<const N: usize>(
+    plant: &Plant,
+    parameters: &PlantParameters,
+    lanes: [Lane<'_, '_>; N],
+    advance: impl Advance<N>,
+) -> [RunRecord; N] {
+    sample_loop(plant, parameters, lanes, advance)
+}
+
+/// The loop of SPEC §3 for `N` lanes: at each sample instant, log the state, record the noisy
+/// measurement, hand the controller its delayed reading, clamp its torque; then `advance` the
+/// plants over the sample with the held torques after the loop gain (only the lanes still live).
+#[inline(always)]
+fn sample_loop<const N: usize>(
+    plant: &Plant,
+    parameters: &PlantParameters,
+    lanes: [Lane<'_, '_>; N],
+    mut advance: impl Advance<N>,
+) -> [RunRecord; N] {
     let delay = MeasurementDelay::new(parameters.measurement_delay_s);
-    let substeps = disturbances.substeps();
-    let h_s = SAMPLE_TIME_S / substeps as f64;
 
     let mut traces: [Trace; N] = std::array::from_fn(|_| Trace::with_capacity(SAMPLES));
     let mut measured: [Vec<f64>; N] = std::array::from_fn(|_| Vec::with_capacity(SAMPLES));
@@ -201,38 +366,8 @@ pub fn simulate_lanes<const N: usize>(
         if k + 1 == SAMPLES || ends.iter().all(Option::is_some) {
             break;
         }
-
-        // Zero-order hold: the torque is constant over [t_k, t_k+1); the disturbances are not.
-        let dist = disturbances.interval(k);
-        let inputs = |j: usize, motor_torque_nm: f64| PlantInputs {
-            motor_torque_nm,
-            motor_disturbance_nm: dist[j].0,
-            tool_disturbance_nm: dist[j].1,
-        };
         let held_nm = torques_nm.map(|t| t * parameters.loop_gain);
-        for s in 0..substeps {
-            let (j0, j1, j2) = (2 * s, 2 * s + 1, 2 * s + 2);
-            if N == 2 && ends[0].is_none() && ends[1].is_none() {
-                let (u0, u1) = (held_nm[0], held_nm[1]);
-                let (a, b) = plant.rk4_step_pair(
-                    &states[0],
-                    &states[1],
-                    h_s,
-                    (&inputs(j0, u0), &inputs(j0, u1)),
-                    (&inputs(j1, u0), &inputs(j1, u1)),
-                    (&inputs(j2, u0), &inputs(j2, u1)),
-                );
-                states[0] = a;
-                states[1] = b;
-                continue;
-            }
-            for i in 0..N {
-                if ends[i].is_none() {
-                    let u = held_nm[i];
-                    states[i] = plant.rk4_step(&states[i], h_s, &inputs(j0, u), &inputs(j1, u), &inputs(j2, u));
-                }
-            }
-        }
+        advance.advance(k, &mut states, &held_nm, std::array::from_fn(|i| ends[i].is_none()));
     }
 
     let mut traces = traces.into_iter();

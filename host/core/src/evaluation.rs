@@ -5,21 +5,56 @@ use std::fmt;
 
 use rayon::prelude::*;
 
-use crate::closed_loop::{self, Lane, LoopSetup, RunEnd, RunRecord, Trace};
+use crate::closed_loop::{self, Integration, Lane, LoopSetup, RunEnd, RunRecord, Trace};
 use crate::controller::{ControllerFactory, ControllerFault, StepCost};
 use crate::criteria::{Criteria, Criterion, LIMIT_CYCLE_THRESHOLD_MM};
 pub use crate::criteria::TORQUE_NOISE_LIMIT_NM;
 use crate::margins::{ControllerAnalysis, analyse};
 use crate::model::{ModelId, ModelSet};
 use crate::noise::benchmark_noise;
-use crate::scenario::DisturbanceTable;
+use crate::scenario::{DisturbanceTable, HeldDisturbanceTable};
 pub use crate::stability::Stability;
 
 /// `K_total = 0.6 K_nom + 1.0 K1 + 0.3 K2`.
 pub const K_TOTAL_WEIGHTS: (f64, f64, f64) = (0.6, 1.0, 0.3);
 
-/// The integrator's sub-steps per 0.5 ms sample; converged (see `tests/benchmark_core.rs`).
+/// RK4's sub-steps per 0.5 ms sample when [`Integrator::Rk4`] is chosen without a number:
+/// converged to about 1e-6 (see `tests/benchmark_core.rs`).
 pub const DEFAULT_SUBSTEPS: usize = 2;
+
+/// How the judge integrates the plant between samples. Results of different integrators (or of
+/// RK4 with different sub-steps) differ in the last digits, so a result records which it used
+/// and a batch never reuses one for another.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default)]
+pub enum Integrator {
+    /// Exact per gear-spring segment, one step per sample ([`crate::discretisation`]).
+    Exact,
+    /// Classic RK4 on [`JudgeOptions::substeps`] sub-steps per sample: the cross-check.
+    #[default]
+    Rk4,
+}
+
+impl Integrator {
+    pub const ALL: [Integrator; 2] = [Integrator::Exact, Integrator::Rk4];
+
+    /// `exact` or `rk4`: how documents and the command line name it.
+    pub fn key(self) -> &'static str {
+        match self {
+            Integrator::Exact => "exact",
+            Integrator::Rk4 => "rk4",
+        }
+    }
+
+    pub fn from_key(key: &str) -> Option<Integrator> {
+        Self::ALL.into_iter().find(|i| i.key() == key)
+    }
+}
+
+impl fmt::Display for Integrator {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(self.key())
+    }
+}
 
 /// Which of an entry's two controllers a run judges.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
@@ -105,22 +140,42 @@ impl<'a> Entry<'a> {
 pub struct JudgeOptions {
     /// The benchmark's measurement noise; off gives the deterministic figures of SPEC §8.
     pub noise: bool,
-    /// RK4 sub-steps per sample.
+    /// How the plant is integrated between samples.
+    pub integrator: Integrator,
+    /// RK4 sub-steps per sample, with [`Integrator::Rk4`]; the exact integrator takes one step
+    /// per sample and ignores it (see [`JudgeOptions::steps_per_sample`]).
     pub substeps: usize,
     /// Keep every run's signals (for plots); otherwise they are dropped once scored.
     pub keep_traces: bool,
 }
 
+impl JudgeOptions {
+    /// Integration steps per sample: RK4's sub-steps, or 1 for the exact integrator. What a
+    /// result records, so that exact results never differ by an unused number.
+    pub fn steps_per_sample(&self) -> usize {
+        match self.integrator {
+            Integrator::Exact => 1,
+            Integrator::Rk4 => self.substeps,
+        }
+    }
+}
+
 impl Default for JudgeOptions {
     fn default() -> Self {
-        JudgeOptions { noise: true, substeps: DEFAULT_SUBSTEPS, keep_traces: false }
+        JudgeOptions { noise: true, integrator: Integrator::default(), substeps: DEFAULT_SUBSTEPS, keep_traces: false }
     }
+}
+
+/// The disturbances tabulated for the chosen integrator.
+enum Tables {
+    Exact(HeldDisturbanceTable),
+    Rk4(DisturbanceTable),
 }
 
 /// The shared, read-only ingredients of every run: build once, evaluate many entries.
 pub struct Judge {
     options: JudgeOptions,
-    disturbances: DisturbanceTable,
+    tables: Tables,
     noise_rad: Vec<f64>,
 }
 
@@ -397,10 +452,18 @@ pub struct PlannedRun {
 
 impl Judge {
     pub fn new(options: JudgeOptions) -> Self {
-        Judge {
-            options,
-            disturbances: DisturbanceTable::new(options.substeps),
-            noise_rad: benchmark_noise(),
+        let tables = match options.integrator {
+            Integrator::Exact => Tables::Exact(HeldDisturbanceTable::new()),
+            Integrator::Rk4 => Tables::Rk4(DisturbanceTable::new(options.substeps)),
+        };
+        Judge { options, tables, noise_rad: benchmark_noise() }
+    }
+
+    /// The integration every run of this judge uses.
+    pub fn integration(&self) -> Integration<'_> {
+        match &self.tables {
+            Tables::Exact(t) => Integration::Exact(t),
+            Tables::Rk4(t) => Integration::Rk4(t),
         }
     }
 
@@ -427,10 +490,7 @@ impl Judge {
     }
 
     fn setup(&self) -> LoopSetup<'_> {
-        LoopSetup {
-            disturbances: &self.disturbances,
-            noise_rad: self.options.noise.then_some(&self.noise_rad[..]),
-        }
+        LoopSetup { integration: self.integration(), noise_rad: self.options.noise.then_some(&self.noise_rad[..]) }
     }
 
     /// Simulates and scores one run with a fresh controller; with the noise on, also its
@@ -457,7 +517,7 @@ impl Judge {
                             Lane { controller: controller.as_mut(), noise_rad: Some(&self.noise_rad) },
                             Lane { controller: twin.as_mut(), noise_rad: None },
                         ],
-                        &self.disturbances,
+                        self.integration(),
                     );
                     (judged, Some(companion))
                 }

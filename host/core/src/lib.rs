@@ -21,6 +21,7 @@
 pub mod closed_loop;
 pub mod controller;
 pub mod criteria;
+pub mod discretisation;
 pub mod evaluation;
 pub mod gear_spring;
 pub mod identification;

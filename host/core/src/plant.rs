@@ -1,10 +1,11 @@
-//! The four-mass flexible arm (SPEC §1) and its integrator.
+//! The four-mass flexible arm (SPEC §1): its equations of motion and the RK4 step.
 //!
 //! Between two samples the controller torque is held (zero-order hold) while the disturbances
-//! keep changing (chirps), and the gear spring can change segment mid-sample, so the judge
-//! integrates with classic fixed-step Runge–Kutta (RK4) on a sub-grid of the sample time
-//! (`evaluation::DEFAULT_SUBSTEPS` per 0.5 ms sample). That is converged: halving the step
-//! changes no deterministic criterion by more than about 1e-6 (`tests/benchmark_core.rs`).
+//! keep changing (chirps), and the gear spring can change segment mid-sample. The judge's
+//! default integrator is exact per spring segment (`discretisation`); classic fixed-step
+//! Runge–Kutta (RK4) on a sub-grid of the sample time stays available as a cross-check
+//! (`evaluation::Integrator::Rk4`), and the two agree to about 1e-7 on every criterion
+//! (`tests/discretisation.rs`).
 
 use nalgebra::SVector;
 
@@ -63,8 +64,20 @@ impl Plant {
     /// `dx/dt`.
     #[inline(always)]
     pub fn derivative(&self, x: &PlantState, inputs: &PlantInputs) -> PlantState {
-        let [qm, qa1, qa2, qa3, dqm, dqa1, dqa2, dqa3] = x.data.0[0];
-        let gear = self.spring.torque_nm(qm - qa1) + self.d[0] * (dqm - dqa1);
+        PlantState::from(self.derivative_by(&x.data.0[0], inputs, |deflection| self.spring.torque_nm(deflection)))
+    }
+
+    /// `dx/dt` with the gear spring replaced by the affine `slope * delta + offset`: the plant
+    /// within one spring segment (the exact integrator's Taylor steps, `discretisation`).
+    #[inline(always)]
+    pub fn affine_derivative(&self, x: &[f64; 8], inputs: &PlantInputs, slope_nm_per_rad: f64, offset_nm: f64) -> [f64; 8] {
+        self.derivative_by(x, inputs, |deflection| slope_nm_per_rad * deflection + offset_nm)
+    }
+
+    #[inline(always)]
+    fn derivative_by(&self, x: &[f64; 8], inputs: &PlantInputs, spring: impl Fn(f64) -> f64) -> [f64; 8] {
+        let [qm, qa1, qa2, qa3, dqm, dqa1, dqa2, dqa3] = *x;
+        let gear = spring(qm - qa1) + self.d[0] * (dqm - dqa1);
         let arm1 = self.k2 * (qa1 - qa2) + self.d[1] * (dqa1 - dqa2);
         let arm2 = self.k3 * (qa2 - qa3) + self.d[2] * (dqa2 - dqa3);
         let ddqm = (inputs.motor_torque_nm + inputs.motor_disturbance_nm - gear - self.fm * dqm)
@@ -72,7 +85,7 @@ impl Plant {
         let ddqa1 = (gear - arm1 - self.fa[0] * dqa1) * self.inv_ja[0];
         let ddqa2 = (arm1 - arm2 - self.fa[1] * dqa2) * self.inv_ja[1];
         let ddqa3 = (arm2 - self.fa[2] * dqa3 + inputs.tool_disturbance_nm) * self.inv_ja[2];
-        PlantState::from([dqm, dqa1, dqa2, dqa3, ddqm, ddqa1, ddqa2, ddqa3])
+        [dqm, dqa1, dqa2, dqa3, ddqm, ddqa1, ddqa2, ddqa3]
     }
 
     /// One RK4 step of length `h_s`; the inputs at the step's start, middle and end are given

@@ -202,6 +202,93 @@ impl DisturbanceTable {
     }
 }
 
+/// One sample interval's disturbances as the exact integrator takes them: over `[t_k, t_k+1)`,
+/// with `tau = (t - t_k) / Ts` in `[0, 1)`, `w(t) = motor_nm + motor_ramp_nm * tau` and likewise
+/// for v.
+///
+/// The pulses are exact: every pulse edge falls on a sample instant, so a pulse is constant
+/// within a sample. The chirps vary within a sample and are replaced by the straight line with
+/// the same integral and the same first moment over the interval (a first-order hold fitted by
+/// moments): the plant's response to an input over one sample is, to first order in the
+/// kernel's variation, a function of exactly those two numbers, so the error is of the order of
+/// a cubic fit's (about 1e-9 of the chirp's effect; `tests/discretisation.rs` measures it).
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct HeldDisturbance {
+    /// w at the start of the interval (its line's value at `tau = 0`), Nm.
+    pub motor_nm: f64,
+    /// w's change over the interval along the line, Nm.
+    pub motor_ramp_nm: f64,
+    /// v at the start of the interval, Nm.
+    pub tool_nm: f64,
+    /// v's change over the interval, Nm.
+    pub tool_ramp_nm: f64,
+}
+
+/// Gauss–Legendre nodes and weights on [0, 1], five points: exact for polynomials of degree 9;
+/// a chirp turns by at most 0.05 rad in a sample, so its moments are exact to rounding.
+const GAUSS_5: [(f64, f64); 5] = [
+    (0.046_910_077_030_668_00, 0.118_463_442_528_094_54),
+    (0.230_765_344_947_158_45, 0.239_314_335_249_683_23),
+    (0.5, 0.284_444_444_444_444_44),
+    (0.769_234_655_052_841_6, 0.239_314_335_249_683_23),
+    (0.953_089_922_969_332, 0.118_463_442_528_094_54),
+];
+
+impl Disturbance {
+    /// The signal over `[t_k, t_k+1)` as a line `(value at tau = 0, change over the interval)`:
+    /// the pulses as held at the interval's middle, the chirps fitted by their integral and
+    /// first moment (see [`HeldDisturbance`]).
+    pub fn held_over_sample(&self, k: usize) -> (f64, f64) {
+        let t_k = sample_time_s(k);
+        let middle = t_k + 0.5 * SAMPLE_TIME_S;
+        let held: f64 = self.pulses.iter().map(|p| p.torque_nm(middle)).sum();
+        let (mut m0, mut m1) = (0.0, 0.0);
+        for c in self.chirps.iter().filter(|c| middle >= c.start_s && middle < c.end_s) {
+            for (tau, weight) in GAUSS_5 {
+                let f = c.torque_nm(t_k + tau * SAMPLE_TIME_S);
+                m0 += weight * f;
+                m1 += weight * tau * f;
+            }
+        }
+        // a + b/2 = m0 and a/2 + b/3 = m1.
+        let ramp = 12.0 * (m1 - 0.5 * m0);
+        (held + (m0 - 0.5 * ramp), ramp)
+    }
+}
+
+/// Both disturbances per sample interval as [`HeldDisturbance`]s, computed once and shared by
+/// every run of the exact integrator.
+#[derive(Debug, Clone)]
+pub struct HeldDisturbanceTable {
+    samples: Vec<HeldDisturbance>,
+}
+
+impl HeldDisturbanceTable {
+    pub fn new() -> Self {
+        let (w, v) = (motor_disturbance(), tool_disturbance());
+        let samples = (0..SAMPLES - 1)
+            .map(|k| {
+                let (motor_nm, motor_ramp_nm) = w.held_over_sample(k);
+                let (tool_nm, tool_ramp_nm) = v.held_over_sample(k);
+                HeldDisturbance { motor_nm, motor_ramp_nm, tool_nm, tool_ramp_nm }
+            })
+            .collect();
+        HeldDisturbanceTable { samples }
+    }
+
+    /// What drives the interval `[t_k, t_k+1)`.
+    #[inline(always)]
+    pub fn interval(&self, k: usize) -> &HeldDisturbance {
+        &self.samples[k]
+    }
+}
+
+impl Default for HeldDisturbanceTable {
+    fn default() -> Self {
+        Self::new()
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -268,5 +355,36 @@ mod tests {
         let f_end = (phase(4.9999) - phase(4.9998)) / 1e-4 / (2.0 * std::f64::consts::PI);
         assert!((f_end - 2.0).abs() < 1e-3);
         assert_eq!(c.torque_nm(5.0), 0.0);
+    }
+
+    #[test]
+    fn the_held_line_of_a_pulse_interval_is_the_pulse_and_of_a_chirp_has_its_moments() {
+        let w = motor_disturbance();
+        // [5, 5.5) holds 3.5 Nm: the first interval of it and the one before.
+        assert_eq!(w.held_over_sample(sample_index(5.0)), (3.5, 0.0));
+        assert_eq!(w.held_over_sample(sample_index(5.0) - 1), (0.0, 0.0));
+        assert_eq!(w.held_over_sample(sample_index(5.5) - 1), (3.5, 0.0));
+        assert_eq!(w.held_over_sample(sample_index(5.5)), (0.0, 0.0));
+        // In a chirp: the line's integral and first moment are the signal's (fine midpoint sums).
+        for k in [sample_index(16.5), sample_index(17.123), sample_index(21.5) - 1] {
+            let (a, b) = w.held_over_sample(k);
+            let n = 20_000;
+            let (mut m0, mut m1) = (0.0, 0.0);
+            for i in 0..n {
+                let tau = (i as f64 + 0.5) / n as f64;
+                let f = w.torque_nm(sample_time_s(k) + tau * SAMPLE_TIME_S);
+                m0 += f / n as f64;
+                m1 += tau * f / n as f64;
+            }
+            assert!((a + b / 2.0 - m0).abs() < 1e-9, "k {k}: {} vs {m0}", a + b / 2.0);
+            assert!((a / 2.0 + b / 3.0 - m1).abs() < 1e-9, "k {k}");
+            // And the line is close to the signal itself: the chirp is nearly straight over 0.5 ms.
+            let t = sample_time_s(k);
+            assert!((a - w.torque_nm(t)).abs() < 1e-3 && (a + b - w.torque_nm(t + SAMPLE_TIME_S)).abs() < 1e-3);
+        }
+        let table = HeldDisturbanceTable::new();
+        assert_eq!(table.interval(0).tool_nm, 5.0);
+        assert_eq!(table.interval(SAMPLES - 2).motor_nm, 7.0);
+        assert_eq!(table.interval(SAMPLES - 2).tool_nm, -7.0);
     }
 }

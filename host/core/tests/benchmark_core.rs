@@ -1,23 +1,29 @@
 //! The benchmark core against the published figures: SPEC §7 (with noise), SPEC §8 (without),
-//! the integrator's convergence, determinism, and the requirements.
+//! the RK4 cross-check's convergence, determinism, and the requirements.
 
 use armbench_core::controller::Controller;
 use armbench_core::criteria::{Criteria, Criterion, Measure};
 use armbench_core::evaluation::{
-    ControllerRole, Entry, Evaluation, Judge, JudgeOptions, RequirementKind, Scope, Stability, Verdict,
+    ControllerRole, Entry, Evaluation, Integrator, Judge, JudgeOptions, RequirementKind, Scope, Stability, Verdict,
 };
 use armbench_core::model::{ModelFactors, ModelId, ModelSet};
 use armbench_sdk::ExamplePid;
 use std::sync::OnceLock;
 
-fn judge(noise: bool, substeps: usize) -> Judge {
-    Judge::new(JudgeOptions { noise, substeps, keep_traces: false })
+/// The judge with the default integrator (exact per spring segment).
+fn judge(noise: bool) -> Judge {
+    Judge::new(JudgeOptions { noise, ..Default::default() })
+}
+
+/// The judge with the RK4 cross-check.
+fn rk4(noise: bool, substeps: usize) -> Judge {
+    Judge::new(JudgeOptions { noise, integrator: Integrator::Rk4, substeps, keep_traces: false })
 }
 
 /// The PID judged with the default options, once for all tests that read it.
 fn pid_with_noise() -> &'static Evaluation {
     static E: OnceLock<Evaluation> = OnceLock::new();
-    E.get_or_init(|| judge(true, armbench_core::evaluation::DEFAULT_SUBSTEPS).evaluate(Entry::single(&ExamplePid::new)))
+    E.get_or_init(|| judge(true).evaluate(Entry::single(&ExamplePid::new)))
 }
 
 fn pid_noise_free() -> &'static Evaluation {
@@ -83,9 +89,13 @@ fn reference() -> serde_json::Value {
 }
 
 fn check_noise_free(label: &str, ours: &Criteria, k: f64, reference: &serde_json::Value) {
+    let mut worst = (0.0f64, "");
     for crit in Criterion::ALL {
         let theirs = reference["criteria"][crit.key()].as_f64().unwrap();
         let o = ours[crit];
+        if !matches!(crit, Criterion::TNoise) && ((o - theirs) / theirs).abs() > worst.0 {
+            worst = (((o - theirs) / theirs).abs(), crit.key());
+        }
         match crit {
             // Settling times to the sample.
             Criterion::Ts1 | Criterion::Ts2 | Criterion::Ts3 | Criterion::Ts4 => {
@@ -103,6 +113,7 @@ fn check_noise_free(label: &str, ours: &Criteria, k: f64, reference: &serde_json
     }
     let k_ref = reference["k"].as_f64().unwrap();
     assert!(((k - k_ref) / k_ref).abs() < 1e-4, "{label} K: {k} vs {k_ref}");
+    println!("{label}: largest relative difference to the SPEC §8 reference {:.2e} ({})", worst.0, worst.1);
 }
 
 #[test]
@@ -141,10 +152,12 @@ fn spec_section_8_noise_free_nominal_trace_agrees_with_the_reference_csv() {
 }
 
 #[test]
-fn halving_the_integrator_step_changes_no_deterministic_criterion_by_more_than_0_1_percent() {
+fn halving_the_rk4_step_changes_no_deterministic_criterion_by_more_than_0_1_percent() {
+    // The cross-check's own convergence (the exact integrator has no step to halve; it is
+    // compared with RK4 at 16 sub-steps in `tests/discretisation.rs`).
     let base = armbench_core::evaluation::DEFAULT_SUBSTEPS;
-    let coarse = judge(false, base).evaluate(Entry::single(&ExamplePid::new));
-    let fine = judge(false, 2 * base).evaluate(Entry::single(&ExamplePid::new));
+    let coarse = rk4(false, base).evaluate(Entry::single(&ExamplePid::new));
+    let fine = rk4(false, 2 * base).evaluate(Entry::single(&ExamplePid::new));
     let mut worst = 0.0f64;
     for (a, b) in coarse.runs.iter().zip(&fine.runs) {
         let (a, b) = (a.criteria.unwrap(), b.criteria.unwrap());
@@ -161,7 +174,7 @@ fn halving_the_integrator_step_changes_no_deterministic_criterion_by_more_than_0
 
 #[test]
 fn two_evaluations_give_identical_bits() {
-    let j = judge(true, 2);
+    let j = judge(true);
     let a = j.evaluate(Entry::single(&ExamplePid::new));
     let b = j.evaluate(Entry::single(&ExamplePid::new));
     assert_eq!(a, b);
@@ -169,7 +182,7 @@ fn two_evaluations_give_identical_bits() {
 
 #[test]
 fn one_thread_and_two_threads_give_identical_bits() {
-    let j = judge(true, 2);
+    let j = judge(true);
     let with = |n| {
         rayon::ThreadPoolBuilder::new()
             .num_threads(n)
@@ -245,7 +258,7 @@ fn r2_is_also_judged_on_nominal_and_must_meet_the_requirements_there() {
     let r1 = ExamplePid::new;
     // A sluggish R2: settles too slowly on M_nom.
     let r2 = || Pid::new(3.0, 1.0, 0.3);
-    let e = judge(true, 2).evaluate(Entry::pair(&r1, &r2));
+    let e = judge(true).evaluate(Entry::pair(&r1, &r2));
     assert!(e.r2_nominal.is_some());
     let failed: Vec<_> = e.failed_requirements().collect();
     assert!(
@@ -260,7 +273,7 @@ fn r2_is_also_judged_on_nominal_and_must_meet_the_requirements_there() {
 #[test]
 fn a_sluggish_controller_misses_the_settling_time_requirement() {
     let slow = || Pid::new(3.0, 1.0, 0.3);
-    let e = judge(true, 2).evaluate(Entry::single(&slow));
+    let e = judge(true).evaluate(Entry::single(&slow));
     assert!(e.disqualification.is_none());
     let missed: Vec<_> = e.failed_requirements().map(|r| r.kind).collect();
     assert!(
@@ -274,7 +287,7 @@ fn a_sluggish_controller_misses_the_settling_time_requirement() {
 #[test]
 fn a_noisy_controller_misses_the_torque_noise_requirement() {
     let noisy = || Pid::new(12.0, 30.0, 6.0);
-    let e = judge(true, 2).evaluate(Entry::single(&noisy));
+    let e = judge(true).evaluate(Entry::single(&noisy));
     let r = e.requirements.iter().find(|r| r.kind == RequirementKind::Criterion(Criterion::TNoise) && r.scope == Scope::Set(ModelSet::Nominal)).unwrap();
     assert!(!r.passed && r.value.unwrap() >= 5.0, "{r:?}");
 }
@@ -283,7 +296,7 @@ fn a_noisy_controller_misses_the_torque_noise_requirement() {
 fn an_unstable_controller_is_judged_unstable_not_crashed() {
     // Positive feedback: the tool runs away.
     let unstable = || Pid::new(-50.0, 0.0, 0.0);
-    let e = judge(true, 2).evaluate(Entry::single(&unstable));
+    let e = judge(true).evaluate(Entry::single(&unstable));
     assert!(e.disqualification.is_none(), "an unstable loop is the plant's fault, not a fault of the module");
     let run = e.runs.iter().find(|r| r.model == ModelId::Nominal).unwrap();
     assert!(matches!(run.stability, Stability::Diverged { .. }), "{:?}", run.stability);
@@ -303,7 +316,7 @@ impl Controller for Relay {
 
 #[test]
 fn a_sustained_oscillation_above_10_um_is_a_limit_cycle() {
-    let e = judge(false, 2).evaluate(Entry::single(&|| Relay));
+    let e = judge(false).evaluate(Entry::single(&|| Relay));
     let run = e.runs.iter().find(|r| r.model == ModelId::Nominal).unwrap();
     match &run.stability {
         Stability::Unstable { evidence, .. } => assert!(evidence.tool_tail_mm > 0.010),
@@ -330,7 +343,7 @@ fn a_controller_returning_nan_is_disqualified_at_that_sample() {
             if self.0 == 0 { f64::NAN } else { 0.0 }
         }
     }
-    let e = judge(true, 2).evaluate(Entry::single(&|| NanAfter(100)));
+    let e = judge(true).evaluate(Entry::single(&|| NanAfter(100)));
     let d = e.disqualification.as_ref().expect("disqualified");
     assert_eq!(d.sample, Some(99));
     assert!(d.to_string().contains("non-finite"), "{d}");
@@ -338,13 +351,13 @@ fn a_controller_returning_nan_is_disqualified_at_that_sample() {
 
 mod properties {
     use super::*;
-    use armbench_core::closed_loop::{LoopSetup, simulate};
-    use armbench_core::scenario::DisturbanceTable;
+    use armbench_core::closed_loop::{Integration, LoopSetup, simulate};
+    use armbench_core::scenario::HeldDisturbanceTable;
     use proptest::prelude::*;
 
-    fn table() -> &'static DisturbanceTable {
-        static T: OnceLock<DisturbanceTable> = OnceLock::new();
-        T.get_or_init(|| DisturbanceTable::new(2))
+    fn table() -> &'static HeldDisturbanceTable {
+        static T: OnceLock<HeldDisturbanceTable> = OnceLock::new();
+        T.get_or_init(HeldDisturbanceTable::new)
     }
 
     proptest! {
@@ -357,7 +370,7 @@ mod properties {
             kp in 1.0f64..30.0, ki in 0.0f64..60.0, kd in 0.0f64..2.0, model in 0u8..10,
         ) {
             let noise = armbench_core::noise::benchmark_noise();
-            let setup = LoopSetup { disturbances: table(), noise_rad: Some(&noise) };
+            let setup = LoopSetup { integration: Integration::Exact(table()), noise_rad: Some(&noise) };
             let params = ModelId::M1(model).parameters();
             let a = simulate(&params, &mut Pid::new(kp, ki, kd), setup);
             let b = std::thread::scope(|s| s.spawn(|| simulate(&params, &mut Pid::new(kp, ki, kd), setup)).join().unwrap());

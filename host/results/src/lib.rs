@@ -481,14 +481,33 @@ pub struct EntryDoc {
 pub struct OptionsDoc {
     /// The benchmark's measurement noise was on.
     pub noise: bool,
-    /// RK4 sub-steps per sample.
+    /// How the plant was integrated between samples: `exact` (exact per gear-spring segment,
+    /// the default) or `rk4` (the cross-check). Results of different integrators differ in the
+    /// last digits and are never reused for each other.
+    #[serde(with = "keyed")]
+    #[schemars(schema_with = "keyed::schema::<armbench_core::evaluation::Integrator>")]
+    pub integrator: armbench_core::evaluation::Integrator,
+    /// Integration steps per sample: RK4's sub-steps, or 1 for the exact integrator.
     pub substeps: usize,
 }
 
 impl From<JudgeOptions> for OptionsDoc {
     /// The options that change results (keeping traces does not).
     fn from(o: JudgeOptions) -> Self {
-        OptionsDoc { noise: o.noise, substeps: o.substeps }
+        OptionsDoc { noise: o.noise, integrator: o.integrator, substeps: o.steps_per_sample() }
+    }
+}
+
+impl keyed::Keyed for armbench_core::evaluation::Integrator {
+    const WHAT: &'static str = "an integrator";
+    fn all() -> Vec<Self> {
+        Self::ALL.to_vec()
+    }
+    fn to_key(&self) -> String {
+        self.key().into()
+    }
+    fn from_key(key: &str) -> Option<Self> {
+        Self::from_key(key)
     }
 }
 

@@ -7,7 +7,6 @@ use anyhow::Result;
 use clap::Args;
 
 use armbench::batch::{BatchOptions, ConsoleProgress, run_batch};
-use armbench::evaluation::DEFAULT_SUBSTEPS;
 use armbench::exit_code;
 
 #[derive(Args)]
@@ -23,18 +22,19 @@ pub struct BatchArgs {
     /// Do not write traces/<id>.json (the web page's plots).
     #[arg(long)]
     no_traces: bool,
-    /// RK4 sub-steps per 0.5 ms sample.
-    #[arg(long, default_value_t = DEFAULT_SUBSTEPS as u16, value_parser = clap::value_parser!(u16).range(1..=64))]
-    substeps: u16,
+    #[command(flatten)]
+    integration: super::judge::IntegrationArgs,
     /// Entries judged at once (default: one per CPU thread).
     #[arg(long, value_parser = clap::value_parser!(u16).range(1..))]
     jobs: Option<u16>,
 }
 
 pub fn run(args: BatchArgs) -> Result<i32> {
+    let (integrator, substeps) = args.integration.choice()?;
     let options = BatchOptions {
         noise: !args.no_noise,
-        substeps: args.substeps as usize,
+        integrator,
+        substeps,
         keep_traces: !args.no_traces,
         jobs: args.jobs.map(usize::from),
         ..BatchOptions::new(args.entries_dir, args.out)

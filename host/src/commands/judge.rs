@@ -6,7 +6,7 @@ use anyhow::{Context, Result, bail};
 use clap::Args;
 
 use armbench::batch::submission::{Builtin, ControllerSource, ReadEntry};
-use armbench::evaluation::{DEFAULT_SUBSTEPS, Judge, JudgeOptions};
+use armbench::evaluation::{DEFAULT_SUBSTEPS, Integrator, Judge, JudgeOptions};
 use armbench::exit_code::{self, OutputNotWritten};
 use armbench::output::{EntryDoc, ResultDoc, TracesDoc};
 use armbench::report::{self, ReportOptions};
@@ -32,15 +32,45 @@ pub struct JudgeArgs {
     /// Switch the measurement noise off (the deterministic figures of SPEC §8).
     #[arg(long)]
     no_noise: bool,
-    /// RK4 sub-steps per 0.5 ms sample.
-    #[arg(long, default_value_t = DEFAULT_SUBSTEPS as u16, value_parser = clap::value_parser!(u16).range(1..=64))]
-    substeps: u16,
+    #[command(flatten)]
+    integration: IntegrationArgs,
     /// Also list every model of M1 and M2 in the report.
     #[arg(long)]
     per_model: bool,
     /// Write every run's tool position and torque (min/max per 50 ms) to this JSON file.
     #[arg(long, value_name = "FILE")]
     traces: Option<PathBuf>,
+}
+
+/// How the plant is integrated (`judge` and `batch`).
+#[derive(Args)]
+pub struct IntegrationArgs {
+    /// `rk4` (the default) or `exact` (exact per gear-spring segment, one step per sample).
+    /// Results of different integrators are never reused for each other.
+    #[arg(long, value_name = "NAME", default_value = "rk4", value_parser = parse_integrator)]
+    integrator: Integrator,
+    /// RK4 sub-steps per 0.5 ms sample (with `--integrator rk4`; default 2).
+    #[arg(long, value_parser = clap::value_parser!(u16).range(1..=64))]
+    substeps: Option<u16>,
+}
+
+fn parse_integrator(name: &str) -> Result<Integrator, String> {
+    Integrator::from_key(name).ok_or_else(|| {
+        let known: Vec<&str> = Integrator::ALL.iter().map(|i| i.key()).collect();
+        format!("unknown integrator `{name}` (known: {})", known.join(", "))
+    })
+}
+
+impl IntegrationArgs {
+    /// The integrator and RK4's sub-steps; `--substeps` without `--integrator rk4` is an error.
+    pub fn choice(&self) -> Result<(Integrator, usize)> {
+        match (self.integrator, self.substeps) {
+            (Integrator::Exact, Some(_)) => {
+                bail!("--substeps applies to --integrator rk4 only (the exact integrator takes one step per sample)")
+            }
+            (integrator, substeps) => Ok((integrator, substeps.map_or(DEFAULT_SUBSTEPS, usize::from))),
+        }
+    }
 }
 
 fn sources(args: &JudgeArgs) -> Result<(ControllerSource, ControllerSource)> {
@@ -63,11 +93,8 @@ pub fn run(args: JudgeArgs) -> Result<i32> {
     let read = ReadEntry::read(&r1_source, &r2_source, engine.limits().max_module_bytes)?;
     let loaded = read.compile(&engine)?;
 
-    let options = JudgeOptions {
-        noise: !args.no_noise,
-        substeps: args.substeps as usize,
-        keep_traces: args.traces.is_some(),
-    };
+    let (integrator, substeps) = args.integration.choice()?;
+    let options = JudgeOptions { noise: !args.no_noise, integrator, substeps, keep_traces: args.traces.is_some() };
     let evaluation = Judge::new(options).evaluate(loaded.entry());
 
     let (r1_doc, r2_doc) = read.docs();

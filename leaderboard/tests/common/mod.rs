@@ -167,10 +167,7 @@ pub fn documents() -> &'static Documents {
             "hostile".into(),
             ResultDoc::not_judged(
                 entry(XSS_NAME, Some(XSS_TEAM), Some("JaVaScRiPt:alert(1)"), true),
-                OptionsDoc {
-                    noise: true,
-                    substeps: judge.options().substeps,
-                },
+                OptionsDoc::from(judge.options()),
                 XSS_REASON.into(),
             ),
             None,

@@ -1,0 +1,468 @@
+//! The judge's default integrator: the plant's exact discretisation per gear-spring segment.
+//!
+//! **Why it is exact.** The gear spring is piecewise linear (SPEC §1), so while the deflection
+//! `delta = qm - qa1` stays in one segment the plant is affine, `dx/dt = A x + b_u U + b_v V +
+//! b_c c`, with `A` the segment's Jacobian ([`LinearPlant::a`]), `U` the motor torque after the
+//! loop gain plus the motor disturbance w, `V` the tool disturbance v, and `c` the segment's
+//! torque offset (`tau1 = slope * delta ± c`, the sign of delta's side). Over one sample `U` and
+//! `V` are straight lines (the controller torque is held; the pulses are constant within a
+//! sample because their edges fall on sample instants; the chirps enter as the line with their
+//! integral and first moment, [`HeldDisturbance`]), so one 0.5 ms step is
+//!
+//! ```text
+//! x(t_k+1) = Φ x(t_k) + Γ0 (b_u U0 + b_v V0 + b_c c) + Γ1 (b_u U1 + b_v V1)
+//! ```
+//!
+//! with `Φ = e^{A Ts}`, `Γ0 = ∫ e^{A (Ts - s)} ds` and `Γ1 = ∫ e^{A (Ts - s)} s / Ts ds`, taken
+//! once per model and segment from the exponential of the augmented matrix
+//! `[[A Ts, B Ts, 0], [0, 0, I], [0, 0, 0]]` (nalgebra's Padé exponential, as
+//! [`LinearPlant::discretise`] does for the zero-order hold).
+//!
+//! **Segment crossings.** When the step ends in another segment than it began (about 0.4 % of
+//! the steps of a typical run), that step is redone: the affine flow of the starting segment is
+//! expanded in a Taylor series about the step's start (its terms fall off like `(ρ Ts)^n / n!`
+//! with `ρ Ts ≤ 0.3` for every model, so [`TAYLOR_TERMS`] terms are exact to rounding), the
+//! instant at which `delta` reaches the boundary is found by safeguarded Newton iteration on
+//! that series, and the rest of the step continues from there in the next segment, as often as
+//! it crosses. A deflection that leaves a segment and comes back within one step is not seen;
+//! the time it spends outside is a fraction of 0.5 ms, and RK4 does not see it either.
+//!
+//! **Arithmetic.** Every sum is written out in a fixed order with no fused multiply-add, so the
+//! result is the same bits whether the compiler uses scalar or vector instructions for the
+//! eight rows (the closed loop runs a copy compiled for AVX2 where the processor has it; a test
+//! checks the two copies agree to the bit).
+
+use nalgebra::SMatrix;
+
+use crate::linearisation::{LinearPlant, PlantColumn};
+use crate::model::PlantParameters;
+use crate::plant::{Plant, PlantInputs, PlantState};
+use crate::scenario::{HeldDisturbance, SAMPLE_TIME_S};
+
+/// Segments of the spring on each side of zero; the last extends to infinity.
+const SEGMENTS: usize = 5;
+/// Signed segments `-4 ..= 4` (segment 0 spans both sides of zero).
+const REGIONS: usize = 2 * SEGMENTS - 1;
+/// Terms of the Taylor series of a crossing step (the constant one included).
+pub const TAYLOR_TERMS: usize = 18;
+/// A step that crosses more boundaries than this finishes in the segment it reached.
+const MAX_CROSSINGS_PER_STEP: usize = 8;
+
+/// One segment's exact step over a sample, every vector by rows of the state.
+#[derive(Debug, Clone, PartialEq)]
+struct SegmentStep {
+    /// `Φ = e^{A Ts}`, column by column.
+    phi_columns: [[f64; 8]; 8],
+    /// `Γ0 b_u`: per Nm of motor torque (and w) held over the sample.
+    held_motor: [f64; 8],
+    /// `Γ0 b_v`: per Nm of tool torque held over the sample.
+    held_tool: [f64; 8],
+    /// `Γ1 b_u`: per Nm that the motor torque rises by over the sample.
+    ramp_motor: [f64; 8],
+    /// `Γ1 b_v`.
+    ramp_tool: [f64; 8],
+    /// `Γ0 b_c`: per Nm of the spring's torque offset.
+    held_offset: [f64; 8],
+}
+
+impl SegmentStep {
+    fn new(p: &PlantParameters, slope_nm_per_rad: f64) -> Self {
+        let lp = LinearPlant::new(p, slope_nm_per_rad);
+        let h = SAMPLE_TIME_S;
+        let mut offset = PlantColumn::zeros();
+        offset[4] = -1.0 / p.motor_inertia_kg_m2;
+        offset[5] = 1.0 / p.arm_inertia_kg_m2[0];
+        let mut m = SMatrix::<f64, 14, 14>::zeros();
+        m.fixed_view_mut::<8, 8>(0, 0).copy_from(&(lp.a * h));
+        m.fixed_view_mut::<8, 1>(0, 8).copy_from(&(lp.b_torque * h));
+        m.fixed_view_mut::<8, 1>(0, 9).copy_from(&(lp.b_tool_disturbance * h));
+        m.fixed_view_mut::<8, 1>(0, 10).copy_from(&(offset * h));
+        for i in 0..3 {
+            m[(8 + i, 11 + i)] = 1.0;
+        }
+        let e = m.exp();
+        let column = |j: usize| -> [f64; 8] { std::array::from_fn(|i| e[(i, j)]) };
+        SegmentStep {
+            phi_columns: std::array::from_fn(column),
+            held_motor: column(8),
+            held_tool: column(9),
+            held_offset: column(10),
+            ramp_motor: column(11),
+            ramp_tool: column(12),
+        }
+    }
+
+    /// `Φ x + Γ0 (b_u u + b_v v) + Γ1 (b_u u_ramp + b_v v_ramp) + offset`, row by row in a
+    /// fixed order ([`apply_avx2`](Self::apply_avx2) does the same operations four rows at once).
+    #[inline(always)]
+    fn apply(&self, x: &[f64; 8], u: f64, v: f64, u_ramp: f64, v_ramp: f64, offset: &[f64; 8]) -> [f64; 8] {
+        let c = &self.phi_columns;
+        let mut out = [0.0; 8];
+        for i in 0..8 {
+            let positions = (c[0][i] * x[0] + c[1][i] * x[1]) + (c[2][i] * x[2] + c[3][i] * x[3]);
+            let rates = (c[4][i] * x[4] + c[5][i] * x[5]) + (c[6][i] * x[6] + c[7][i] * x[7]);
+            let held = self.held_motor[i] * u + self.held_tool[i] * v;
+            let ramps = self.ramp_motor[i] * u_ramp + self.ramp_tool[i] * v_ramp;
+            // The inputs' share does not depend on x: summed first, it is off the chain from
+            // one sample's state to the next.
+            out[i] = (positions + rates) + ((held + ramps) + offset[i]);
+        }
+        out
+    }
+
+    /// [`apply`](Self::apply) with AVX2, four rows per instruction: the same multiplications
+    /// and the same additions in the same grouping (IEEE operations are exact per lane and
+    /// commutative, so the bits are the same; no fused multiply-add).
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    #[inline]
+    fn apply_avx2(&self, x: &[f64; 8], u: f64, v: f64, u_ramp: f64, v_ramp: f64, offset: &[f64; 8]) -> [f64; 8] {
+        use std::arch::x86_64::{__m256d, _mm256_add_pd, _mm256_loadu_pd, _mm256_mul_pd, _mm256_set1_pd, _mm256_storeu_pd};
+        let rows = |half: usize| -> __m256d {
+            // SAFETY: every array has 8 elements; `4 * half + 4 <= 8`.
+            let load = |a: &[f64; 8]| unsafe { _mm256_loadu_pd(a.as_ptr().add(4 * half)) };
+            let term = |j: usize| _mm256_mul_pd(load(&self.phi_columns[j]), _mm256_set1_pd(x[j]));
+            let positions = _mm256_add_pd(_mm256_add_pd(term(0), term(1)), _mm256_add_pd(term(2), term(3)));
+            let rates = _mm256_add_pd(_mm256_add_pd(term(4), term(5)), _mm256_add_pd(term(6), term(7)));
+            let held = _mm256_add_pd(
+                _mm256_mul_pd(load(&self.held_motor), _mm256_set1_pd(u)),
+                _mm256_mul_pd(load(&self.held_tool), _mm256_set1_pd(v)),
+            );
+            let ramps = _mm256_add_pd(
+                _mm256_mul_pd(load(&self.ramp_motor), _mm256_set1_pd(u_ramp)),
+                _mm256_mul_pd(load(&self.ramp_tool), _mm256_set1_pd(v_ramp)),
+            );
+            _mm256_add_pd(_mm256_add_pd(positions, rates), _mm256_add_pd(_mm256_add_pd(held, ramps), load(offset)))
+        };
+        let mut out = [0.0; 8];
+        // SAFETY: `out` has 8 elements.
+        unsafe {
+            _mm256_storeu_pd(out.as_mut_ptr(), rows(0));
+            _mm256_storeu_pd(out.as_mut_ptr().add(4), rows(1));
+        }
+        out
+    }
+}
+
+/// One model's plant, discretised exactly per spring segment (see the module's doc).
+#[derive(Debug, Clone)]
+pub struct ExactPlant {
+    plant: Plant,
+    spacing_rad: f64,
+    inverse_spacing_per_rad: f64,
+    /// Per segment from zero outwards: the slope and the offset `c` (`tau1 = slope delta + c`
+    /// for positive delta), Nm/rad and Nm.
+    slopes_nm_per_rad: [f64; SEGMENTS],
+    offsets_nm: [f64; SEGMENTS],
+    segments: [SegmentStep; SEGMENTS],
+    /// Per signed segment `r` (index `r + 4`): `sign(r) c Γ0 b_c`, the offset's share of a step.
+    region_offsets: [[f64; 8]; REGIONS],
+}
+
+/// A signed segment, `-4 ..= 4`.
+type Region = i32;
+
+/// The signed spring segment a state's deflection is in, carried from one step to the next
+/// ([`ExactPlant::step`]): the next step's matrices are then known before its state is, so the
+/// processor need not wait for the state to find them.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct Segment(Region);
+
+impl ExactPlant {
+    pub fn new(p: &PlantParameters) -> Self {
+        let plant = Plant::new(p);
+        let spring = *plant.gear_spring();
+        let spacing_rad = spring.last_breakpoint_rad() / 4.0;
+        let slopes_nm_per_rad = spring.slopes_nm_per_rad();
+        let offsets_nm: [f64; SEGMENTS] = std::array::from_fn(|i| {
+            let start = i as f64 * spacing_rad;
+            spring.torque_nm(start) - slopes_nm_per_rad[i] * start
+        });
+        let segments: [SegmentStep; SEGMENTS] = std::array::from_fn(|i| SegmentStep::new(p, slopes_nm_per_rad[i]));
+        let region_offsets = std::array::from_fn(|index| {
+            let r = index as Region - (SEGMENTS as Region - 1);
+            let segment = r.unsigned_abs() as usize;
+            let c = if r < 0 { -offsets_nm[segment] } else { offsets_nm[segment] };
+            segments[segment].held_offset.map(|g| g * c)
+        });
+        ExactPlant {
+            plant,
+            spacing_rad,
+            inverse_spacing_per_rad: 1.0 / spacing_rad,
+            slopes_nm_per_rad,
+            offsets_nm,
+            segments,
+            region_offsets,
+        }
+    }
+
+    /// The continuous-time plant (outputs, the RK4 cross-check).
+    pub fn plant(&self) -> &Plant {
+        &self.plant
+    }
+
+    /// The signed segment of a deflection.
+    #[inline(always)]
+    fn region(&self, deflection_rad: f64) -> Region {
+        // `as usize` saturates (and sends NaN to 0), so any deflection has a segment.
+        let segment = ((deflection_rad.abs() * self.inverse_spacing_per_rad) as usize).min(SEGMENTS - 1) as Region;
+        if deflection_rad < 0.0 { -segment } else { segment }
+    }
+
+    /// The segment of a state's deflection (at rest: segment 0).
+    pub fn segment_of(&self, x: &PlantState) -> Segment {
+        Segment(self.region(x[0] - x[1]))
+    }
+
+    /// One sample: the state at `t_k+1` from the state at `t_k` in `segment` (which must be
+    /// [`segment_of`](Self::segment_of) it, and becomes the new state's), the motor torque held
+    /// over the sample (after the loop gain) and the disturbances over it.
+    #[inline(always)]
+    pub fn step(&self, x: &PlantState, segment: &mut Segment, motor_torque_nm: f64, d: &HeldDisturbance) -> PlantState {
+        self.step_on::<false>(x, segment, motor_torque_nm, d)
+    }
+
+    /// [`step`](Self::step) with the AVX2 arithmetic when `AVX2` (bit-identical results).
+    ///
+    /// # Safety
+    /// With `AVX2` true, the processor must have AVX2.
+    #[inline(always)]
+    pub unsafe fn step_avx2<const AVX2: bool>(
+        &self,
+        x: &PlantState,
+        segment: &mut Segment,
+        motor_torque_nm: f64,
+        d: &HeldDisturbance,
+    ) -> PlantState {
+        self.step_on::<AVX2>(x, segment, motor_torque_nm, d)
+    }
+
+    #[inline(always)]
+    fn step_on<const AVX2: bool>(&self, x: &PlantState, segment: &mut Segment, motor_torque_nm: f64, d: &HeldDisturbance) -> PlantState {
+        let x = &x.data.0[0];
+        let r = segment.0;
+        let step = &self.segments[r.unsigned_abs() as usize];
+        let offset = &self.region_offsets[(r + SEGMENTS as Region - 1) as usize];
+        let u = motor_torque_nm + d.motor_nm;
+        let next = match AVX2 {
+            #[cfg(target_arch = "x86_64")]
+            // SAFETY: the caller of `step_avx2::<true>` vouches for AVX2.
+            true => unsafe { step.apply_avx2(x, u, d.tool_nm, d.motor_ramp_nm, d.tool_ramp_nm, offset) },
+            _ => step.apply(x, u, d.tool_nm, d.motor_ramp_nm, d.tool_ramp_nm, offset),
+        };
+        if self.region(next[0] - next[1]) == r {
+            PlantState::from(next)
+        } else {
+            let next = self.step_across(x, r, motor_torque_nm, d);
+            segment.0 = self.region(next[0] - next[1]);
+            PlantState::from(next)
+        }
+    }
+
+    /// A sample in which the deflection leaves its segment: piece by piece, each piece ending
+    /// where the deflection reaches the next boundary.
+    #[cold]
+    #[inline(never)]
+    fn step_across(&self, x0: &[f64; 8], r0: Region, motor_torque_nm: f64, d: &HeldDisturbance) -> [f64; 8] {
+        let (mut x, mut r, mut elapsed_s) = (*x0, r0, 0.0);
+        for _ in 0..MAX_CROSSINGS_PER_STEP {
+            let series = self.series(&x, r, elapsed_s, motor_torque_nm, d);
+            let remaining_s = SAMPLE_TIME_S - elapsed_s;
+            let end = series.state_at(remaining_s);
+            let r_end = self.region(end[0] - end[1]);
+            if r_end == r {
+                return end;
+            }
+            let up = r_end > r;
+            let boundary = self.boundary_rad(r, up);
+            let end_deflection = end[0] - end[1];
+            if (up && end_deflection < boundary) || (!up && end_deflection > boundary) {
+                // Only the segment lookup's rounding said it left: it ends on the boundary.
+                return end;
+            }
+            let crossing_s = series.crossing(boundary, remaining_s, up);
+            x = series.state_at(crossing_s);
+            elapsed_s += crossing_s;
+            r += if up { 1 } else { -1 };
+            if elapsed_s >= SAMPLE_TIME_S {
+                return x;
+            }
+        }
+        self.series(&x, r, elapsed_s, motor_torque_nm, d).state_at(SAMPLE_TIME_S - elapsed_s)
+    }
+
+    /// The boundary of signed segment `r` on its upper (`up`) or lower side, rad.
+    fn boundary_rad(&self, r: Region, up: bool) -> f64 {
+        let n = match (up, r >= 0, r > 0) {
+            (true, true, _) => r + 1,
+            (true, false, _) => r,
+            (false, _, true) => r,
+            (false, _, false) => r - 1,
+        };
+        n as f64 * self.spacing_rad
+    }
+
+    /// The Taylor series of the affine flow of segment `r` from state `x` at `elapsed_s` into
+    /// the sample.
+    fn series(&self, x: &[f64; 8], r: Region, elapsed_s: f64, motor_torque_nm: f64, d: &HeldDisturbance) -> Series {
+        let segment = r.unsigned_abs() as usize;
+        let slope = self.slopes_nm_per_rad[segment];
+        let offset = if r < 0 { -self.offsets_nm[segment] } else { self.offsets_nm[segment] };
+        let tau = elapsed_s / SAMPLE_TIME_S;
+        let now = PlantInputs {
+            motor_torque_nm,
+            motor_disturbance_nm: d.motor_nm + d.motor_ramp_nm * tau,
+            tool_disturbance_nm: d.tool_nm + d.tool_ramp_nm * tau,
+        };
+        let rate = PlantInputs {
+            motor_torque_nm: 0.0,
+            motor_disturbance_nm: d.motor_ramp_nm / SAMPLE_TIME_S,
+            tool_disturbance_nm: d.tool_ramp_nm / SAMPLE_TIME_S,
+        };
+        let none = PlantInputs::default();
+        let mut terms = [[0.0; 8]; TAYLOR_TERMS];
+        terms[0] = *x;
+        terms[1] = self.plant.affine_derivative(x, &now, slope, offset);
+        for n in 1..TAYLOR_TERMS - 1 {
+            let inputs = if n == 1 { &rate } else { &none };
+            let derivative = self.plant.affine_derivative(&terms[n], inputs, slope, 0.0);
+            let scale = 1.0 / (n + 1) as f64;
+            terms[n + 1] = derivative.map(|v| v * scale);
+        }
+        Series { terms }
+    }
+}
+
+/// `x(s + σ) = Σ terms[n] σ^n`.
+struct Series {
+    terms: [[f64; 8]; TAYLOR_TERMS],
+}
+
+impl Series {
+    fn state_at(&self, sigma_s: f64) -> [f64; 8] {
+        let mut x = self.terms[TAYLOR_TERMS - 1];
+        for term in self.terms[..TAYLOR_TERMS - 1].iter().rev() {
+            for i in 0..8 {
+                x[i] = x[i] * sigma_s + term[i];
+            }
+        }
+        x
+    }
+
+    /// The deflection and its rate at `σ`.
+    fn deflection_at(&self, sigma_s: f64) -> (f64, f64) {
+        let coefficient = |n: usize| self.terms[n][0] - self.terms[n][1];
+        let mut value = coefficient(TAYLOR_TERMS - 1);
+        let mut rate = 0.0;
+        for n in (0..TAYLOR_TERMS - 1).rev() {
+            rate = rate * sigma_s + value;
+            value = value * sigma_s + coefficient(n);
+        }
+        (value, rate)
+    }
+
+    /// The instant in `(0, remaining_s]` at which the deflection, inside at 0 and beyond the
+    /// boundary at `remaining_s`, reaches it: Newton's iteration kept inside the bracket.
+    fn crossing(&self, boundary_rad: f64, remaining_s: f64, up: bool) -> f64 {
+        let sign = if up { 1.0 } else { -1.0 };
+        // g < 0 inside, g ≥ 0 beyond.
+        let g = |s: f64| {
+            let (value, rate) = self.deflection_at(s);
+            (sign * (value - boundary_rad), sign * rate)
+        };
+        let (mut lo, mut hi) = (0.0, remaining_s);
+        let (g_lo, _) = g(lo);
+        let (g_hi, _) = g(hi);
+        let mut s = if g_lo < 0.0 && g_hi > g_lo { hi * (-g_lo / (g_hi - g_lo)) } else { 0.5 * hi };
+        for _ in 0..64 {
+            let (value, rate) = g(s);
+            if value < 0.0 {
+                lo = s;
+            } else {
+                hi = s;
+            }
+            let newton = s - value / rate;
+            let next = if newton > lo && newton < hi { newton } else { 0.5 * (lo + hi) };
+            if (next - s).abs() <= 1e-18 || hi - lo <= 1e-18 {
+                return next;
+            }
+            s = next;
+        }
+        s
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::model::ModelId;
+
+    fn state(seed: u64) -> [f64; 8] {
+        let mut s = seed.wrapping_mul(0x9e37_79b9_7f4a_7c15) | 1;
+        std::array::from_fn(|i| {
+            s ^= s << 13;
+            s ^= s >> 7;
+            s ^= s << 17;
+            let u = (s >> 11) as f64 / (1u64 << 53) as f64 - 0.5;
+            if i < 4 { 0.1 * u } else { 2.0 * u }
+        })
+    }
+
+    #[test]
+    fn the_series_over_a_whole_sample_is_the_exact_step_in_every_segment_of_every_model() {
+        let d = HeldDisturbance { motor_nm: 3.5, motor_ramp_nm: 0.02, tool_nm: -7.0, tool_ramp_nm: -0.01 };
+        for model in ModelId::all() {
+            let exact = ExactPlant::new(&model.parameters());
+            for r in -4..=4 {
+                let mut x = state(r as u64 + 17);
+                // Put the deflection in the middle of segment r.
+                let middle = (r as f64 + if r < 0 { -0.5 } else { 0.5 }) * exact.spacing_rad;
+                x[1] = x[0] - if r == 0 { 0.3 * exact.spacing_rad } else { middle };
+                assert_eq!(exact.region(x[0] - x[1]), r);
+                let segment = &exact.segments[r.unsigned_abs() as usize];
+                let offset = &exact.region_offsets[(r + 4) as usize];
+                let fast = segment.apply(&x, 1.5 + d.motor_nm, d.tool_nm, d.motor_ramp_nm, d.tool_ramp_nm, offset);
+                let series = exact.series(&x, r, 0.0, 1.5, &d).state_at(SAMPLE_TIME_S);
+                for i in 0..8 {
+                    let scale = if i < 4 { 0.1 } else { 2.0 };
+                    assert!((fast[i] - series[i]).abs() < 1e-13 * scale, "{model} r {r} x{i}: {} vs {}", fast[i], series[i]);
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn a_step_across_a_boundary_agrees_with_many_small_rk4_steps() {
+        let p = PlantParameters::nominal();
+        let exact = ExactPlant::new(&p);
+        let plant = Plant::new(&p);
+        let dx = exact.spacing_rad;
+        // Deflection just below 2 dx, rising fast: it crosses into segment 2 within the sample.
+        let mut x = [0.0; 8];
+        x[0] = 2.0 * dx - 2e-4;
+        x[4] = 1.0;
+        let d = HeldDisturbance { motor_nm: 3.5, motor_ramp_nm: 0.05, tool_nm: 0.0, tool_ramp_nm: 0.0 };
+        let mut segment = exact.segment_of(&PlantState::from(x));
+        assert_eq!(segment, Segment(1));
+        let stepped = exact.step(&PlantState::from(x), &mut segment, 8.0, &d);
+        assert_eq!(segment, Segment(2));
+        assert_eq!(exact.region(stepped[0] - stepped[1]), 2);
+        // RK4's error at the kink falls slowly (the step that holds it is only second order).
+        let n = 16_384;
+        let h = SAMPLE_TIME_S / n as f64;
+        let at = |t: f64| PlantInputs {
+            motor_torque_nm: 8.0,
+            motor_disturbance_nm: d.motor_nm + d.motor_ramp_nm * (t / SAMPLE_TIME_S),
+            tool_disturbance_nm: 0.0,
+        };
+        let mut y = PlantState::from(x);
+        for j in 0..n {
+            let t = j as f64 * h;
+            y = plant.rk4_step(&y, h, &at(t), &at(t + 0.5 * h), &at(t + h));
+        }
+        for i in 0..8 {
+            let scale = if i < 4 { 0.1 } else { 2.0 };
+            assert!((stepped[i] - y[i]).abs() < 1e-12 * scale, "x{i}: {} vs {}", stepped[i], y[i]);
+        }
+    }
+}

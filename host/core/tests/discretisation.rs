@@ -1,0 +1,89 @@
+//! The exact integrator (`discretisation`) against RK4 at 16 sub-steps, and its compiled copies
+//! against each other.
+
+use armbench_core::closed_loop::{Integration, Kernel, Lane, simulate_lanes_on};
+use armbench_core::criteria::Criterion;
+use armbench_core::evaluation::{Entry, Evaluation, Integrator, Judge, JudgeOptions};
+use armbench_core::model::ModelId;
+use armbench_core::noise::benchmark_noise;
+use armbench_core::scenario::HeldDisturbanceTable;
+use armbench_sdk::ExamplePid;
+
+fn evaluate(noise: bool, integrator: Integrator, substeps: usize) -> Evaluation {
+    Judge::new(JudgeOptions { noise, integrator, substeps, keep_traces: false }).evaluate(Entry::single(&ExamplePid::new))
+}
+
+/// The largest relative difference of any criterion of any run, and where.
+fn largest_difference(a: &Evaluation, b: &Evaluation, skip: &[Criterion]) -> (f64, String) {
+    let mut worst = (0.0f64, String::new());
+    for (ra, rb) in a.runs.iter().zip(&b.runs) {
+        let (ca, cb) = (ra.criteria.unwrap(), rb.criteria.unwrap());
+        for c in Criterion::ALL.into_iter().filter(|c| !skip.contains(c)) {
+            let d = ((ca[c] - cb[c]) / cb[c]).abs();
+            if d > worst.0 {
+                worst = (d, format!("{} {}: {} vs {}", ra.model, c.key(), ca[c], cb[c]));
+            }
+        }
+    }
+    worst
+}
+
+#[test]
+fn every_criterion_of_every_run_is_within_1e_6_of_rk4_at_16_substeps() {
+    for noise in [false, true] {
+        let exact = evaluate(noise, Integrator::Exact, 1);
+        let rk4 = evaluate(noise, Integrator::Rk4, 16);
+        // Without noise T_NOISE is ~1e-5 Nm of numerical residue, not a figure: compared absolutely.
+        let skip = if noise { vec![] } else { vec![Criterion::TNoise] };
+        let (worst, at) = largest_difference(&exact, &rk4, &skip);
+        println!("noise {noise}: largest relative difference to RK4 x16 {worst:.2e} ({at})");
+        assert!(worst <= 1e-6, "noise {noise}: {worst:.2e} at {at}");
+        if !noise {
+            for (ra, rb) in exact.runs.iter().zip(&rk4.runs) {
+                let (a, b) = (ra.criteria.unwrap()[Criterion::TNoise], rb.criteria.unwrap()[Criterion::TNoise]);
+                assert!((a - b).abs() < 1e-8, "{} t_noise {a} vs {b}", ra.model);
+            }
+        }
+        assert_eq!(exact.verdict, rk4.verdict);
+        for (ra, rb) in exact.runs.iter().zip(&rk4.runs) {
+            assert_eq!(ra.stability.is_stable(), rb.stability.is_stable(), "{}", ra.model);
+        }
+    }
+}
+
+/// A PID that drives the gear hard: its deflection crosses segment boundaries often.
+struct Aggressive {
+    pid: ExamplePid,
+}
+
+impl armbench_core::controller::Controller for Aggressive {
+    fn step(&mut self, y: f64) -> f64 {
+        4.0 * self.pid.step(y) + if y > 0.0 { -3.0 } else { 3.0 }
+    }
+}
+
+#[test]
+fn the_portable_and_the_vector_copies_of_the_loop_give_the_same_bits() {
+    let table = HeldDisturbanceTable::new();
+    let noise = benchmark_noise();
+    let kernels = Kernel::available();
+    println!("kernels on this processor: {kernels:?}");
+    for model in [ModelId::Nominal, ModelId::M2(3), ModelId::DelayMargin] {
+        let parameters = model.parameters();
+        let records: Vec<_> = kernels
+            .iter()
+            .map(|&kernel| {
+                let (mut a, mut b) = (ExamplePid::new(), Aggressive { pid: ExamplePid::new() });
+                simulate_lanes_on(
+                    kernel,
+                    &parameters,
+                    [Lane { controller: &mut a, noise_rad: Some(&noise) }, Lane { controller: &mut b, noise_rad: None }],
+                    Integration::Exact(&table),
+                )
+            })
+            .collect();
+        for r in &records[1..] {
+            assert_eq!(r, &records[0], "{model}");
+        }
+    }
+}
