@@ -225,6 +225,103 @@ fn new_checks_figure(entries: &[Entry<'_>], repeat: usize) {
     }
 }
 
+/// The native PID's noise-free nominal torques replayed through the exact plant step.
+fn replay(
+    exact: &armbench_core::discretisation::ExactPlant,
+    table: &armbench_core::scenario::HeldDisturbanceTable,
+    torques_nm: &[f64],
+    avx2: bool,
+) -> f64 {
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    fn with_avx2(
+        exact: &armbench_core::discretisation::ExactPlant,
+        table: &armbench_core::scenario::HeldDisturbanceTable,
+        torques_nm: &[f64],
+    ) -> f64 {
+        // SAFETY: only called where the processor has AVX2.
+        body(torques_nm, |x, segment, k| unsafe { exact.step_avx2::<true>(x, segment, torques_nm[k], table.interval(k)) }, exact)
+    }
+    #[inline(always)]
+    fn body(
+        torques_nm: &[f64],
+        step: impl Fn(&armbench::plant::PlantState, &mut armbench_core::discretisation::Segment, usize) -> armbench::plant::PlantState,
+        exact: &armbench_core::discretisation::ExactPlant,
+    ) -> f64 {
+        let mut x = armbench::plant::PlantState::zeros();
+        let mut segment = exact.segment_of(&x);
+        for k in 0..torques_nm.len() - 1 {
+            x = step(&x, &mut segment, k);
+        }
+        x[0]
+    }
+    #[cfg(target_arch = "x86_64")]
+    if avx2 {
+        // SAFETY: the caller asks for AVX2 only where `Kernel::available` lists it.
+        return unsafe { with_avx2(exact, table, torques_nm) };
+    }
+    let _ = avx2;
+    body(torques_nm, |x, segment, k| exact.step(x, segment, torques_nm[k], table.interval(k)), exact)
+}
+
+/// One thread: the plant alone (the recorded torques of the native PID's noise-free nominal
+/// run replayed through the exact step, for each compiled copy of it), and the whole loop per
+/// simulated sample (plant, controller, measurement, traces) for a noise-free run alone and for
+/// a run with its noise-free companion, best of `repeat` rounds.
+fn plant_and_loop_figure(repeat: usize) -> Result<()> {
+    use armbench::closed_loop::{Integration, Kernel, LoopSetup, simulate};
+    use armbench::evaluation::{PlannedRun, Roles};
+    let one_thread = rayon::ThreadPoolBuilder::new().num_threads(1).build().context("making a one-thread pool")?;
+    let parameters = armbench::model::ModelId::Nominal.parameters();
+    let table = armbench_core::scenario::HeldDisturbanceTable::new();
+    let record = simulate(
+        &parameters,
+        &mut armbench_sdk::ExamplePid::new(),
+        LoopSetup { integration: Integration::Exact(&table), noise_rad: None },
+    );
+    let torques_nm: Vec<f64> = record.trace.motor_torque_nm.iter().map(|t| t * parameters.loop_gain).collect();
+    let exact = armbench_core::discretisation::ExactPlant::new(&parameters);
+    let per_sample = |d: Duration| d.as_secs_f64() * 1e9 / SAMPLES as f64;
+    let best = |f: &dyn Fn()| {
+        (0..repeat.max(1))
+            .map(|_| {
+                let t = Instant::now();
+                f();
+                per_sample(t.elapsed())
+            })
+            .fold(f64::INFINITY, f64::min)
+    };
+    let plant: Vec<String> = Kernel::available()
+        .into_iter()
+        .map(|kernel| {
+            let ns = best(&|| {
+                std::hint::black_box(replay(&exact, &table, &torques_nm, kernel == Kernel::Avx2));
+            });
+            format!("{kernel:?} {ns:.1} ns")
+        })
+        .collect();
+    println!("one thread, the exact plant step alone (replayed torques): {} per sample", plant.join(", "));
+    let pid = armbench_sdk::ExamplePid::new;
+    let run = PlannedRun { model: armbench::model::ModelId::Nominal, roles: Roles::Both };
+    let noise_off = Judge::new(JudgeOptions { noise: false, ..JudgeOptions::default() });
+    let noise_on = Judge::new(JudgeOptions::default());
+    let alone = one_thread.install(|| {
+        best(&|| {
+            std::hint::black_box(noise_off.run(&pid, run));
+        })
+    });
+    let paired = one_thread.install(|| {
+        best(&|| {
+            std::hint::black_box(noise_on.run(&pid, run));
+        })
+    });
+    println!(
+        "one thread, native PID on M_nom, the whole loop and its scoring: {alone:.1} ns per sample noise-free (one lane), {paired:.1} ns per sample with the noise and its companion (two lanes, {:.1} ns per lane)",
+        paired / 2.0
+    );
+    Ok(())
+}
+
 /// What WebAssembly may add to a step of the example PID, on one thread, over the same PID
 /// run natively: the guard of the sandbox's speed (README, "Speed").
 pub const WASM_STEP_GUARD_NS: f64 = 40.0;
@@ -232,7 +329,13 @@ pub const WASM_STEP_GUARD_NS: f64 = 40.0;
 pub fn run(args: BenchArgs) -> Result<i32> {
     let t = Instant::now();
     let judge = Judge::new(JudgeOptions::default());
-    println!("judge set-up (disturbance table, noise): {:.1} ms", t.elapsed().as_secs_f64() * 1e3);
+    println!(
+        "judge set-up (disturbance table, noise): {:.1} ms; integrator {} ({} step(s) per sample), vector copy of the loop: {:?}",
+        t.elapsed().as_secs_f64() * 1e3,
+        judge.options().integrator,
+        judge.options().steps_per_sample(),
+        armbench::closed_loop::Kernel::detect()
+    );
     let runs = Judge::planned_runs(true).len();
     let samples = (runs * SAMPLES) as f64;
     println!(
@@ -262,6 +365,7 @@ pub fn run(args: BenchArgs) -> Result<i32> {
         times[0].as_secs_f64() * 1e9 / samples
     );
     new_checks_figure(&entries, args.repeat);
+    plant_and_loop_figure(args.repeat)?;
     if let (Some(path), Some(wasm)) = (&args.wasm, times.get(1)) {
         println!(
             "wasm PID ({}): full evaluation {:.1} ms, {:.1} ns per simulated sample",

@@ -160,6 +160,41 @@ impl MeasurementDelay {
     }
 }
 
+/// The last few measurement records, as many as the delay reads: what [`MeasurementDelay::read`]
+/// reads from the whole record, without keeping 110 001 of them per run.
+#[derive(Debug, Clone)]
+struct RecentRecords {
+    ring: Vec<f64>,
+    mask: usize,
+}
+
+impl RecentRecords {
+    fn new(delay: &MeasurementDelay) -> Self {
+        let size = (delay.whole + 2).next_power_of_two();
+        RecentRecords { ring: vec![0.0; size], mask: size - 1 }
+    }
+
+    #[inline(always)]
+    fn push(&mut self, k: usize, y: f64) {
+        self.ring[k & self.mask] = y;
+    }
+
+    /// Exactly [`MeasurementDelay::read`] at `k`, given that `y[0..=k]` were pushed.
+    #[inline(always)]
+    fn read(&self, delay: &MeasurementDelay, k: usize) -> f64 {
+        if (k as f64) < delay.samples - 1e-9 {
+            return 0.0;
+        }
+        let newer = self.ring[(k - delay.whole) & self.mask];
+        if delay.fraction == 0.0 {
+            newer
+        } else {
+            let older = if k > delay.whole { self.ring[(k - delay.whole - 1) & self.mask] } else { 0.0 };
+            (1.0 - delay.fraction) * newer + delay.fraction * older
+        }
+    }
+}
+
 /// One closed loop that [`simulate_lanes`] drives: its controller and its measurement noise
 /// (`None`: noise-free).
 pub struct Lane<'c, 'n> {
@@ -318,7 +353,7 @@ fn sample_loop<const N: usize>(
     let delay = MeasurementDelay::new(parameters.measurement_delay_s);
 
     let mut traces: [Trace; N] = std::array::from_fn(|_| Trace::with_capacity(SAMPLES));
-    let mut measured: [Vec<f64>; N] = std::array::from_fn(|_| Vec::with_capacity(SAMPLES));
+    let mut measured: [RecentRecords; N] = std::array::from_fn(|_| RecentRecords::new(&delay));
     let mut states = [PlantState::zeros(); N];
     let mut ends: [Option<RunEnd>; N] = std::array::from_fn(|_| None);
     let mut torques_nm = [0.0; N];
@@ -345,8 +380,8 @@ fn sample_loop<const N: usize>(
             trace.motor_angle_rad.push(qm);
             trace.gear_deflection_rad.push(Plant::gear_deflection_rad(x));
 
-            measured[i].push(qm + lanes[i].noise_rad.map_or(0.0, |n| n[k]));
-            let y = delay.read(&measured[i], k);
+            measured[i].push(k, qm + lanes[i].noise_rad.map_or(0.0, |n| n[k]));
+            let y = measured[i].read(&delay, k);
             let request_nm = match lanes[i].controller.try_step(y) {
                 Ok(u) if u.is_finite() => u,
                 Ok(value) => {
@@ -409,5 +444,20 @@ mod tests {
         assert_eq!(d.read(&y, 3), 0.0);
         assert_eq!(d.read(&y, 4), 1.0);
         assert_eq!(d.read(&y, 5), 2.0);
+    }
+
+    #[test]
+    fn the_recent_records_read_what_the_whole_record_reads() {
+        for factor in [1.0, 1.1, 2.3, 4.0, 7.5] {
+            let d = MeasurementDelay::new(0.5e-3 * factor);
+            let mut ring = RecentRecords::new(&d);
+            let mut all = Vec::new();
+            for k in 0..40 {
+                let y = (k as f64 * 0.7).sin();
+                all.push(y);
+                ring.push(k, y);
+                assert_eq!(ring.read(&d, k).to_bits(), d.read(&all, k).to_bits(), "delay x{factor}, k {k}");
+            }
+        }
     }
 }

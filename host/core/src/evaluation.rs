@@ -28,9 +28,9 @@ pub const DEFAULT_SUBSTEPS: usize = 2;
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default)]
 pub enum Integrator {
     /// Exact per gear-spring segment, one step per sample ([`crate::discretisation`]).
+    #[default]
     Exact,
     /// Classic RK4 on [`JudgeOptions::substeps`] sub-steps per sample: the cross-check.
-    #[default]
     Rk4,
 }
 

@@ -52,4 +52,7 @@ pub use evaluation::{Entry, Evaluation, Judge, JudgeOptions, judge_native};
 ///   must come to rest whenever the disturbances are constant, so a loop held by the clamp is
 ///   unstable however calm z looks; fuel counts include the companions; results carry the
 ///   linear analysis (identified controller, loop margins).
-pub const SCORING_REVISION: u32 = 3;
+/// - 4: the plant is integrated exactly per gear-spring segment (`discretisation`) instead of
+///   by RK4 with two sub-steps: every figure moves in its last digits (within 2.4e-8 of RK4 at
+///   16 sub-steps, where RK4 at two was within 1.1e-6); no verdict of the samples changes.
+pub const SCORING_REVISION: u32 = 4;

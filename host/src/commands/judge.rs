@@ -45,9 +45,10 @@ pub struct JudgeArgs {
 /// How the plant is integrated (`judge` and `batch`).
 #[derive(Args)]
 pub struct IntegrationArgs {
-    /// `rk4` (the default) or `exact` (exact per gear-spring segment, one step per sample).
-    /// Results of different integrators are never reused for each other.
-    #[arg(long, value_name = "NAME", default_value = "rk4", value_parser = parse_integrator)]
+    /// `exact` (exact per gear-spring segment, one step per sample: the default) or `rk4` (the
+    /// cross-check, with `--substeps`). Results of different integrators are never reused for
+    /// each other.
+    #[arg(long, value_name = "NAME", default_value = "exact", value_parser = parse_integrator)]
     integrator: Integrator,
     /// RK4 sub-steps per 0.5 ms sample (with `--integrator rk4`; default 2).
     #[arg(long, value_parser = clap::value_parser!(u16).range(1..=64))]
