@@ -42,6 +42,12 @@ enum Command {
     ///
     /// Exit code 0: printed (or written); 2: an unknown --model; 3: --out could not be written.
     Model(commands::model::ModelArgs),
+    /// Turn a linear controller (discrete state space or transfer function at 0.5 ms, an
+    /// armbench-controller/v1 JSON document) into a module: `build-controller CTRL.json -o CTRL.wasm`.
+    ///
+    /// Exit code 0: the module was written; 2: the document was refused (one line naming the
+    /// field and the reason), or the module could not be written.
+    BuildController(commands::build_controller::BuildControllerArgs),
 }
 
 fn main() -> ExitCode {
@@ -50,6 +56,7 @@ fn main() -> ExitCode {
         Command::Inspect(args) => commands::inspect::run(args),
         Command::Bench(args) => bench::run(args),
         Command::Batch(args) => commands::batch::run(args),
+        Command::BuildController(args) => commands::build_controller::run(args),
         Command::Model(args) => commands::model::run(args),
     };
     match result {

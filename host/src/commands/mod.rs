@@ -1,5 +1,6 @@
 //! One module per subcommand (`bench` is in `../bench.rs`).
 pub mod batch;
+pub mod build_controller;
 pub mod inspect;
 pub mod judge;
 pub mod model;
