@@ -6,15 +6,18 @@
 //! OUT/traces/<id>.json          TracesDoc of each entry (optional)
 //! OUT/site/index.html           written: the ranking
 //! OUT/site/plant.html           written: the plant's amplitude spectra (Figs. 4–6 of the paper)
-//! OUT/site/entries/<id>.html    written: one page per entry, criteria, requirements, plots,
+//! OUT/site/entries/<id>.html    written: one page per entry: why it does not rank (first),
+//!                               criteria, the cost breakdown against the example PID, plots,
 //!                               the controllers' Bode and Nyquist plots and loop margins
 //! OUT/site/style.css            written
 //! ```
 //!
 //! The pages are plain HTML with inline SVG plots drawn here; they load nothing from the
 //! network (a Content-Security-Policy forbids it) and the only script is the ranking's column
-//! sort, allowed by its hash. Entries are untrusted: every string from the documents is
-//! escaped, and only `http(s)` source links are linked.
+//! sort, allowed by its hash. The organisers' example PID is judged once per site build (per
+//! distinct set of options the entries were judged with) for the comparison. Entries are
+//! untrusted: every string from the documents is escaped, and only `http(s)` source links are
+//! linked.
 //!
 //! `armbench batch` writes such a folder; here one is made by hand from a single evaluation:
 //!
@@ -54,11 +57,13 @@ use anyhow::{Context, Result};
 
 mod analysis;
 mod csp_hash;
+mod explain;
 mod freq_plot;
 mod html;
 mod load;
 mod pages;
 mod plot;
+mod reference;
 
 pub use load::LEADERBOARD_FILE;
 
@@ -81,7 +86,7 @@ pub struct SiteSummary {
     pub entry_pages: Vec<PathBuf>,
     /// Entries with a rank.
     pub ranked: usize,
-    /// Entries that missed a requirement or were disqualified.
+    /// Entries that missed a requirement, were disqualified or were not judged.
     pub not_ranked: usize,
 }
 
@@ -138,11 +143,18 @@ pub fn render_site(out_dir: &Path) -> Result<SiteSummary> {
         &pages::plant_page(&analysis::plant_figures(), judge_version),
     )?;
 
+    // The example PID, judged once per distinct set of options the entries were judged with.
+    let references = reference::References::judge(&all);
+
     let ranked = all.iter().filter(|e| e.row.rank.is_some()).count();
     let mut entry_pages = Vec::with_capacity(all.len());
     for e in &all {
         let path = entries_dir.join(format!("{}.html", e.row.id));
-        write(&path, &pages::entry_page(e, ranked, judge_version))?;
+        let comparison = references.for_entry(&e.result);
+        write(
+            &path,
+            &pages::entry_page(e, ranked, judge_version, comparison),
+        )?;
         entry_pages.push(path);
     }
     // Remove pages of entries that left the leaderboard.

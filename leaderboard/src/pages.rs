@@ -5,12 +5,16 @@ use std::fmt::Write as _;
 use armbench_core::criteria::Criterion;
 use armbench_core::evaluation::{RequirementKind, Roles, Scope, Verdict};
 use armbench_core::model::{ModelId, ModelSet};
-use armbench_results::{CriteriaDoc, FuelDoc, ModuleDoc, RequirementDoc, RunDoc, RunEnded, SetDoc};
+use armbench_results::{
+    CriteriaDoc, FuelDoc, ModuleDoc, RequirementDoc, ResultDoc, RunDoc, RunEnded, SetDoc,
+};
 
 use crate::analysis::{self, PLANT_PAGE};
+use crate::explain;
 use crate::html::{data_num, esc, esc_multiline_attr, grouped, head, num, safe_http_url};
 use crate::load::{LoadedEntry, RunTrace, Traces};
 use crate::plot::{self, Band, PALETTE, Plot};
+use crate::reference::Comparison;
 
 /// The index page's script: sorting the ranking by a column.
 pub const SORT_JS: &str = include_str!("sort.js");
@@ -63,15 +67,6 @@ fn run_ended(ended: RunEnded) -> &'static str {
         RunEnded::Diverged => "diverged",
         RunEnded::ControllerFailed => "controller failed",
     }
-}
-
-/// `text` with its first letter in upper case (a label at the start of a sentence).
-fn capitalised(text: &str) -> String {
-    let mut chars = text.chars();
-    chars
-        .next()
-        .map(|c| c.to_uppercase().chain(chars).collect())
-        .unwrap_or_default()
 }
 
 fn requirement_line(r: &RequirementDoc) -> String {
@@ -164,11 +159,16 @@ fn index_row(e: &LoadedEntry, order: usize) -> String {
             let _ = write!(s, "<td class=\"num rank\" data-v=\"{r}\">{r}</td>");
         }
         None => {
+            // Only a disqualified entry is "DQ": one that was not judged was not disqualified.
             let label = match row.verdict {
-                Verdict::Disqualified | Verdict::NotJudged => "DQ",
-                Verdict::Valid | Verdict::RequirementMissed => "—",
+                Verdict::Disqualified => "DQ",
+                Verdict::NotJudged | Verdict::Valid | Verdict::RequirementMissed => "—",
             };
-            let _ = write!(s, "<td class=\"num rank\" data-v=\"\">{label}</td>");
+            let _ = write!(
+                s,
+                "<td class=\"num rank\" data-v=\"\" title=\"{}\">{label}</td>",
+                esc(e.result.verdict.label())
+            );
         }
     }
     let _ = write!(
@@ -184,18 +184,21 @@ fn index_row(e: &LoadedEntry, order: usize) -> String {
     s.push_str(&k_cell(row.k2, "k"));
     s.push_str("<td class=\"reqs\">");
     if let Some(d) = &e.result.disqualified {
+        // The result's verdict, the same word as on the entry's page and in its reasons.
         let _ = write!(
             s,
-            "<span class=\"badge fail\" title=\"{}\">✗ {}</span>",
+            "<span class=\"badge fail verdict\" data-verdict=\"{}\" title=\"{}\">✗ {}</span>",
+            esc(e.result.verdict.key()),
             esc_multiline_attr(&d.reason),
-            esc(row.verdict.label())
+            esc(e.result.verdict.label())
         );
     }
     s.push_str(&requirement_badges(&e.result.requirements));
-    if !ranked && !row.reasons.is_empty() {
+    let reasons = explain::index_reasons(&e.result);
+    if !ranked && !reasons.is_empty() {
         s.push_str("<ul class=\"reasons\">");
-        for r in &row.reasons {
-            let _ = write!(s, "<li>{}</li>", esc(r));
+        for r in &reasons {
+            let _ = write!(s, "<li class=\"{}\">{}</li>", r.kind, esc(&r.text));
         }
         s.push_str("</ul>");
     }
@@ -253,8 +256,8 @@ pub fn index_page(entries: &[&LoadedEntry], judge_version: &str, script_hash: &s
     s.push_str("</tbody>\n");
     if !unranked.is_empty() {
         s.push_str(
-            "<tbody class=\"section\"><tr><th colspan=\"10\">Not ranked: missed a requirement \
-             or disqualified</th></tr></tbody>\n<tbody class=\"rows unranked\">\n",
+            "<tbody class=\"section\"><tr><th colspan=\"10\">Not ranked: missed a requirement, \
+             disqualified (a controller failed in a run) or not judged (could not be loaded)</th></tr></tbody>\n<tbody class=\"rows unranked\">\n",
         );
         for (i, e) in unranked.iter().enumerate() {
             s.push_str(&index_row(e, ranked.len() + i));
@@ -315,8 +318,24 @@ fn criteria_head(first: &str) -> String {
     s
 }
 
-fn criteria_cells(c: Option<&CriteriaDoc>, set: ModelSet, worst: Option<&CriteriaDoc>) -> String {
+/// A row's criteria cells; a row without criteria (a run did not complete) is one cell saying
+/// why, `missing`, rather than fifteen empty ones.
+fn criteria_cells(
+    c: Option<&CriteriaDoc>,
+    set: ModelSet,
+    worst: Option<&CriteriaDoc>,
+    missing: &str,
+) -> String {
     let mut s = String::new();
+    if c.is_none() {
+        let _ = write!(
+            s,
+            "<td class=\"not-scored\" colspan=\"{}\">{}</td>",
+            Criterion::COUNT,
+            esc(missing)
+        );
+        return s;
+    }
     for crit in Criterion::ALL.iter() {
         let v = c.map(|c| c[*crit]);
         let mut classes = vec!["num"];
@@ -345,30 +364,32 @@ fn criteria_cells(c: Option<&CriteriaDoc>, set: ModelSet, worst: Option<&Criteri
 fn criteria_table(e: &LoadedEntry) -> String {
     let sets = &e.result.sets;
     let two = sets.r2_nom.is_some();
-    let mut rows: Vec<(String, &SetDoc, ModelSet)> = vec![(
+    let mut rows: Vec<(String, &SetDoc, ModelSet, bool)> = vec![(
         if two { "M_nom (R1)" } else { "M_nom" }.into(),
         &sets.nom,
         ModelSet::Nominal,
+        false,
     )];
     if let Some(r2) = &sets.r2_nom {
-        rows.push(("M_nom (R2)".into(), r2, ModelSet::Nominal));
+        rows.push(("M_nom (R2)".into(), r2, ModelSet::Nominal, true));
     }
-    rows.push(("M1 (max over 10)".into(), &sets.m1, ModelSet::M1));
-    rows.push(("M2 (max over 10)".into(), &sets.m2, ModelSet::M2));
+    rows.push(("M1 (max over 10)".into(), &sets.m1, ModelSet::M1, false));
+    rows.push(("M2 (max over 10)".into(), &sets.m2, ModelSet::M2, false));
     let mut s =
         String::from("<div class=\"table-scroll\"><table class=\"criteria\" id=\"criteria\">");
     s.push_str(&criteria_head("model set"));
     s.push_str("<tbody>");
-    for (label, set, ms) in rows {
+    for (label, set, ms, r2_nominal) in rows {
         let _ = write!(s, "<tr><th>{}</th>", esc(&label));
-        s.push_str(&criteria_cells(set.criteria.as_ref(), ms, None));
+        let why = explain::not_scored_why(&e.result, ms, r2_nominal);
+        s.push_str(&criteria_cells(set.criteria.as_ref(), ms, None, &why));
         let _ = write!(s, "<td class=\"num k\">{}</td></tr>", num(set.k, 2));
     }
     s.push_str("</tbody></table></div>");
     s
 }
 
-fn per_model_table(set: &SetDoc, ms: ModelSet) -> String {
+fn per_model_table(e: &LoadedEntry, set: &SetDoc, ms: ModelSet) -> String {
     let Some(models) = &set.models else {
         return String::new();
     };
@@ -384,11 +405,21 @@ fn per_model_table(set: &SetDoc, ms: ModelSet) -> String {
     s.push_str("<tbody>");
     for m in models {
         let _ = write!(s, "<tr><th>{}</th>", esc(&m.model.0.to_string()));
-        s.push_str(&criteria_cells(m.criteria.as_ref(), ms, worst));
+        let why = e
+            .result
+            .runs
+            .iter()
+            .find(|r| r.model.0 == m.model.0)
+            .map_or_else(
+                || "not scored".to_string(),
+                |r| explain::run_why(&e.result, r),
+            );
+        s.push_str(&criteria_cells(m.criteria.as_ref(), ms, worst, &why));
         let _ = write!(s, "<td class=\"num k\">{}</td></tr>", num(m.k, 2));
     }
     let _ = write!(s, "</tbody><tfoot><tr><th>max</th>");
-    s.push_str(&criteria_cells(set.criteria.as_ref(), ms, None));
+    let why = explain::not_scored_why(&e.result, ms, false);
+    s.push_str(&criteria_cells(set.criteria.as_ref(), ms, None, &why));
     let _ = write!(
         s,
         "<td class=\"num k\">{}</td></tr></tfoot></table></div></details>",
@@ -397,14 +428,15 @@ fn per_model_table(set: &SetDoc, ms: ModelSet) -> String {
     s
 }
 
-fn requirements_table(reqs: &[RequirementDoc]) -> String {
+fn requirements_table(doc: &ResultDoc) -> String {
+    let reqs = &doc.requirements;
     if reqs.is_empty() {
         return "<p class=\"note\">No requirement was judged.</p>".into();
     }
     let mut s = String::from(
         "<div class=\"table-scroll\"><table class=\"requirements\" id=\"requirements\"><thead><tr>\
          <th>requirement</th><th>figure</th><th>controller</th><th>scope</th><th>worst model</th>\
-         <th class=\"num\">value</th><th class=\"num\">limit</th><th>result</th></tr></thead><tbody>",
+         <th class=\"num\">value</th><th class=\"num\">limit</th><th>result</th><th>why</th></tr></thead><tbody>",
     );
     for r in reqs {
         let unit = r.name.unit();
@@ -412,10 +444,21 @@ fn requirements_table(reqs: &[RequirementDoc]) -> String {
             Some(v) => format!("{} {unit}", num(Some(v), 4)),
             None => "none".into(),
         };
+        // A missed row says why: a stability row its run's reason, a row without a value the
+        // reason its run did not complete.
+        let why = if r.passed {
+            String::new()
+        } else if let (RequirementKind::Stable, Some(detail)) = (r.name, &r.detail) {
+            detail.clone()
+        } else if r.value.is_none() {
+            explain::requirement_no_value_why(doc, r)
+        } else {
+            String::new()
+        };
         let _ = write!(
             s,
             "<tr class=\"{}\"><td>{}</td><td class=\"muted\">{}</td><td>{}</td><td>{}</td><td>{}</td>\
-             <td class=\"num\">{}</td><td class=\"num\">&lt; {} {unit}</td><td>{}</td></tr>",
+             <td class=\"num\">{}</td><td class=\"num\">&lt; {} {unit}</td><td>{}</td><td class=\"why\">{}</td></tr>",
             if r.passed { "pass" } else { "fail" },
             esc(requirement_label(r.name)),
             esc(r.name.label()),
@@ -428,7 +471,8 @@ fn requirements_table(reqs: &[RequirementDoc]) -> String {
                 "<span class=\"badge pass\">✓ met</span>"
             } else {
                 "<span class=\"badge fail\">✗ missed</span>"
-            }
+            },
+            esc(&why)
         );
     }
     s.push_str("</tbody></table></div>");
@@ -727,11 +771,12 @@ fn plots_section(e: &LoadedEntry) -> String {
 fn footer(e: &LoadedEntry, judge_version: &str) -> String {
     let (r, row) = (&e.result, &e.row);
     format!(
-        "</main>\n<footer class=\"wrap\">Judged by armbench {} (this site: {}) with noise {} and {} \
-         RK4 sub-steps per sample. Data: <a href=\"../../{}\">result</a>{}.</footer>\n</body>\n</html>\n",
+        "</main>\n<footer class=\"wrap\">Judged by armbench {} (this site: {}) with noise {}, integrator \
+         {} and {} step(s) per sample. Data: <a href=\"../../{}\">result</a>{}.</footer>\n</body>\n</html>\n",
         esc(&r.judge_version),
         esc(judge_version),
         if r.options.noise { "on" } else { "off" },
+        esc(r.options.integrator.key()),
         r.options.substeps,
         esc(&row.result_file),
         row.traces_file
@@ -741,8 +786,14 @@ fn footer(e: &LoadedEntry, judge_version: &str) -> String {
     )
 }
 
-/// One entry's page; `ranked_count` is the number of ranked entries in the batch.
-pub fn entry_page(e: &LoadedEntry, ranked_count: usize, judge_version: &str) -> String {
+/// One entry's page; `ranked_count` is the number of ranked entries in the batch, `comparison`
+/// the example PID judged with the entry's options (or why there is none).
+pub fn entry_page(
+    e: &LoadedEntry,
+    ranked_count: usize,
+    judge_version: &str,
+    comparison: Comparison<'_>,
+) -> String {
     let r = &e.result;
     let row = &e.row;
     let mut s = head(
@@ -769,12 +820,8 @@ pub fn entry_page(e: &LoadedEntry, ranked_count: usize, judge_version: &str) -> 
             &format!("{rank} <small>of {ranked_count}</small>"),
             "status ok",
         ),
-        (None, v @ (Verdict::Disqualified | Verdict::NotJudged)) => {
-            card("status", &esc(v.label()), "status bad")
-        }
-        (None, Verdict::Valid | Verdict::RequirementMissed) => {
-            card("status", "not ranked", "status bad")
-        }
+        // Not ranked: the verdict's own words (requirement missed, disqualified, not judged).
+        (None, v) => card("not ranked", &esc(v.label()), "status bad"),
     };
     s.push_str(&status);
     s.push_str(&card("K<sub>total</sub>", &num(r.k_total, 2), "main"));
@@ -794,41 +841,8 @@ pub fn entry_page(e: &LoadedEntry, ranked_count: usize, judge_version: &str) -> 
         "",
     ));
     s.push_str("</div>\n");
-    if let Some(d) = &r.disqualified {
-        // Which controller, in which run and where; nothing when the entry was not loaded.
-        let mut at = String::new();
-        if let Some(controller) = d.controller {
-            at.push_str(controller.key());
-        }
-        if let Some(run) = d.run {
-            let _ = write!(at, " in run {}", run.0);
-        }
-        if let Some(k) = d.sample {
-            let _ = write!(at, " at sample {k}");
-        }
-        let at = at.trim_start();
-        let _ = writeln!(
-            s,
-            "<div class=\"alert bad\" id=\"disqualified\"><b>{}</b>{}: {}</div>",
-            esc(&capitalised(r.verdict.label())),
-            if at.is_empty() {
-                String::new()
-            } else {
-                format!(" ({})", esc(at))
-            },
-            esc(&d.reason)
-        );
-    }
-    let missed: Vec<&RequirementDoc> = r.requirements.iter().filter(|q| !q.passed).collect();
-    if !missed.is_empty() {
-        s.push_str(
-            "<div class=\"alert bad\" id=\"missed\"><b>Not ranked: missed requirements</b><ul>",
-        );
-        for q in missed {
-            let _ = write!(s, "<li>{}</li>", esc(&requirement_line(q)));
-        }
-        s.push_str("</ul></div>\n");
-    }
+    // Why first: before any table, never collapsed.
+    s.push_str(&explain::why_section(r));
     if r.runs.is_empty() {
         // Never judged (the entry could not be loaded): nothing to tabulate or plot.
         s.push_str("<p class=\"note\">The entry was not judged, so it has no criteria, requirements or plots.</p>\n");
@@ -845,6 +859,9 @@ pub fn entry_page(e: &LoadedEntry, ranked_count: usize, judge_version: &str) -> 
          settling times; T_NOISE: torque noise; T_MAX: peak torque; T_RMS: RMS torque net of \
          the 3.5 Nm load. K = 0.702 Σ α·criterion. Red: not below its limit.</p></section>\n",
     );
+    s.push_str("<section id=\"breakdown-section\"><h2>Cost breakdown</h2>");
+    s.push_str(&explain::breakdown_section(r, comparison));
+    s.push_str("</section>\n");
     s.push_str("<section id=\"plots-section\"><h2>Responses</h2>");
     s.push_str(&plots_section(e));
     s.push_str("</section>\n");
@@ -852,12 +869,12 @@ pub fn entry_page(e: &LoadedEntry, ranked_count: usize, judge_version: &str) -> 
     s.push_str(&analysis::analysis_section(r, &format!("../{PLANT_PAGE}")));
     s.push_str("</section>\n");
     s.push_str("<section id=\"requirements-section\"><h2>Requirements</h2>");
-    s.push_str(&requirements_table(&r.requirements));
+    s.push_str(&requirements_table(r));
     s.push_str("</section>\n");
     if r.sets.m1.models.is_some() || r.sets.m2.models.is_some() {
         s.push_str("<section id=\"models-section\"><h2>Criteria per model</h2>");
-        s.push_str(&per_model_table(&r.sets.m1, ModelSet::M1));
-        s.push_str(&per_model_table(&r.sets.m2, ModelSet::M2));
+        s.push_str(&per_model_table(e, &r.sets.m1, ModelSet::M1));
+        s.push_str(&per_model_table(e, &r.sets.m2, ModelSet::M2));
         s.push_str("</section>\n");
     }
     if !r.runs.is_empty() {

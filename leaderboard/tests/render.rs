@@ -21,7 +21,7 @@ fn rendered(tag: &str) -> (TempBatch, SiteSummary) {
 fn fixture_has_two_ranked_entries_and_a_cheaper_invalid_one() {
     let lb = &documents().ranked;
     let ids: Vec<&str> = lb.entries.iter().map(|r| r.id.as_str()).collect();
-    assert_eq!(ids.len(), 4);
+    assert_eq!(ids.len(), 6);
     let ranked: Vec<_> = lb.entries.iter().filter(|r| r.rank.is_some()).collect();
     assert_eq!(ranked.len(), 2, "{ids:?}");
     let noisy = lb.entries.iter().find(|r| r.id == "noisy-pid").unwrap();
@@ -39,7 +39,7 @@ fn fixture_has_two_ranked_entries_and_a_cheaper_invalid_one() {
 #[test]
 fn index_lists_ranked_rows_by_k_total_then_the_rest() {
     let (batch, summary) = rendered("index");
-    assert_eq!((summary.ranked, summary.not_ranked), (2, 2));
+    assert_eq!((summary.ranked, summary.not_ranked), (2, 4));
     assert!(
         summary.index_url().starts_with("file:///")
             && summary.index_url().ends_with("/site/index.html")
@@ -50,7 +50,7 @@ fn index_lists_ranked_rows_by_k_total_then_the_rest() {
     let ranked = rows_in(&html, "ranked");
     let unranked = rows_in(&html, "unranked");
     assert_eq!(ranked.len(), 2);
-    assert_eq!(unranked.len(), 2);
+    assert_eq!(unranked.len(), 4);
     let k: Vec<f64> = ranked
         .iter()
         .map(|r| attr(r, "data-k-total").unwrap().parse().unwrap())
@@ -72,7 +72,7 @@ fn index_lists_ranked_rows_by_k_total_then_the_rest() {
     }
     // Ranked rows come before the "not ranked" section.
     let ranked_at = html.find("tbody class=\"rows ranked\"").unwrap();
-    let section_at = html.find("Not ranked: missed a requirement").unwrap();
+    let section_at = html.find("Not ranked: missed a requirement, disqualified").unwrap();
     assert!(
         ranked_at < section_at && section_at < html.find("tbody class=\"rows unranked\"").unwrap()
     );
@@ -92,7 +92,11 @@ fn index_lists_ranked_rows_by_k_total_then_the_rest() {
     assert!(noisy_row.contains(">native</td>"));
     let hostile_row = &html[html.find("id=\"row-hostile\"").unwrap()..];
     let hostile_row = &hostile_row[..hostile_row.find("</tr>").unwrap()];
-    assert!(hostile_row.contains(">DQ</td>") && hostile_row.contains(">✗ not judged</span>"));
+    // Not judged is not disqualified: no "DQ" for it.
+    assert!(
+        hostile_row.contains("title=\"not judged\">—</td>")
+            && hostile_row.contains(">✗ not judged</span>")
+    );
     // Every name links to its entry page.
     for e in &lb.entries {
         assert!(
@@ -107,7 +111,7 @@ fn index_lists_ranked_rows_by_k_total_then_the_rest() {
 #[test]
 fn entry_pages_have_criteria_requirements_and_plots() {
     let (batch, summary) = rendered("entries");
-    assert_eq!(summary.entry_pages.len(), 4);
+    assert_eq!(summary.entry_pages.len(), 6);
     for id in ["example-pid", "tuned-pid", "noisy-pid"] {
         let page = read(&summary.site_dir.join(format!("entries/{id}.html")));
         for key in PLOT_KEYS {
@@ -168,11 +172,11 @@ fn entry_pages_have_criteria_requirements_and_plots() {
     );
     // The noisy PID: missed requirements listed, over-limit torque noise marked.
     let noisy = read(&summary.site_dir.join("entries/noisy-pid.html"));
-    assert!(noisy.contains("id=\"missed\"") && noisy.contains("not ranked"));
+    assert!(noisy.contains("id=\"missed\"") && noisy.contains("not ranked: requirement missed"));
     assert!(noisy.contains("class=\"num over\" title=\"not below the limit of 5 Nm\""));
     // The entry that could not be judged: its reason, no plots.
     let hostile = read(&summary.site_dir.join("entries/hostile.html"));
-    assert!(hostile.contains("id=\"disqualified\"") && !hostile.contains("<svg"));
+    assert!(hostile.contains("id=\"not-judged\"") && !hostile.contains("<svg"));
     assert!(hostile.contains("was not judged") && !hostile.contains("id=\"criteria\""));
     // Its verdict in the core's words: not judged (no controller, no run to name).
     assert!(hostile.contains("<div class=\"v\">not judged</div>"));
@@ -295,7 +299,7 @@ fn rerendering_replaces_pages_of_entries_that_left() {
     std::fs::write(&stale, "old").unwrap();
     let summary = render_site(&batch.dir).unwrap();
     assert!(!stale.exists());
-    assert_eq!(summary.entry_pages.len(), 4);
+    assert_eq!(summary.entry_pages.len(), 6);
     drop(batch);
 }
 

@@ -56,10 +56,13 @@ pub fn render(entry: &str, evaluation: &Evaluation, options: ReportOptions) -> S
     let o = evaluation.options;
     let _ = writeln!(
         out,
-        "armbench {} — flexible-arm benchmark: {entry}\nmeasurement noise {}, {} RK4 sub-step(s) per sample\n",
+        "armbench {} — flexible-arm benchmark: {entry}\nmeasurement noise {}, {}\n",
         crate::JUDGE_VERSION,
         if o.noise { "on" } else { "off" },
-        o.substeps
+        match o.integrator {
+            armbench_core::evaluation::Integrator::Exact => "plant integrated exactly per gear-spring segment".to_string(),
+            armbench_core::evaluation::Integrator::Rk4 => format!("plant integrated with RK4, {} sub-step(s) per sample", o.substeps),
+        }
     );
     header(&mut out);
     set_rows(&mut out, "M_nom", &evaluation.nominal, options);

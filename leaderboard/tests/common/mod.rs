@@ -1,6 +1,8 @@
 //! A small batch judged for real: the example PID, a valid pair of retuned PIDs, a PID whose
 //! derivative gain makes the torque too noisy (it misses T_NOISE, yet its K_total is lower than
-//! the valid ones'), and an entry that could not be judged, with hostile strings everywhere.
+//! the valid ones'), a relay with the wrong sign whose every run diverges, a PID that returns a
+//! NaN at 15 s (disqualified), and an entry that could not be judged, with hostile strings
+//! everywhere.
 //! The documents are made once per test binary; each test writes its own copy to a folder.
 
 #![allow(dead_code)]
@@ -8,8 +10,8 @@
 use std::path::{Path, PathBuf};
 use std::sync::OnceLock;
 
-use armbench_results::{EntryDoc, LeaderboardDoc, ModuleDoc, OptionsDoc, ResultDoc, TracesDoc};
 use armbench_core::{Entry, Judge, JudgeOptions};
+use armbench_results::{EntryDoc, LeaderboardDoc, ModuleDoc, OptionsDoc, ResultDoc, TracesDoc};
 use armbench_sdk::{Controller, ExamplePid};
 
 /// The example PID's structure (SPEC §7) with other gains.
@@ -48,6 +50,42 @@ impl Controller for GainPid {
             + (1.0 - self.g.ff) * self.g.kd * (e - self.previous_error) / TS;
         self.previous_error = e;
         self.g.kp * e + self.g.ki * TS * self.error_sum + self.derivative
+    }
+}
+
+/// Full torque with the wrong sign: every run diverges (the tool runs away).
+pub struct RunawayRelay;
+
+impl Controller for RunawayRelay {
+    fn step(&mut self, y: f64) -> f64 {
+        20.0 * y.signum()
+    }
+}
+
+/// The example PID until its 30 000th step (t = 15 s), then a NaN: the controller fails in
+/// every run, and the entry is disqualified.
+pub struct NanAt15s {
+    pid: ExamplePid,
+    steps: usize,
+}
+
+impl NanAt15s {
+    pub fn new() -> Self {
+        NanAt15s {
+            pid: ExamplePid::new(),
+            steps: 0,
+        }
+    }
+}
+
+impl Controller for NanAt15s {
+    fn step(&mut self, y: f64) -> f64 {
+        self.steps += 1;
+        if self.steps == 30_000 {
+            f64::NAN
+        } else {
+            self.pid.step(y)
+        }
     }
 }
 
@@ -163,6 +201,14 @@ pub fn documents() -> &'static Documents {
         );
         judged.push(("noisy-pid".into(), result, traces));
 
+        let ev = judge.evaluate(Entry::single(&|| RunawayRelay));
+        let (result, traces) = judged_with_traces(entry("Runaway relay", None, None, true), &ev);
+        judged.push(("diverged".into(), result, traces));
+
+        let ev = judge.evaluate(Entry::single(&NanAt15s::new));
+        let (result, traces) = judged_with_traces(entry("NaN at 15 s", None, None, true), &ev);
+        judged.push(("failing-pid".into(), result, traces));
+
         judged.push((
             "hostile".into(),
             ResultDoc::not_judged(
@@ -250,9 +296,16 @@ pub fn attr<'a>(tag: &'a str, name: &str) -> Option<&'a str> {
 
 /// Asserts that the page lists the rows (ranked, then the rest) in the leaderboard's order.
 #[allow(dead_code)] // each test file uses its own part of this module
-pub fn assert_rows_in_leaderboard_order(ranked: &[String], unranked: &[String], lb: &LeaderboardDoc) {
-    let ids: Vec<&str> =
-        ranked.iter().chain(unranked).map(|r| attr(r, "data-id").unwrap()).collect();
+pub fn assert_rows_in_leaderboard_order(
+    ranked: &[String],
+    unranked: &[String],
+    lb: &LeaderboardDoc,
+) {
+    let ids: Vec<&str> = ranked
+        .iter()
+        .chain(unranked)
+        .map(|r| attr(r, "data-id").unwrap())
+        .collect();
     let expected: Vec<&str> = lb.entries.iter().map(|r| r.id.as_str()).collect();
     assert_eq!(ids, expected);
 }
@@ -285,5 +338,13 @@ pub fn read(path: &Path) -> String {
 
 /// The `data-plot` keys every judged entry's page carries.
 #[allow(dead_code)] // each test file uses its own part of this module
-pub const PLOT_KEYS: [&str; 8] =
-    ["nom-z", "nom-u", "m1-z", "m1-u", "m2-z", "m2-u", "margins-z", "margins-u"];
+pub const PLOT_KEYS: [&str; 8] = [
+    "nom-z",
+    "nom-u",
+    "m1-z",
+    "m1-u",
+    "m2-z",
+    "m2-u",
+    "margins-z",
+    "margins-u",
+];
