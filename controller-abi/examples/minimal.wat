@@ -1,5 +1,7 @@
 ;; A complete armbench controller, ABI version 1: a proportional controller u = -KP * y.
-;; (It passes the judge's checks; it is far from a competitive controller.)
+;; The judge accepts it (`armbench inspect` says "accepted") and judges it, but a proportional
+;; controller alone does not meet the benchmark's requirements: it is a template for the ABI,
+;; not a controller to hand in (see sample-controllers/pid-wat/pid.wat for the example PID).
 (module
   ;; Required: the ABI version this module was written for.
   (func (export "armbench_abi_version") (result i32)
