@@ -832,19 +832,7 @@ mod tests {
             .iter()
             .map(|p| {
                 let m = armbench_core::margins::loop_margins(p, &model);
-                MarginDoc {
-                    controller: Roles::Both,
-                    model: armbench_results::keyed::ModelLabel(ModelId::Nominal),
-                    spring_slope_nm_per_rad: m.spring_slope_nm_per_rad,
-                    linear: true,
-                    closed_loop_stable: Some(m.closed_loop_stable),
-                    gain_margin: m.gain_margin,
-                    phase_margin_deg: m.phase_margin_deg,
-                    delay_margin_s: m.delay_margin_s,
-                    sensitivity_peak: m.sensitivity_peak,
-                    gain_crossover_hz: m.gain_crossover_hz,
-                    phase_crossover_hz: m.phase_crossover_hz,
-                }
+                MarginDoc::of(Roles::Both, ModelId::Nominal, &m)
             })
             .collect();
         let refs: Vec<&MarginDoc> = rows.iter().collect();

@@ -684,6 +684,25 @@ pub struct MarginDoc {
     pub phase_crossover_hz: Option<f64>,
 }
 
+impl MarginDoc {
+    /// The row of a linear controller's margins on one model frozen at one slope.
+    pub fn of(controller: Roles, model: armbench_core::model::ModelId, m: &armbench_core::margins::LoopMargins) -> Self {
+        MarginDoc {
+            controller,
+            model: ModelLabel(model),
+            spring_slope_nm_per_rad: m.spring_slope_nm_per_rad,
+            linear: true,
+            closed_loop_stable: Some(m.closed_loop_stable),
+            gain_margin: m.gain_margin,
+            phase_margin_deg: m.phase_margin_deg,
+            delay_margin_s: m.delay_margin_s,
+            sensitivity_peak: m.sensitivity_peak,
+            gain_crossover_hz: m.gain_crossover_hz,
+            phase_crossover_hz: m.phase_crossover_hz,
+        }
+    }
+}
+
 fn analysis_docs(evaluation: &Evaluation) -> (Vec<ControllerDoc>, Vec<MarginDoc>) {
     use armbench_core::identification::Identification;
     use armbench_core::linearisation::LinearPlant;
@@ -709,22 +728,7 @@ fn analysis_docs(evaluation: &Evaluation) -> (Vec<ControllerDoc>, Vec<MarginDoc>
             fit_error: identified.map(|c| c.fit_error),
         });
         if identified.is_some() {
-            margins.extend(analysis.margins.iter().map(|row| {
-                let m = &row.margins;
-                MarginDoc {
-                    controller: *roles,
-                    model: ModelLabel(row.model),
-                    spring_slope_nm_per_rad: m.spring_slope_nm_per_rad,
-                    linear: true,
-                    closed_loop_stable: Some(m.closed_loop_stable),
-                    gain_margin: m.gain_margin,
-                    phase_margin_deg: m.phase_margin_deg,
-                    delay_margin_s: m.delay_margin_s,
-                    sensitivity_peak: m.sensitivity_peak,
-                    gain_crossover_hz: m.gain_crossover_hz,
-                    phase_crossover_hz: m.phase_crossover_hz,
-                }
-            }));
+            margins.extend(analysis.margins.iter().map(|row| MarginDoc::of(*roles, row.model, &row.margins)));
         } else {
             // Not linear: the rows are there, saying so, instead of numbers.
             let models: Vec<armbench_core::model::ModelId> = match roles {
