@@ -227,7 +227,7 @@ pub struct HeldDisturbance {
 /// Gauss–Legendre nodes and weights on [0, 1], five points: exact for polynomials of degree 9;
 /// a chirp turns by at most 0.05 rad in a sample, so its moments are exact to rounding.
 const GAUSS_5: [(f64, f64); 5] = [
-    (0.046_910_077_030_668_00, 0.118_463_442_528_094_54),
+    (0.046_910_077_030_668, 0.118_463_442_528_094_54),
     (0.230_765_344_947_158_45, 0.239_314_335_249_683_23),
     (0.5, 0.284_444_444_444_444_44),
     (0.769_234_655_052_841_6, 0.239_314_335_249_683_23),

@@ -19,7 +19,7 @@ fn entry_doc() -> EntryDoc {
     }
 }
 
-fn document(factory: &(dyn armbench_core::controller::ControllerFactory)) -> serde_json::Value {
+fn document(factory: &dyn armbench_core::controller::ControllerFactory) -> serde_json::Value {
     let e = Judge::new(JudgeOptions { noise: false, ..Default::default() }).evaluate(Entry::single(factory));
     serde_json::to_value(ResultDoc::new(entry_doc(), &e)).unwrap()
 }
