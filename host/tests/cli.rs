@@ -148,3 +148,27 @@ fn two_paths_to_the_same_bytes_are_one_controller() {
     assert_eq!(v["entry"]["r2"]["source"], b.to_str().unwrap());
     std::fs::remove_dir_all(&dir).ok();
 }
+
+#[test]
+fn judge_seed_judges_another_noise_realisation_and_says_so() {
+    let json = |args: &[&str]| -> serde_json::Value {
+        let (code, out, err) = armbench(args);
+        assert_eq!(code, 0, "{err}");
+        serde_json::from_str(&out).unwrap()
+    };
+    let standard = json(&["judge", "--builtin", "pid", "--json"]);
+    let explicit = json(&["judge", "--builtin", "pid", "--json", "--seed", "2004"]);
+    let other = json(&["judge", "--builtin", "pid", "--json", "--seed", "7"]);
+    let again = json(&["judge", "--builtin", "pid", "--json", "--seed", "7"]);
+    assert_eq!(standard["options"]["noise_seed"], 2004);
+    assert_eq!(standard["k_total"], explicit["k_total"], "2004 is the benchmark's own sequence");
+    assert_eq!(other["options"]["noise_seed"], 7);
+    assert_eq!(other["k_total"], again["k_total"], "a seed gives one realisation, bit for bit");
+    let (a, b) = (standard["k_total"].as_f64().unwrap(), other["k_total"].as_f64().unwrap());
+    // Another realisation moves the noise-driven criteria (T_NOISE, T_MAX) by a little.
+    assert!(a != b && (a - b).abs() < 0.02 * a, "{a} vs {b}");
+    let (_, report, _) = armbench(&["judge", "--builtin", "pid", "--seed", "7"]);
+    assert!(report.contains("seed 7 (not the benchmark's 2004"), "{report}");
+    let (code, _, err) = armbench(&["judge", "--builtin", "pid", "--seed", "7", "--no-noise"]);
+    assert_eq!(code, armbench::exit_code::NOT_JUDGED, "{err}");
+}

@@ -40,6 +40,7 @@ fn judge_options(o: OptionsDoc) -> JudgeOptions {
         integrator: o.integrator,
         substeps: o.substeps,
         keep_traces: false,
+        noise_seed: o.noise_seed,
     }
 }
 

@@ -89,6 +89,8 @@ pub struct BatchOptions {
     pub substeps: usize,
     /// Write `traces/<id>.json` for the web page's plots.
     pub keep_traces: bool,
+    /// The measurement noise's seed (the benchmark's is [`armbench_core::noise::BENCHMARK_SEED`]).
+    pub noise_seed: u64,
     /// Entries judged at once; `None`: rayon's thread count.
     pub jobs: Option<usize>,
 }
@@ -103,6 +105,7 @@ impl BatchOptions {
             integrator: Integrator::default(),
             substeps: DEFAULT_SUBSTEPS,
             keep_traces: true,
+            noise_seed: armbench_core::noise::BENCHMARK_SEED,
             jobs: None,
         }
     }
@@ -113,6 +116,7 @@ impl BatchOptions {
             integrator: self.integrator,
             substeps: self.substeps,
             keep_traces: self.keep_traces,
+            noise_seed: self.noise_seed,
         }
     }
 }

@@ -147,6 +147,10 @@ pub struct JudgeOptions {
     pub substeps: usize,
     /// Keep every run's signals (for plots); otherwise they are dropped once scored.
     pub keep_traces: bool,
+    /// The seed of the measurement noise: [`crate::noise::BENCHMARK_SEED`] for the benchmark's
+    /// own sequence (what every published figure and the leaderboard use); another seed judges
+    /// the same entry on another noise realisation, to see how much of a score is luck.
+    pub noise_seed: u64,
 }
 
 impl JudgeOptions {
@@ -162,7 +166,13 @@ impl JudgeOptions {
 
 impl Default for JudgeOptions {
     fn default() -> Self {
-        JudgeOptions { noise: true, integrator: Integrator::default(), substeps: DEFAULT_SUBSTEPS, keep_traces: false }
+        JudgeOptions {
+            noise: true,
+            integrator: Integrator::default(),
+            substeps: DEFAULT_SUBSTEPS,
+            keep_traces: false,
+            noise_seed: crate::noise::BENCHMARK_SEED,
+        }
     }
 }
 
@@ -456,7 +466,12 @@ impl Judge {
             Integrator::Exact => Tables::Exact(HeldDisturbanceTable::new()),
             Integrator::Rk4 => Tables::Rk4(DisturbanceTable::new(options.substeps)),
         };
-        Judge { options, tables, noise_rad: benchmark_noise() }
+        let noise_rad = if options.noise_seed == crate::noise::BENCHMARK_SEED {
+            benchmark_noise()
+        } else {
+            crate::noise::gaussian_sequence(options.noise_seed, crate::scenario::SAMPLES, crate::noise::NOISE_STD_RAD)
+        };
+        Judge { options, tables, noise_rad }
     }
 
     /// The integration every run of this judge uses.

@@ -17,7 +17,7 @@ fn judge(noise: bool) -> Judge {
 
 /// The judge with the RK4 cross-check.
 fn rk4(noise: bool, substeps: usize) -> Judge {
-    Judge::new(JudgeOptions { noise, integrator: Integrator::Rk4, substeps, keep_traces: false })
+    Judge::new(JudgeOptions { noise, integrator: Integrator::Rk4, substeps, keep_traces: false, ..Default::default() })
 }
 
 /// The PID judged with the default options, once for all tests that read it.

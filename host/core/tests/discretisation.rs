@@ -10,7 +10,7 @@ use armbench_core::scenario::HeldDisturbanceTable;
 use armbench_sdk::ExamplePid;
 
 fn evaluate(noise: bool, integrator: Integrator, substeps: usize) -> Evaluation {
-    Judge::new(JudgeOptions { noise, integrator, substeps, keep_traces: false }).evaluate(Entry::single(&ExamplePid::new))
+    Judge::new(JudgeOptions { noise, integrator, substeps, keep_traces: false, ..Default::default() }).evaluate(Entry::single(&ExamplePid::new))
 }
 
 /// The largest relative difference of any criterion of any run, and where.

@@ -489,12 +489,15 @@ pub struct OptionsDoc {
     pub integrator: armbench_core::evaluation::Integrator,
     /// Integration steps per sample: RK4's sub-steps, or 1 for the exact integrator.
     pub substeps: usize,
+    /// The measurement noise's seed: 2004 is the benchmark's own sequence; results judged on
+    /// another seed are not comparable with the leaderboard's and are never reused for them.
+    pub noise_seed: u64,
 }
 
 impl From<JudgeOptions> for OptionsDoc {
     /// The options that change results (keeping traces does not).
     fn from(o: JudgeOptions) -> Self {
-        OptionsDoc { noise: o.noise, integrator: o.integrator, substeps: o.steps_per_sample() }
+        OptionsDoc { noise: o.noise, integrator: o.integrator, substeps: o.steps_per_sample(), noise_seed: o.noise_seed }
     }
 }
 

@@ -58,7 +58,11 @@ pub fn render(entry: &str, evaluation: &Evaluation, options: ReportOptions) -> S
         out,
         "armbench {} — flexible-arm benchmark: {entry}\nmeasurement noise {}, {}\n",
         crate::JUDGE_VERSION,
-        if o.noise { "on" } else { "off" },
+        match (o.noise, o.noise_seed) {
+            (false, _) => "off".to_string(),
+            (true, armbench_core::noise::BENCHMARK_SEED) => "on".to_string(),
+            (true, seed) => format!("on, seed {seed} (not the benchmark's 2004: not comparable with the leaderboard)"),
+        },
         match o.integrator {
             armbench_core::evaluation::Integrator::Exact => "plant integrated exactly per gear-spring segment".to_string(),
             armbench_core::evaluation::Integrator::Rk4 => format!("plant integrated with RK4, {} sub-step(s) per sample", o.substeps),

@@ -19,6 +19,10 @@ pub struct BatchArgs {
     /// Switch the measurement noise off (the deterministic figures of SPEC §8).
     #[arg(long)]
     no_noise: bool,
+    /// Judge every entry on another realisation of the measurement noise (the benchmark's is
+    /// 2004); every entry gets the same one.
+    #[arg(long, value_name = "N", default_value_t = armbench::noise::BENCHMARK_SEED, conflicts_with = "no_noise")]
+    seed: u64,
     /// Do not write traces/<id>.json (the web page's plots).
     #[arg(long)]
     no_traces: bool,
@@ -36,6 +40,7 @@ pub fn run(args: BatchArgs) -> Result<i32> {
         integrator,
         substeps,
         keep_traces: !args.no_traces,
+        noise_seed: args.seed,
         jobs: args.jobs.map(usize::from),
         ..BatchOptions::new(args.entries_dir, args.out)
     };

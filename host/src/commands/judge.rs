@@ -32,6 +32,10 @@ pub struct JudgeArgs {
     /// Switch the measurement noise off (the deterministic figures of SPEC §8).
     #[arg(long)]
     no_noise: bool,
+    /// Judge on another realisation of the measurement noise (the benchmark's is 2004): how
+    /// much of a score is the noise's luck. Not comparable with the leaderboard.
+    #[arg(long, value_name = "N", default_value_t = armbench::noise::BENCHMARK_SEED, conflicts_with = "no_noise")]
+    seed: u64,
     #[command(flatten)]
     integration: IntegrationArgs,
     /// Also list every model of M1 and M2 in the report.
@@ -95,7 +99,13 @@ pub fn run(args: JudgeArgs) -> Result<i32> {
     let loaded = read.compile(&engine)?;
 
     let (integrator, substeps) = args.integration.choice()?;
-    let options = JudgeOptions { noise: !args.no_noise, integrator, substeps, keep_traces: args.traces.is_some() };
+    let options = JudgeOptions {
+        noise: !args.no_noise,
+        integrator,
+        substeps,
+        keep_traces: args.traces.is_some(),
+        noise_seed: args.seed,
+    };
     let evaluation = Judge::new(options).evaluate(loaded.entry());
 
     let (r1_doc, r2_doc) = read.docs();
