@@ -418,7 +418,7 @@ mod tests {
         for model in ModelId::all() {
             let exact = ExactPlant::new(&model.parameters());
             for r in -4..=4 {
-                let mut x = state(r as u64 + 17);
+                let mut x = state((r + 17) as u64);
                 // Put the deflection in the middle of segment r.
                 let middle = (r as f64 + if r < 0 { -0.5 } else { 0.5 }) * exact.spacing_rad;
                 x[1] = x[0] - if r == 0 { 0.3 * exact.spacing_rad } else { middle };
