@@ -18,6 +18,11 @@ scripts/install-chromium.sh
 
 # The browser test fails, rather than skips, without Chromium (CI=true, which CI sets, does too).
 export ARMBENCH_REQUIRE_BROWSER=1
+# The compilers of the C, Zig and AssemblyScript controller examples (controller-abi/README.md
+# §9), from PyPI and npm into target/toolchains/; their test (tests/tests/language_examples.rs)
+# builds and judges each example, and fails rather than skips without them.
+scripts/install-language-toolchains.sh
+export ARMBENCH_REQUIRE_TOOLCHAINS=1
 
 start=$SECONDS
 cargo test --workspace --all-targets
