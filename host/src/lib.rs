@@ -25,9 +25,9 @@
 //! ```
 pub use armbench_core::SCORING_REVISION;
 pub use armbench_core::{
-    Entry, Evaluation, Judge, JudgeOptions, closed_loop, controller, criteria, evaluation,
+    Entry, Evaluation, Judge, JudgeOptions, audit, closed_loop, controller, criteria, evaluation,
     gear_spring, identification, judge_native, linearisation, margins, model, model_sets, noise,
-    plant, scenario, stability,
+    noise_spread, plant, scenario, schedule, secret, stability,
 };
 pub use armbench_batch as batch;
 pub use armbench_results as output;

@@ -34,14 +34,24 @@ pub enum Comparison<'a> {
     Skipped(&'static str),
 }
 
-fn judge_options(o: OptionsDoc) -> JudgeOptions {
-    JudgeOptions {
+/// The options the example PID is judged with for an entry judged with `o`: the same physics
+/// and noise, without the entry's audit or noise spread (which the comparison does not use).
+/// `None` on a secret scenario: the site does not have the secret.
+fn judge_options(o: OptionsDoc) -> Option<JudgeOptions> {
+    Some(JudgeOptions {
         noise: o.noise,
         integrator: o.integrator,
         substeps: o.substeps,
         keep_traces: false,
-        noise_seed: o.noise_seed,
-    }
+        noise_seed: o.noise_seed?,
+        audit: false,
+        seeds: 0,
+    })
+}
+
+/// The part of an entry's options the comparison depends on.
+fn comparison_key(o: OptionsDoc) -> OptionsDoc {
+    OptionsDoc { audit: false, seeds: 0, ..o }
 }
 
 fn reference_entry() -> EntryDoc {
@@ -62,7 +72,9 @@ fn reference_entry() -> EntryDoc {
 
 /// Judging with these options is cheap enough and means the same scoring.
 fn judgeable(doc: &ResultDoc) -> bool {
-    doc.scoring_revision == SCORING_REVISION && (1..=MAX_SUBSTEPS).contains(&doc.options.substeps)
+    doc.scoring_revision == SCORING_REVISION
+        && (1..=MAX_SUBSTEPS).contains(&doc.options.substeps)
+        && doc.options.noise_seed.is_some()
 }
 
 /// The document as an entry's is on the site: written as JSON and read back, so that the two
@@ -83,17 +95,19 @@ impl References {
         let mut wanted: Vec<OptionsDoc> = Vec::new();
         for e in entries {
             let doc = &e.result;
-            if doc.runs.is_empty() || !judgeable(doc) || wanted.contains(&doc.options) {
+            let key = comparison_key(doc.options);
+            if doc.runs.is_empty() || !judgeable(doc) || wanted.contains(&key) {
                 continue;
             }
             if wanted.len() < MAX_OPTION_SETS {
-                wanted.push(doc.options);
+                wanted.push(key);
             }
         }
         let judged = wanted
             .into_iter()
-            .map(|o| {
-                let judge = Judge::new(judge_options(o));
+            .filter_map(|o| Some((o, judge_options(o)?)))
+            .map(|(o, options)| {
+                let judge = Judge::new(options);
                 let evaluation = judge.evaluate(Entry::single(&armbench_sdk::ExamplePid::new));
                 (o, as_read(ResultDoc::new(reference_entry(), &evaluation)))
             })
@@ -114,7 +128,13 @@ impl References {
                  re-judges",
             );
         }
-        match self.judged.iter().find(|(o, _)| *o == doc.options) {
+        if doc.options.noise_seed.is_none() {
+            return Comparison::Skipped(
+                "the entry was judged on a secret scenario, which the site cannot re-judge the \
+                 example PID on",
+            );
+        }
+        match self.judged.iter().find(|(o, _)| *o == comparison_key(doc.options)) {
             Some((_, r)) => Comparison::With(r),
             None => Comparison::Skipped(
                 "the entries were judged with too many different options to judge the example \

@@ -12,7 +12,7 @@ use super::store::{EntryFiles, remove_if_present, write_atomic};
 use super::EntryReport;
 use crate::submission::{ReadEntry, sha256_hex};
 use armbench_core::evaluation::{Judge, Verdict};
-use armbench_results::{EntryDoc, EntryManifest, ModuleDoc, OptionsDoc, ResultDoc, ResultInputs, TracesDoc};
+use armbench_results::{EntryDoc, EntryManifest, ModuleDoc, OptionsDoc, ResultDoc, ResultInputs, ScenarioDoc, TracesDoc};
 use armbench_sandbox::WasmEngine;
 
 /// What every entry of a batch shares.
@@ -24,7 +24,11 @@ pub(crate) struct Context<'a> {
 
 impl Context<'_> {
     fn options_doc(&self) -> OptionsDoc {
-        OptionsDoc::from(self.judge.options())
+        OptionsDoc::of(self.judge.options(), &self.judge.scenario().kind)
+    }
+
+    fn scenario_doc(&self) -> ScenarioDoc {
+        ScenarioDoc::of(&self.judge.scenario().kind)
     }
 
     fn keep_traces(&self) -> bool {
@@ -116,6 +120,7 @@ fn internal_error(ctx: &Context<'_>, folder: &EntryFolder, message: &str) -> Out
         result: ResultDoc::not_judged(
             placeholder_entry(folder, None),
             ctx.options_doc(),
+            ctx.scenario_doc(),
             format!("internal error: {}", one_line(message)),
         ),
         traces: None,
@@ -187,7 +192,7 @@ fn judge_entry(ctx: &Context<'_>, folder: &EntryFolder, files: &EntryFiles) -> O
             // bytes (a module file missing now may be there next time), and checking is cheap.
             let parsed = manifest_bytes.ok().and_then(|b| serde_json::from_slice::<EntryManifest>(&b).ok());
             let result =
-                ResultDoc::not_judged(placeholder_entry(folder, parsed.as_ref()), ctx.options_doc(), e.to_string());
+                ResultDoc::not_judged(placeholder_entry(folder, parsed.as_ref()), ctx.options_doc(), ctx.scenario_doc(), e.to_string());
             return Outcome::Fresh { result, traces: None };
         }
     };
@@ -212,6 +217,7 @@ fn judge_entry(ctx: &Context<'_>, folder: &EntryFolder, files: &EntryFiles) -> O
             let result = ResultDoc::not_judged(
                 entry_doc(given(&manifest.r1), given(&manifest.r2), same),
                 ctx.options_doc(),
+                ctx.scenario_doc(),
                 e.to_string(),
             );
             return Outcome::Fresh { result, traces: None };
@@ -220,7 +226,7 @@ fn judge_entry(ctx: &Context<'_>, folder: &EntryFolder, files: &EntryFiles) -> O
     let (r1_doc, r2_doc) = read.docs();
     let mut entry = entry_doc(r1_doc, r2_doc, read.same_controller());
     entry.manifest_sha256 = manifest_sha256;
-    let inputs = ResultInputs::of(&entry, ctx.options_doc());
+    let inputs = ResultInputs::of(&entry, ctx.options_doc(), ctx.scenario_doc());
     if let Some(outcome) = reusable(ctx, files, &inputs) {
         return outcome;
     }
@@ -228,7 +234,7 @@ fn judge_entry(ctx: &Context<'_>, folder: &EntryFolder, files: &EntryFiles) -> O
         Ok(loaded) => loaded,
         // Reusable: the reason follows from the hashed bytes alone.
         Err(e) => {
-            return Outcome::Fresh { result: ResultDoc::not_judged(entry, ctx.options_doc(), e.to_string()), traces: None };
+            return Outcome::Fresh { result: ResultDoc::not_judged(entry, ctx.options_doc(), ctx.scenario_doc(), e.to_string()), traces: None };
         }
     };
     let evaluation = ctx.judge.evaluate(loaded.entry());

@@ -68,6 +68,7 @@ pub use manifest::{MANIFEST_FILE, Manifest, ManifestError, ManifestProblem, load
 pub use store::{LOCK_FILE, TEMP_PREFIX, write_atomic};
 
 use armbench_core::evaluation::{DEFAULT_SUBSTEPS, Integrator, Judge, JudgeOptions, Verdict};
+use armbench_core::secret::Scenario;
 use armbench_results::{LeaderboardDoc, ResultDoc};
 use armbench_sandbox::WasmEngine;
 
@@ -89,8 +90,15 @@ pub struct BatchOptions {
     pub substeps: usize,
     /// Write `traces/<id>.json` for the web page's plots.
     pub keep_traces: bool,
-    /// The measurement noise's seed (the benchmark's is [`armbench_core::noise::BENCHMARK_SEED`]).
+    /// The measurement noise's seed (the benchmark's is [`armbench_core::noise::BENCHMARK_SEED`]);
+    /// a secret scenario brings its own.
     pub noise_seed: u64,
+    /// `None`: the standard scenario; or the organisers' secret scenario for official judging.
+    pub secret: Option<Scenario>,
+    /// Audit every entry for knowledge of the schedule or the noise.
+    pub audit: bool,
+    /// Judge every entry's costs on this many more noise seeds (the same for all), to mark ties.
+    pub seeds: usize,
     /// Entries judged at once; `None`: rayon's thread count.
     pub jobs: Option<usize>,
 }
@@ -106,8 +114,16 @@ impl BatchOptions {
             substeps: DEFAULT_SUBSTEPS,
             keep_traces: true,
             noise_seed: armbench_core::noise::BENCHMARK_SEED,
+            secret: None,
+            audit: false,
+            seeds: 0,
             jobs: None,
         }
+    }
+
+    /// The scenario every entry is judged on.
+    pub fn scenario(&self) -> Scenario {
+        self.secret.clone().unwrap_or_else(|| Scenario::standard(self.noise_seed))
     }
 
     pub fn judge_options(&self) -> JudgeOptions {
@@ -117,6 +133,8 @@ impl BatchOptions {
             substeps: self.substeps,
             keep_traces: self.keep_traces,
             noise_seed: self.noise_seed,
+            audit: self.audit,
+            seeds: self.seeds,
         }
     }
 }
@@ -334,7 +352,7 @@ pub fn run_batch(
     let total = folders.len();
 
     let engine = WasmEngine::new().map_err(BatchError::Engine)?;
-    let judge = Judge::new(options.judge_options());
+    let judge = Judge::on(options.judge_options(), options.scenario());
     let ctx = judging::Context { out_dir: out, engine: &engine, judge: &judge };
 
     progress(Progress::Started { total });

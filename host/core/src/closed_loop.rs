@@ -1,11 +1,11 @@
 //! One run of the benchmark (SPEC §3): plant, delayed noisy measurement, controller, clamp,
-//! zero-order hold, loop gain, for 110 001 samples.
+//! zero-order hold, loop gain, for 110 001 samples (more on a schedule with pauses).
 
 use crate::controller::{ControllerFault, FallibleController, StepCost};
 use crate::discretisation::{ExactPlant, Segment};
 use crate::model::PlantParameters;
 use crate::plant::{Plant, PlantInputs, PlantState};
-use crate::scenario::{DisturbanceTable, HeldDisturbanceTable, SAMPLE_TIME_S, SAMPLES, TORQUE_LIMIT_NM};
+use crate::scenario::{DisturbanceTable, HeldDisturbanceTable, SAMPLE_TIME_S, TORQUE_LIMIT_NM};
 
 /// Past this tool excursion (10 m, some five turns of the arm) a run has clearly lost the tool
 /// and counts as growing without bound; simulating on would only produce infinities later.
@@ -18,6 +18,16 @@ pub enum Integration<'a> {
     Exact(&'a HeldDisturbanceTable),
     /// Classic RK4 on `table.substeps()` sub-steps per sample: the cross-check.
     Rk4(&'a DisturbanceTable),
+}
+
+impl Integration<'_> {
+    /// Samples in a run: the length of the schedule the disturbance table was built for.
+    pub fn samples(&self) -> usize {
+        match self {
+            Integration::Exact(table) => table.samples(),
+            Integration::Rk4(table) => table.samples(),
+        }
+    }
 }
 
 /// What every run shares: the integration with its disturbance table and the noise sequence
@@ -241,18 +251,18 @@ pub fn simulate_lanes_on<const N: usize>(
                 // SAFETY: `Kernel::Avx2` is only chosen where the processor has AVX2.
                 Kernel::Avx2 => unsafe {
                     let advance = ExactLanes::<N, true> { plant: &exact, table, segments };
-                    sample_loop_avx2(exact.plant(), parameters, lanes, advance)
+                    sample_loop_avx2(exact.plant(), parameters, lanes, integration.samples(), advance)
                 },
                 _ => {
                     let advance = ExactLanes::<N, false> { plant: &exact, table, segments };
-                    sample_loop(exact.plant(), parameters, lanes, advance)
+                    sample_loop(exact.plant(), parameters, lanes, integration.samples(), advance)
                 }
             }
         }
         Integration::Rk4(table) => {
             let plant = Plant::new(parameters);
             let advance = Rk4Lanes { plant: &plant, table };
-            sample_loop(&plant, parameters, lanes, advance)
+            sample_loop(&plant, parameters, lanes, integration.samples(), advance)
         }
     }
 }
@@ -335,9 +345,10 @@ unsafe fn sample_loop_avx2<const N: usize>(
     plant: &Plant,
     parameters: &PlantParameters,
     lanes: [Lane<'_, '_>; N],
+    samples: usize,
     advance: impl Advance<N>,
 ) -> [RunRecord; N] {
-    sample_loop(plant, parameters, lanes, advance)
+    sample_loop(plant, parameters, lanes, samples, advance)
 }
 
 /// The loop of SPEC §3 for `N` lanes: at each sample instant, log the state, record the noisy
@@ -348,17 +359,18 @@ fn sample_loop<const N: usize>(
     plant: &Plant,
     parameters: &PlantParameters,
     lanes: [Lane<'_, '_>; N],
+    samples: usize,
     mut advance: impl Advance<N>,
 ) -> [RunRecord; N] {
     let delay = MeasurementDelay::new(parameters.measurement_delay_s);
 
-    let mut traces: [Trace; N] = std::array::from_fn(|_| Trace::with_capacity(SAMPLES));
+    let mut traces: [Trace; N] = std::array::from_fn(|_| Trace::with_capacity(samples));
     let mut measured: [RecentRecords; N] = std::array::from_fn(|_| RecentRecords::new(&delay));
     let mut states = [PlantState::zeros(); N];
     let mut ends: [Option<RunEnd>; N] = std::array::from_fn(|_| None);
     let mut torques_nm = [0.0; N];
 
-    for k in 0..SAMPLES {
+    for k in 0..samples {
         for i in 0..N {
             if ends[i].is_some() {
                 continue;
@@ -398,7 +410,7 @@ fn sample_loop<const N: usize>(
             trace.motor_torque_nm.push(torque_nm);
             torques_nm[i] = torque_nm;
         }
-        if k + 1 == SAMPLES || ends.iter().all(Option::is_some) {
+        if k + 1 == samples || ends.iter().all(Option::is_some) {
             break;
         }
         let held_nm = torques_nm.map(|t| t * parameters.loop_gain);

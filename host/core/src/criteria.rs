@@ -11,7 +11,8 @@ use std::ops::{Index, IndexMut};
 
 use crate::closed_loop::Trace;
 use crate::model::ModelSet;
-use crate::scenario::{RMS_CREDITED_PULSE, SAMPLE_TIME_S, SAMPLES, sample_index, sample_time_s};
+use crate::scenario::{RMS_CREDITED_PULSE, SAMPLE_TIME_S, SAMPLES, sample_time_s};
+use crate::schedule::Schedule;
 
 /// The scale factor in front of every run cost: `K = 0.702 * sum(alpha_i * e_i)`.
 pub const COST_SCALE: f64 = 0.702;
@@ -230,9 +231,10 @@ pub fn tool_peak_to_peak_windows_s() -> impl Iterator<Item = (Criterion, f64, f6
     })
 }
 
-/// Sample indices `first..=last` of the window "[a, b)".
+/// Sample indices `first..=last` of the window "[a, b)" on the standard schedule.
+#[cfg(test)]
 fn window(a_s: f64, b_s: f64) -> std::ops::RangeInclusive<usize> {
-    sample_index(a_s).saturating_sub(1)..=sample_index(b_s) - 1
+    Schedule::standard().window(a_s, b_s)
 }
 
 fn peak_to_peak(values: &[f64]) -> f64 {
@@ -252,16 +254,21 @@ fn settling_time_s(z_mm: &[f64], window: std::ops::RangeInclusive<usize>, centre
 }
 
 impl Measure {
-    /// The figure on a complete run of a model of `set`.
-    pub fn evaluate(self, trace: &Trace, set: ModelSet) -> f64 {
+    /// The figure on a complete run of a model of `set` on `schedule`. Windows move with the
+    /// events they follow ([`Schedule::window`]); T_MAX covers the whole run, pauses included;
+    /// T_RMS is taken over the benchmark's 110 000 intervals, not the pauses (their torque
+    /// only holds a constant load, which the pulse credit cancels, and counting them would
+    /// dilute the RMS by a length that depends on the schedule).
+    pub fn evaluate(self, trace: &Trace, set: ModelSet, schedule: &Schedule) -> f64 {
         let z = &trace.tool_position_mm;
         let u = &trace.motor_torque_nm;
+        let window = |a, b| schedule.window(a, b);
         match self {
             ToolPeakToPeak { from_s, to_s } => peak_to_peak(&z[window(from_s, to_s)]),
             SettlingTime { from_s, until_s, centre } => {
                 let centre_mm = match centre {
                     BandCentre::Zero => 0.0,
-                    BandCentre::FinalValue => z[SAMPLES - 1],
+                    BandCentre::FinalValue => z[z.len() - 1],
                 };
                 settling_time_s(z, window(from_s, until_s), centre_mm, set.settling_band_mm())
             }
@@ -274,11 +281,9 @@ impl Measure {
                 // The torque is held over each sample interval, so the integral is an exact sum
                 // over the 110 000 intervals of [0, 55).
                 let duration_s = sample_time_s(SAMPLES - 1);
-                let sum_sq: f64 = u[..SAMPLES - 1]
-                    .iter()
-                    .enumerate()
-                    .map(|(k, &u)| {
-                        let held = u + RMS_CREDITED_PULSE.torque_nm(sample_time_s(k));
+                let sum_sq: f64 = (0..SAMPLES - 1)
+                    .map(|k| {
+                        let held = u[schedule.run_index(k)] + RMS_CREDITED_PULSE.torque_nm(sample_time_s(k));
                         held * held
                     })
                     .sum();
@@ -298,10 +303,15 @@ impl Criteria {
     ///
     /// Panics if the trace is not complete: callers only score runs that ran to the end.
     pub fn of_run(trace: &Trace, set: ModelSet) -> Criteria {
-        assert_eq!(trace.tool_position_mm.len(), SAMPLES, "criteria need a complete run");
+        Self::of_run_on(trace, set, &Schedule::standard())
+    }
+
+    /// [`Criteria::of_run`] for a run on `schedule`.
+    pub fn of_run_on(trace: &Trace, set: ModelSet, schedule: &Schedule) -> Criteria {
+        assert_eq!(trace.tool_position_mm.len(), schedule.samples(), "criteria need a complete run");
         let mut c = Criteria([0.0; Criterion::COUNT]);
         for spec in &CRITERIA {
-            c[spec.criterion] = spec.measure.evaluate(trace, set);
+            c[spec.criterion] = spec.measure.evaluate(trace, set, schedule);
         }
         c
     }
@@ -376,10 +386,16 @@ pub const LIMIT_CYCLE_WINDOWS_S: [(f64, f64); 3] = [(52.0, 53.0), (53.0, 54.0), 
 /// peak-to-peak values over [`LIMIT_CYCLE_WINDOWS_S`], mm. A decaying transient shrinks in the
 /// last window; a limit cycle keeps its size in all of them.
 pub fn sustained_oscillation_mm(trace: &Trace) -> f64 {
+    sustained_oscillation_on(trace, &Schedule::standard())
+}
+
+/// [`sustained_oscillation_mm`] of a run on `schedule` (the windows are the run's last 3 s).
+pub fn sustained_oscillation_on(trace: &Trace, schedule: &Schedule) -> f64 {
     let z = &trace.tool_position_mm;
+    let last = schedule.samples() - 1;
     LIMIT_CYCLE_WINDOWS_S
         .iter()
-        .map(|&(a, b)| peak_to_peak(&z[sample_index(a)..=sample_index(b).min(SAMPLES - 1)]))
+        .map(|&(a, b)| peak_to_peak(&z[schedule.run_index_of_s(a)..=schedule.run_index_of_s(b).min(last)]))
         .fold(f64::INFINITY, f64::min)
 }
 

@@ -9,10 +9,12 @@ use crate::closed_loop::{self, Integration, Lane, LoopSetup, RunEnd, RunRecord, 
 use crate::controller::{ControllerFactory, ControllerFault, StepCost};
 use crate::criteria::{Criteria, Criterion, LIMIT_CYCLE_THRESHOLD_MM};
 pub use crate::criteria::TORQUE_NOISE_LIMIT_NM;
+use crate::audit::Audit;
 use crate::margins::{ControllerAnalysis, analyse};
+use crate::noise_spread::NoiseSpread;
 use crate::model::{ModelId, ModelSet};
-use crate::noise::benchmark_noise;
 use crate::scenario::{DisturbanceTable, HeldDisturbanceTable};
+use crate::secret::{Scenario, ScenarioKind};
 pub use crate::stability::Stability;
 
 /// `K_total = 0.6 K_nom + 1.0 K1 + 0.3 K2`.
@@ -151,6 +153,11 @@ pub struct JudgeOptions {
     /// own sequence (what every published figure and the leaderboard use); another seed judges
     /// the same entry on another noise realisation, to see how much of a score is luck.
     pub noise_seed: u64,
+    /// Audit the entry for knowledge of the schedule or the noise ([`crate::audit`]).
+    pub audit: bool,
+    /// Judge the entry's costs on this many more noise seeds ([`crate::noise_spread`]); 0 or 1:
+    /// no spread.
+    pub seeds: usize,
 }
 
 impl JudgeOptions {
@@ -172,6 +179,8 @@ impl Default for JudgeOptions {
             substeps: DEFAULT_SUBSTEPS,
             keep_traces: false,
             noise_seed: crate::noise::BENCHMARK_SEED,
+            audit: false,
+            seeds: 0,
         }
     }
 }
@@ -185,6 +194,7 @@ enum Tables {
 /// The shared, read-only ingredients of every run: build once, evaluate many entries.
 pub struct Judge {
     options: JudgeOptions,
+    scenario: Scenario,
     tables: Tables,
     noise_rad: Vec<f64>,
 }
@@ -404,7 +414,10 @@ impl fmt::Display for Disqualification {
 /// Everything the judge found about one entry.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Evaluation {
+    /// As judged; `noise_seed` is the scenario's (a secret one's is not for publication).
     pub options: JudgeOptions,
+    /// The scenario judged on: the standard one, or a secret one (with its commitment).
+    pub scenario: ScenarioKind,
     /// In a fixed order (see [`Judge::planned_runs`]), whatever the thread count.
     pub runs: Vec<RunResult>,
     /// R1 on M_nom.
@@ -424,6 +437,11 @@ pub struct Evaluation {
     /// instances, with its loop margins on every model it is judged on, at every gear slope.
     /// Reported, never part of the verdict (see [`crate::margins`]).
     pub analysis: Vec<(Roles, ControllerAnalysis)>,
+    /// With [`JudgeOptions::audit`]: the audit (`None` too when the entry has no K_total).
+    pub audit: Option<Audit>,
+    /// With [`JudgeOptions::seeds`] ≥ 2: the costs over that many more seeds, on this
+    /// scenario's schedule.
+    pub noise_spread: Option<NoiseSpread>,
 }
 
 impl Evaluation {
@@ -453,6 +471,17 @@ impl Evaluation {
     }
 }
 
+/// An entry's costs on one scenario ([`Judge::costs`]); `None` where a run did not complete.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct Costs {
+    pub k_nom: Option<f64>,
+    pub k1: Option<f64>,
+    pub k2: Option<f64>,
+    pub k_total: Option<f64>,
+    /// The worst criteria of M_nom (R1), M1 and M2 (R2), the costs' ingredients.
+    pub criteria: [Option<Criteria>; 3],
+}
+
 /// One run the judge plans to do.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct PlannedRun {
@@ -461,17 +490,26 @@ pub struct PlannedRun {
 }
 
 impl Judge {
+    /// A judge of the standard scenario with the noise of `options.noise_seed`.
     pub fn new(options: JudgeOptions) -> Self {
+        Self::on(options, Scenario::standard(options.noise_seed))
+    }
+
+    /// A judge of `scenario`: its schedule, and its noise seed in place of `options.noise_seed`.
+    pub fn on(options: JudgeOptions, scenario: Scenario) -> Self {
+        let options = JudgeOptions { noise_seed: scenario.noise_seed, ..options };
+        let schedule = &scenario.schedule;
         let tables = match options.integrator {
-            Integrator::Exact => Tables::Exact(HeldDisturbanceTable::new()),
-            Integrator::Rk4 => Tables::Rk4(DisturbanceTable::new(options.substeps)),
+            Integrator::Exact => Tables::Exact(HeldDisturbanceTable::for_schedule(schedule)),
+            Integrator::Rk4 => Tables::Rk4(DisturbanceTable::for_schedule(options.substeps, schedule)),
         };
-        let noise_rad = if options.noise_seed == crate::noise::BENCHMARK_SEED {
-            benchmark_noise()
-        } else {
-            crate::noise::gaussian_sequence(options.noise_seed, crate::scenario::SAMPLES, crate::noise::NOISE_STD_RAD)
-        };
-        Judge { options, tables, noise_rad }
+        let noise_rad = schedule.noise_rad(scenario.noise_seed);
+        Judge { options, scenario, tables, noise_rad }
+    }
+
+    /// The scenario every run of this judge is on.
+    pub fn scenario(&self) -> &Scenario {
+        &self.scenario
     }
 
     /// The integration every run of this judge uses.
@@ -538,13 +576,15 @@ impl Judge {
                 }
             },
         };
-        let stability = crate::stability::assess(&parameters, &record, companion.as_ref());
+        let schedule = &self.scenario.schedule;
+        let stability = crate::stability::assess_on(&parameters, &record, companion.as_ref(), schedule);
         // A controller that fails in the companion fails the run: the judge needs both.
         let end = match companion.as_ref().map(|c| &c.end) {
             Some(failed @ RunEnd::ControllerFailed { .. }) if record.end == RunEnd::Completed => failed.clone(),
             _ => record.end.clone(),
         };
-        let criteria = (end == RunEnd::Completed).then(|| Criteria::of_run(&record.trace, planned.model.set()));
+        let criteria =
+            (end == RunEnd::Completed).then(|| Criteria::of_run_on(&record.trace, planned.model.set(), schedule));
         let step_cost = match (record.step_cost, companion.as_ref().and_then(|c| c.step_cost)) {
             (Some(a), Some(b)) => Some(a.merge(b)),
             (a, b) => a.or(b),
@@ -580,8 +620,60 @@ impl Judge {
             || Self::analyse(entry),
         );
         let mut evaluation = score(self.options, runs);
+        evaluation.scenario = self.scenario.kind.clone();
         evaluation.analysis = analysis;
+        let key = &self.scenario.key;
+        if self.options.audit {
+            evaluation.audit = crate::audit::audit(self.options, key, entry);
+        }
+        if self.options.seeds >= 2 {
+            let spread = NoiseSpread::judge(self.options, &self.scenario.schedule, key, self.options.seeds, entry);
+            evaluation.noise_spread = Some(spread);
+        }
         evaluation
+    }
+
+    /// The costs alone: every run of [`Judge::planned_runs`] without its noise-free companion,
+    /// without the linear analysis, and without requirements. What the audit and the noise
+    /// spread compare; the same figures as [`Judge::evaluate`]'s (the companion changes none).
+    pub fn costs(&self, entry: Entry<'_>) -> Costs {
+        let sets: Vec<(ModelId, Roles, Option<Criteria>)> = Self::planned_runs(entry.same_controller)
+            .par_iter()
+            // The margin runs and R2's own nominal run are requirements, not costs.
+            .filter(|p| match p.model {
+                ModelId::Nominal => p.roles.includes(ControllerRole::R1),
+                model => model.set() != ModelSet::Nominal,
+            })
+            .map(|p| {
+                let factory = if p.roles.includes(ControllerRole::R1) { entry.r1 } else { entry.r2 };
+                let criteria = factory.instantiate().ok().and_then(|mut controller| {
+                    let record = closed_loop::simulate(&p.model.parameters(), controller.as_mut(), self.setup());
+                    (record.end == RunEnd::Completed)
+                        .then(|| Criteria::of_run_on(&record.trace, p.model.set(), &self.scenario.schedule))
+                });
+                (p.model, p.roles, criteria)
+            })
+            .collect();
+        let worst = |set: ModelSet, role: ControllerRole| -> Option<Criteria> {
+            let members: Option<Vec<Criteria>> = sets
+                .iter()
+                .filter(|(m, r, _)| m.set() == set && r.includes(role))
+                .map(|(_, _, c)| *c)
+                .collect();
+            Criteria::worst_of(&members?)
+        };
+        let criteria = [
+            worst(ModelSet::Nominal, ControllerRole::R1),
+            worst(ModelSet::M1, ControllerRole::R2),
+            worst(ModelSet::M2, ControllerRole::R2),
+        ];
+        let [k_nom, k1, k2] = criteria.map(|c| c.map(|c| c.cost()));
+        let (a, b, c) = K_TOTAL_WEIGHTS;
+        let k_total = match (k_nom, k1, k2) {
+            (Some(n), Some(m1), Some(m2)) => Some(a * n + b * m1 + c * m2),
+            _ => None,
+        };
+        Costs { k_nom, k1, k2, k_total, criteria }
     }
 
     /// The linear analysis of an entry's controllers on the models each is judged on.
@@ -642,6 +734,7 @@ fn score(options: JudgeOptions, runs: Vec<RunResult>) -> Evaluation {
     Evaluation {
         verdict,
         options,
+        scenario: ScenarioKind::Standard,
         nominal,
         r2_nominal,
         m1: set_score(ModelSet::M1),
@@ -652,6 +745,8 @@ fn score(options: JudgeOptions, runs: Vec<RunResult>) -> Evaluation {
         fuel_r2: fuel_of(ControllerRole::R2),
         runs,
         analysis: Vec::new(),
+        audit: None,
+        noise_spread: None,
     }
 }
 

@@ -18,6 +18,7 @@
 //! ```
 //!
 //! See `ARCHITECTURE.md` at the repository's root for the map of crates and the invariants.
+pub mod audit;
 pub mod closed_loop;
 pub mod controller;
 pub mod criteria;
@@ -30,8 +31,11 @@ pub mod margins;
 pub mod model;
 pub mod model_sets;
 pub mod noise;
+pub mod noise_spread;
 pub mod plant;
 pub mod scenario;
+pub mod schedule;
+pub mod secret;
 pub mod stability;
 
 pub use evaluation::{Entry, Evaluation, Judge, JudgeOptions, judge_native};

@@ -1,5 +1,8 @@
 //! The benchmark's fixed scenario: the time grid (SPEC §3) and the disturbance torques w and v
-//! (SPEC §4), the same in every run.
+//! (SPEC §4), the same in every run. A run's timeline may insert quiet pauses between the
+//! phases ([`crate::schedule`]); the tables here are built for a schedule.
+
+use crate::schedule::{IntervalSource, Schedule};
 
 /// Sample time, s.
 pub const SAMPLE_TIME_S: f64 = 0.5e-3;
@@ -171,14 +174,25 @@ pub struct DisturbanceTable {
 }
 
 impl DisturbanceTable {
+    /// The table of the standard schedule.
     pub fn new(substeps: usize) -> Self {
+        Self::for_schedule(substeps, &Schedule::standard())
+    }
+
+    /// The table of a run on `schedule`: the benchmark's values, each pause interval a repeat of
+    /// the constant interval before its event (see [`crate::schedule`]).
+    pub fn for_schedule(substeps: usize, schedule: &Schedule) -> Self {
         assert!(substeps >= 1, "at least one integrator step per sample");
         let w = motor_disturbance();
         let v = tool_disturbance();
         let half_steps = 2 * substeps;
         let half_step = SAMPLE_TIME_S / half_steps as f64;
-        let mut values = Vec::with_capacity((SAMPLES - 1) * (half_steps + 1));
-        for k in 0..SAMPLES - 1 {
+        let mut values = Vec::with_capacity((schedule.samples() - 1) * (half_steps + 1));
+        for source in schedule.interval_sources() {
+            let IntervalSource::Benchmark(k) = source else {
+                values.extend(std::iter::repeat_n((0.0, 0.0), half_steps + 1));
+                continue;
+            };
             let t_k = sample_time_s(k);
             for j in 0..half_steps {
                 let t = t_k + j as f64 * half_step;
@@ -188,6 +202,11 @@ impl DisturbanceTable {
             values.push((w.torque_before_nm(t_next), v.torque_before_nm(t_next)));
         }
         DisturbanceTable { substeps, values }
+    }
+
+    /// Samples of the run the table drives (one more than its intervals).
+    pub fn samples(&self) -> usize {
+        self.values.len() / (2 * self.substeps + 1) + 1
     }
 
     pub fn substeps(&self) -> usize {
@@ -264,16 +283,37 @@ pub struct HeldDisturbanceTable {
 }
 
 impl HeldDisturbanceTable {
+    /// The table of the standard schedule.
     pub fn new() -> Self {
+        Self::for_schedule(&Schedule::standard())
+    }
+
+    /// The table of a run on `schedule` (see [`DisturbanceTable::for_schedule`]).
+    pub fn for_schedule(schedule: &Schedule) -> Self {
         let (w, v) = (motor_disturbance(), tool_disturbance());
-        let samples = (0..SAMPLES - 1)
+        let benchmark: Vec<HeldDisturbance> = (0..SAMPLES - 1)
             .map(|k| {
                 let (motor_nm, motor_ramp_nm) = w.held_over_sample(k);
                 let (tool_nm, tool_ramp_nm) = v.held_over_sample(k);
                 HeldDisturbance { motor_nm, motor_ramp_nm, tool_nm, tool_ramp_nm }
             })
             .collect();
+        if schedule.is_standard() {
+            return HeldDisturbanceTable { samples: benchmark };
+        }
+        let samples = schedule
+            .interval_sources()
+            .map(|source| match source {
+                IntervalSource::Benchmark(k) => benchmark[k],
+                IntervalSource::Rest => HeldDisturbance::default(),
+            })
+            .collect();
         HeldDisturbanceTable { samples }
+    }
+
+    /// Samples of the run the table drives (one more than its intervals).
+    pub fn samples(&self) -> usize {
+        self.samples.len() + 1
     }
 
     /// What drives the interval `[t_k, t_k+1)`.

@@ -49,15 +49,16 @@
 //!   segment of the spring (`dx`, 0.016 rad nominally), a swing that changes the gear's
 //!   stiffness within a cycle.
 //! - The published rule stays: the judged run's z must not keep a limit cycle above 10 µm
-//!   over the last three seconds ([`sustained_oscillation_mm`]), and a run that diverges (its
+//!   over the last three seconds ([`crate::criteria::sustained_oscillation_mm`]), and a run that diverges (its
 //!   own or its companion) is unstable.
 
 use std::fmt;
 
 use crate::closed_loop::{Divergence, RunEnd, RunRecord, Trace, UNBOUNDED_TOOL_POSITION_MM};
-use crate::criteria::{LIMIT_CYCLE_THRESHOLD_MM, TORQUE_NOISE_LIMIT_NM, sustained_oscillation_mm};
+use crate::criteria::{LIMIT_CYCLE_THRESHOLD_MM, TORQUE_NOISE_LIMIT_NM, sustained_oscillation_on};
+use crate::schedule::Schedule;
 use crate::model::{PlantParameters, gear_deflection_scale_rad};
-use crate::scenario::{SAMPLE_TIME_S, SAMPLES, TORQUE_LIMIT_NM, quiet_intervals_s, sample_index};
+use crate::scenario::{SAMPLE_TIME_S, TORQUE_LIMIT_NM, quiet_intervals_s, sample_index};
 
 /// Length of one window of the rest check, s.
 pub const REST_WINDOW_S: f64 = 0.5;
@@ -196,9 +197,9 @@ pub enum RestFailure {
 /// The rest check of one quiet interval of the noise-free companion.
 #[derive(Debug, Clone, PartialEq)]
 pub struct RestCheck {
-    /// The quiet interval, s.
+    /// The quiet interval, s, on the benchmark's clock (a pause before its end lengthens it).
     pub quiet_interval_s: (f64, f64),
-    /// The span the windows cover (the interval's last 2 s), s.
+    /// The span the windows cover (the interval's last 2 s), s, on the run's clock.
     pub checked_s: (f64, f64),
     /// In [`Signal::ALL`] order.
     pub signals: [SignalRest; 4],
@@ -212,11 +213,11 @@ impl RestCheck {
         &self.signals[Signal::ALL.iter().position(|&x| x == s).expect("every signal is checked")]
     }
 
-    fn of(trace: &Trace, quiet_interval_s: (f64, f64), limits: &RestLimits) -> RestCheck {
+    fn of(trace: &Trace, quiet_interval_s: (f64, f64), schedule: &Schedule, limits: &RestLimits) -> RestCheck {
         let window = sample_index(REST_WINDOW_S);
         // Up to the last sample before the interval's end (the run's last sample, t = 55 s,
         // stays out so that every window has the same 1000 samples).
-        let end = sample_index(quiet_interval_s.1).min(SAMPLES - 1);
+        let end = schedule.run_index_of_s(quiet_interval_s.1).min(schedule.samples() - 1);
         let start = end - REST_WINDOWS * window;
         let span = |j: usize| start + j * window..start + (j + 1) * window;
         let signals = Signal::ALL.map(|s| {
@@ -337,6 +338,16 @@ impl Stability {
 /// Decides a run's stability from the judged run and its noise-free companion (`None` when the
 /// judged run is itself noise-free). Both must have been simulated on `parameters`.
 pub fn assess(parameters: &PlantParameters, judged: &RunRecord, companion: Option<&RunRecord>) -> Stability {
+    assess_on(parameters, judged, companion, &Schedule::standard())
+}
+
+/// [`assess`] for runs on `schedule`.
+pub fn assess_on(
+    parameters: &PlantParameters,
+    judged: &RunRecord,
+    companion: Option<&RunRecord>,
+    schedule: &Schedule,
+) -> Stability {
     let evidence_run = companion.unwrap_or(judged);
     match (&judged.end, &evidence_run.end) {
         (RunEnd::ControllerFailed { .. }, _) | (_, RunEnd::ControllerFailed { .. }) => Stability::Unknown,
@@ -351,10 +362,10 @@ pub fn assess(parameters: &PlantParameters, judged: &RunRecord, companion: Optio
             let rest: Vec<RestCheck> = quiet_intervals_s()
                 .into_iter()
                 .filter(|(a, b)| b - a >= MIN_QUIET_INTERVAL_S)
-                .map(|interval| RestCheck::of(&evidence_run.trace, interval, &limits))
+                .map(|interval| RestCheck::of(&evidence_run.trace, interval, schedule, &limits))
                 .collect();
             let evidence = StabilityEvidence {
-                tool_tail_mm: sustained_oscillation_mm(&judged.trace),
+                tool_tail_mm: sustained_oscillation_on(&judged.trace, schedule),
                 rest,
                 companion: companion.is_some(),
             };
@@ -453,6 +464,7 @@ impl fmt::Display for Stability {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::scenario::SAMPLES;
     use crate::closed_loop::Trace;
 
     /// A run whose torque is `torque(t)` and whose other signals are zero.

@@ -22,7 +22,7 @@ fn main() {
     let result = ResultDoc::new(entry("Example PID"), &evaluation);
     println!("{}", serde_json::to_string_pretty(&result).unwrap());
     if all {
-        let broken = ResultDoc::not_judged(entry("broken"), result.options, "not a module".into());
+        let broken = ResultDoc::not_judged(entry("broken"), result.options, result.scenario.clone(), "not a module".into());
         println!("{}", serde_json::to_string(&TracesDoc::new(&evaluation, result.inputs())).unwrap());
         println!("{}", serde_json::to_string(&broken).unwrap());
         let board =

@@ -19,6 +19,8 @@ use armbench_core::criteria::{Criteria, Criterion};
 use armbench_core::evaluation::{
     Evaluation, JudgeOptions, Requirement, RequirementKind, Roles, RunResult, Scope, SetScore, Verdict,
 };
+use armbench_core::noise_spread::{NoiseSpread, Spread};
+use armbench_core::secret::ScenarioKind;
 
 pub mod entry_id;
 pub mod keyed;
@@ -35,11 +37,11 @@ use keyed::{ModelKey, ModelLabel};
 struct ReadmeExample;
 
 /// `schema` of a result document.
-pub const RESULT_SCHEMA: &str = "armbench-result/v3";
+pub const RESULT_SCHEMA: &str = "armbench-result/v4";
 /// `schema` of a trace document.
-pub const TRACES_SCHEMA: &str = "armbench-traces/v2";
+pub const TRACES_SCHEMA: &str = "armbench-traces/v3";
 /// `schema` of a leaderboard.
-pub const LEADERBOARD_SCHEMA: &str = "armbench-leaderboard/v2";
+pub const LEADERBOARD_SCHEMA: &str = "armbench-leaderboard/v3";
 
 /// The judge's version, recorded in every document for people. What decides whether a stored
 /// result is still valid is [`SCORING_REVISION`], not this.
@@ -491,13 +493,172 @@ pub struct OptionsDoc {
     pub substeps: usize,
     /// The measurement noise's seed: 2004 is the benchmark's own sequence; results judged on
     /// another seed are not comparable with the leaderboard's and are never reused for them.
-    pub noise_seed: u64,
+    /// Null on a secret scenario, whose seed is the secret's and not for publication.
+    pub noise_seed: Option<u64>,
+    /// The entry was audited (the result has an `audit`).
+    #[serde(default)]
+    pub audit: bool,
+    /// Noise seeds of the noise spread (0: none; the result has a `noise_spread` from 2 on).
+    #[serde(default)]
+    pub seeds: usize,
 }
 
 impl From<JudgeOptions> for OptionsDoc {
-    /// The options that change results (keeping traces does not).
+    /// The options of the standard scenario that change results (keeping traces does not).
     fn from(o: JudgeOptions) -> Self {
-        OptionsDoc { noise: o.noise, integrator: o.integrator, substeps: o.steps_per_sample(), noise_seed: o.noise_seed }
+        OptionsDoc::of(o, &ScenarioKind::Standard)
+    }
+}
+
+impl OptionsDoc {
+    /// The options that change results, as published for `scenario` (a secret one's seed is
+    /// left out).
+    pub fn of(o: JudgeOptions, scenario: &ScenarioKind) -> Self {
+        OptionsDoc {
+            noise: o.noise,
+            integrator: o.integrator,
+            substeps: o.steps_per_sample(),
+            noise_seed: matches!(scenario, ScenarioKind::Standard).then_some(o.noise_seed),
+            audit: o.audit,
+            seeds: if o.seeds >= 2 { o.seeds } else { 0 },
+        }
+    }
+}
+
+/// The scenario a result was judged on.
+#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize, JsonSchema)]
+#[schemars(deny_unknown_fields)]
+pub struct ScenarioDoc {
+    /// `standard` (the published schedule and noise) or `secret` (the organisers' secret
+    /// schedule and noise, see docs/integrity.md).
+    #[schemars(regex(pattern = "^(standard|secret)$"))]
+    pub kind: String,
+    /// SHA-256 of the secret (hex), published by the organisers before the deadline; null on
+    /// the standard scenario. Nothing else of the secret is recorded.
+    pub commitment_sha256: Option<String>,
+}
+
+impl ScenarioDoc {
+    pub fn of(kind: &ScenarioKind) -> Self {
+        ScenarioDoc {
+            kind: kind.key().into(),
+            commitment_sha256: match kind {
+                ScenarioKind::Standard => None,
+                ScenarioKind::Secret { commitment_sha256 } => Some(commitment_sha256.clone()),
+            },
+        }
+    }
+
+    pub fn standard() -> Self {
+        Self::of(&ScenarioKind::Standard)
+    }
+}
+
+impl Default for ScenarioDoc {
+    fn default() -> Self {
+        Self::standard()
+    }
+}
+
+/// One test of the audit.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[schemars(deny_unknown_fields)]
+pub struct AuditTestDoc {
+    /// `schedule_paired` (K_total with pauses before the phases and the same noise, against the
+    /// standard run) or `noise_seeds` (the standard K_total against other noise seeds).
+    pub name: String,
+    pub passed: bool,
+    /// The figure, a fraction of K_total; null when a run did not complete (the test fails).
+    pub value: Option<f64>,
+    /// The figure must not exceed this.
+    pub limit: f64,
+    /// The figures behind it, in words.
+    pub detail: String,
+}
+
+/// The audit for knowledge of the schedule or the noise (`--audit`).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[schemars(deny_unknown_fields)]
+pub struct AuditDoc {
+    /// A test failed: for the organisers to review, with the figures. Never part of the verdict.
+    pub flagged: bool,
+    /// `secret` when the audit's schedules and seeds came from the organisers' secret, `public`
+    /// when from the public key (which anyone can compute).
+    #[schemars(regex(pattern = "^(secret|public)$"))]
+    pub key: String,
+    pub tests: Vec<AuditTestDoc>,
+}
+
+impl AuditDoc {
+    pub fn of(audit: &armbench_core::audit::Audit, scenario: &ScenarioKind) -> Self {
+        AuditDoc {
+            flagged: audit.flagged,
+            key: match scenario {
+                ScenarioKind::Standard => "public".into(),
+                ScenarioKind::Secret { .. } => "secret".into(),
+            },
+            tests: audit
+                .tests
+                .iter()
+                .map(|t| AuditTestDoc {
+                    name: t.name.into(),
+                    passed: t.passed,
+                    value: t.value,
+                    limit: t.limit,
+                    detail: t.detail.clone(),
+                })
+                .collect(),
+        }
+    }
+}
+
+/// A figure's spread over noise seeds.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[schemars(deny_unknown_fields)]
+pub struct SpreadDoc {
+    /// Seeds.
+    pub n: usize,
+    pub mean: f64,
+    /// Sample standard deviation.
+    pub std: f64,
+    pub min: f64,
+    pub max: f64,
+    /// Where one more seed's figure falls with 95 % probability (Student's t prediction
+    /// interval), `[low, high]`.
+    pub interval: [f64; 2],
+}
+
+impl From<Spread> for SpreadDoc {
+    fn from(s: Spread) -> Self {
+        SpreadDoc { n: s.n, mean: s.mean, std: s.std, min: s.min, max: s.max, interval: [s.interval.0, s.interval.1] }
+    }
+}
+
+/// The costs over more noise seeds (`--seeds N`): how much of the score is luck.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[schemars(deny_unknown_fields)]
+pub struct NoiseSpreadDoc {
+    /// The seeds, in order (the same for every entry of a batch, so that entries pair up).
+    pub seeds: Vec<u64>,
+    /// Null when some seed's runs did not all complete.
+    pub k_total: Option<SpreadDoc>,
+    pub k_nom: Option<SpreadDoc>,
+    pub k1: Option<SpreadDoc>,
+    pub k2: Option<SpreadDoc>,
+    /// K_total on each seed, in the seeds' order (null where a run did not complete).
+    pub k_total_per_seed: Vec<Option<f64>>,
+}
+
+impl From<&NoiseSpread> for NoiseSpreadDoc {
+    fn from(s: &NoiseSpread) -> Self {
+        NoiseSpreadDoc {
+            seeds: s.seeds.clone(),
+            k_total: s.k_total.map(SpreadDoc::from),
+            k_nom: s.k_nom.map(SpreadDoc::from),
+            k1: s.k1.map(SpreadDoc::from),
+            k2: s.k2.map(SpreadDoc::from),
+            k_total_per_seed: s.costs.iter().map(|c| c.k_total).collect(),
+        }
     }
 }
 
@@ -524,6 +685,9 @@ pub struct ResultInputs {
     pub scoring_revision: u32,
     /// The options that change results.
     pub options: OptionsDoc,
+    /// The scenario (a secret one by its commitment).
+    #[serde(default)]
+    pub scenario: ScenarioDoc,
     /// SHA-256 of the manifest, when judged from one.
     pub manifest_sha256: Option<String>,
     /// SHA-256 of R1's and R2's modules; null for built-in controllers.
@@ -532,11 +696,12 @@ pub struct ResultInputs {
 }
 
 impl ResultInputs {
-    /// The inputs of judging `entry` now with `options`.
-    pub fn of(entry: &EntryDoc, options: OptionsDoc) -> Self {
+    /// The inputs of judging `entry` now with `options` on `scenario`.
+    pub fn of(entry: &EntryDoc, options: OptionsDoc, scenario: ScenarioDoc) -> Self {
         ResultInputs {
             scoring_revision: SCORING_REVISION,
             options,
+            scenario,
             manifest_sha256: entry.manifest_sha256.clone(),
             r1_sha256: entry.r1.sha256.clone(),
             r2_sha256: entry.r2.sha256.clone(),
@@ -554,7 +719,7 @@ impl ResultInputs {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
 #[schemars(deny_unknown_fields)]
 pub struct ResultDoc {
-    /// Always `armbench-result/v3` ([`RESULT_SCHEMA`]).
+    /// Always `armbench-result/v4` ([`RESULT_SCHEMA`]).
     #[schemars(extend("const" = RESULT_SCHEMA))]
     pub schema: String,
     /// The judge's version ([`JUDGE_VERSION`]).
@@ -566,6 +731,8 @@ pub struct ResultDoc {
     pub entry: EntryDoc,
     /// How it was judged.
     pub options: OptionsDoc,
+    /// The scenario it was judged on: `standard`, or `secret` with the secret's commitment.
+    pub scenario: ScenarioDoc,
     /// `valid`, `requirement_missed`, `disqualified` or `not_judged`.
     #[serde(with = "keyed")]
     #[schemars(schema_with = "keyed::schema::<Verdict>")]
@@ -596,6 +763,11 @@ pub struct ResultDoc {
     /// The loop margins of SPEC §9, one row per controller, model and gear-spring slope (for
     /// R1 its three runs on M_nom, for R2 every model). Reported, not part of the verdict.
     pub margins: Vec<MarginDoc>,
+    /// With `--audit`: the audit for knowledge of the schedule or the noise; null otherwise or
+    /// when the entry has no K_total.
+    pub audit: Option<AuditDoc>,
+    /// With `--seeds N`: the costs over N more noise seeds; null otherwise.
+    pub noise_spread: Option<NoiseSpreadDoc>,
 }
 
 /// A controller identified from its response to probes of fresh instances.
@@ -790,7 +962,8 @@ impl ResultDoc {
             judge_version: JUDGE_VERSION.into(),
             scoring_revision: SCORING_REVISION,
             entry,
-            options: OptionsDoc::from(evaluation.options),
+            options: OptionsDoc::of(evaluation.options, &evaluation.scenario),
+            scenario: ScenarioDoc::of(&evaluation.scenario),
             verdict: evaluation.verdict,
             valid: evaluation.valid(),
             disqualified: evaluation.disqualification.as_ref().map(|d| DisqualifiedDoc {
@@ -817,12 +990,14 @@ impl ResultDoc {
             runs: evaluation.runs.iter().map(RunDoc::from).collect(),
             controllers,
             margins,
+            audit: evaluation.audit.as_ref().map(|a| AuditDoc::of(a, &evaluation.scenario)),
+            noise_spread: evaluation.noise_spread.as_ref().map(NoiseSpreadDoc::from),
         }
     }
 
     /// A document for an entry that could not be judged at all (unloadable module, bad
     /// manifest): disqualified, with the reason, so a batch still lists it.
-    pub fn not_judged(entry: EntryDoc, options: OptionsDoc, reason: String) -> Self {
+    pub fn not_judged(entry: EntryDoc, options: OptionsDoc, scenario: ScenarioDoc, reason: String) -> Self {
         let empty = || SetDoc { k: None, criteria: None, contributions: None, shares: None, models: None };
         ResultDoc {
             schema: RESULT_SCHEMA.into(),
@@ -830,6 +1005,7 @@ impl ResultDoc {
             scoring_revision: SCORING_REVISION,
             entry,
             options,
+            scenario,
             verdict: Verdict::NotJudged,
             valid: false,
             disqualified: Some(DisqualifiedDoc {
@@ -848,12 +1024,17 @@ impl ResultDoc {
             runs: Vec::new(),
             controllers: Vec::new(),
             margins: Vec::new(),
+            audit: None,
+            noise_spread: None,
         }
     }
 
     /// What this result was judged from.
     pub fn inputs(&self) -> ResultInputs {
-        ResultInputs { scoring_revision: self.scoring_revision, ..ResultInputs::of(&self.entry, self.options) }
+        ResultInputs {
+            scoring_revision: self.scoring_revision,
+            ..ResultInputs::of(&self.entry, self.options, self.scenario.clone())
+        }
     }
 
     /// One line per reason the entry does not rank (empty when valid).
@@ -916,7 +1097,7 @@ pub const TRACE_BUCKET_SAMPLES: usize = 100;
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
 #[schemars(deny_unknown_fields)]
 pub struct TracesDoc {
-    /// Always `armbench-traces/v2` ([`TRACES_SCHEMA`]).
+    /// Always `armbench-traces/v3` ([`TRACES_SCHEMA`]).
     #[schemars(extend("const" = TRACES_SCHEMA))]
     pub schema: String,
     /// What the result these traces belong to was judged from (a batch reuses traces only
@@ -1011,6 +1192,26 @@ pub struct LeaderboardRow {
     pub traces_file: Option<String>,
     /// Names of the requirements and whether each passed, in the result document's order.
     pub requirements: Vec<RequirementBadge>,
+    /// The audit's flag (for the organisers to review); null when the entry was not audited.
+    pub audit_flagged: Option<bool>,
+    /// K_total's spread over the noise seeds; null without `--seeds`.
+    pub noise_spread: Option<SpreadDoc>,
+    /// The paired comparison with the next ranked entry on the same seeds; null for the last
+    /// ranked entry, unranked ones, and without seeds.
+    pub tie_with_next: Option<TieDoc>,
+}
+
+/// Two neighbouring ranked entries compared seed by seed.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[schemars(deny_unknown_fields)]
+pub struct TieDoc {
+    /// The next entry's id.
+    pub next_id: String,
+    /// Another noise seed could reverse their order: the 95 % interval of their K_total
+    /// difference on one more seed holds 0.
+    pub tied: bool,
+    /// The spread of `K_total(this) − K_total(next)` over the seeds.
+    pub difference: SpreadDoc,
 }
 
 /// A requirement of an entry, as the leaderboard shows it.
@@ -1037,11 +1238,15 @@ pub struct RequirementBadge {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
 #[schemars(deny_unknown_fields)]
 pub struct LeaderboardDoc {
-    /// Always `armbench-leaderboard/v2` ([`LEADERBOARD_SCHEMA`]).
+    /// Always `armbench-leaderboard/v3` ([`LEADERBOARD_SCHEMA`]).
     #[schemars(extend("const" = LEADERBOARD_SCHEMA))]
     pub schema: String,
     /// The judge's version ([`JUDGE_VERSION`]).
     pub judge_version: String,
+    /// The scenario every result was judged on (a batch judges all entries on one).
+    pub scenario: ScenarioDoc,
+    /// Noise seeds of every entry's noise spread (0: none).
+    pub seeds: usize,
     /// Every entry, ranked ones first.
     pub entries: Vec<LeaderboardRow>,
 }
@@ -1083,6 +1288,9 @@ impl LeaderboardDoc {
                         passed: q.passed,
                     })
                     .collect(),
+                audit_flagged: r.audit.as_ref().map(|a| a.flagged),
+                noise_spread: r.noise_spread.as_ref().and_then(|s| s.k_total),
+                tie_with_next: None,
             })
             .collect();
         let class = |r: &LeaderboardRow| r.verdict.ranking_class();
@@ -1100,9 +1308,36 @@ impl LeaderboardDoc {
         for (i, row) in rows.iter_mut().filter(|r| class(r) == 0).enumerate() {
             row.rank = Some(i + 1);
         }
+        let spread_of = |id: &str| {
+            results.iter().find(|(i, _, _)| i == id).and_then(|(_, r, _)| r.noise_spread.as_ref())
+        };
+        let ranked = rows.iter().filter(|r| r.rank.is_some()).count();
+        for i in 0..ranked.saturating_sub(1) {
+            let (this, next) = (spread_of(&rows[i].id), spread_of(&rows[i + 1].id));
+            let tie = match (this, next) {
+                (Some(a), Some(b)) if a.seeds == b.seeds => {
+                    let values = |s: &NoiseSpreadDoc| s.k_total_per_seed.iter().copied().collect::<Option<Vec<f64>>>();
+                    match (values(a), values(b)) {
+                        (Some(x), Some(y)) => armbench_core::noise_spread::PairedDifference::of(&x, &y).map(|d| TieDoc {
+                            next_id: rows[i + 1].id.clone(),
+                            tied: d.tied,
+                            difference: d.difference.into(),
+                        }),
+                        _ => None,
+                    }
+                }
+                _ => None,
+            };
+            rows[i].tie_with_next = tie;
+        }
+        // One batch, one scenario: the first result's (all carry the same).
+        let scenario = results.first().map(|(_, r, _)| r.scenario.clone()).unwrap_or_default();
+        let seeds = results.iter().map(|(_, r, _)| r.options.seeds).max().unwrap_or(0);
         LeaderboardDoc {
             schema: LEADERBOARD_SCHEMA.into(),
             judge_version: JUDGE_VERSION.into(),
+            scenario,
+            seeds,
             entries: rows,
         }
     }

@@ -30,13 +30,13 @@ use crate::{
 /// leaderboard, entry manifest.
 pub fn schemas() -> Vec<(&'static str, Value)> {
     vec![
-        ("result-v3.json", written::<ResultDoc>(RESULT_SCHEMA, "armbench result of one entry")),
+        ("result-v4.json", written::<ResultDoc>(RESULT_SCHEMA, "armbench result of one entry")),
         (
-            "traces-v2.json",
+            "traces-v3.json",
             written::<TracesDoc>(TRACES_SCHEMA, "armbench plot traces of one entry"),
         ),
         (
-            "leaderboard-v2.json",
+            "leaderboard-v3.json",
             written::<LeaderboardDoc>(LEADERBOARD_SCHEMA, "armbench leaderboard"),
         ),
         (

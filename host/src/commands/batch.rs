@@ -28,6 +28,8 @@ pub struct BatchArgs {
     no_traces: bool,
     #[command(flatten)]
     integration: super::judge::IntegrationArgs,
+    #[command(flatten)]
+    integrity: super::judge::IntegrityArgs,
     /// Entries judged at once (default: one per CPU thread).
     #[arg(long, value_parser = clap::value_parser!(u16).range(1..))]
     jobs: Option<u16>,
@@ -41,6 +43,9 @@ pub fn run(args: BatchArgs) -> Result<i32> {
         substeps,
         keep_traces: !args.no_traces,
         noise_seed: args.seed,
+        secret: args.integrity.scenario()?,
+        audit: args.integrity.audit(),
+        seeds: args.integrity.seeds(),
         jobs: args.jobs.map(usize::from),
         ..BatchOptions::new(args.entries_dir, args.out)
     };

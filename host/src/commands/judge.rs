@@ -7,6 +7,7 @@ use clap::Args;
 
 use armbench::batch::submission::{Builtin, ControllerSource, ReadEntry};
 use armbench::evaluation::{DEFAULT_SUBSTEPS, Integrator, Judge, JudgeOptions};
+use armbench::secret::{Scenario, Secret};
 use armbench::exit_code::{self, OutputNotWritten};
 use armbench::output::{EntryDoc, ResultDoc, TracesDoc};
 use armbench::report::{self, ReportOptions};
@@ -38,12 +39,64 @@ pub struct JudgeArgs {
     seed: u64,
     #[command(flatten)]
     integration: IntegrationArgs,
+    #[command(flatten)]
+    integrity: IntegrityArgs,
     /// Also list every model of M1 and M2 in the report.
     #[arg(long)]
     per_model: bool,
     /// Write every run's tool position and torque (min/max per 50 ms) to this JSON file.
     #[arg(long, value_name = "FILE")]
     traces: Option<PathBuf>,
+}
+
+/// Official judging and its checks (`judge` and `batch`; docs/integrity.md).
+#[derive(Args)]
+pub struct IntegrityArgs {
+    /// Judge on the secret scenario of SECRET (its own noise and pauses before the phases);
+    /// the result records only SHA-256(SECRET). Prefer --secret-file: a command line is
+    /// visible to other users of the machine.
+    #[arg(long, value_name = "SECRET", conflicts_with_all = ["secret_file", "seed", "no_noise"])]
+    secret: Option<String>,
+    /// Like --secret, with the secret read from FILE (one trailing newline is not part of it).
+    #[arg(long, value_name = "FILE", conflicts_with_all = ["seed", "no_noise"])]
+    secret_file: Option<PathBuf>,
+    /// Audit the entry for knowledge of the published schedule or noise (a flag for review,
+    /// never a verdict).
+    #[arg(long, conflicts_with = "no_noise")]
+    audit: bool,
+    /// Also judge the costs on N more noise seeds (2–1000) and report their spread.
+    #[arg(long, value_name = "N", value_parser = clap::value_parser!(u16).range(2..=1000), conflicts_with = "no_noise")]
+    seeds: Option<u16>,
+}
+
+impl IntegrityArgs {
+    /// The secret scenario, when one was given.
+    pub fn scenario(&self) -> Result<Option<Scenario>> {
+        let secret = match (&self.secret, &self.secret_file) {
+            (Some(s), _) => Secret::new(s.as_bytes()).context("--secret")?,
+            (None, Some(path)) => {
+                let mut bytes =
+                    std::fs::read(path).with_context(|| format!("secret file {}: cannot read", path.display()))?;
+                if bytes.ends_with(b"\n") {
+                    bytes.pop();
+                    if bytes.ends_with(b"\r") {
+                        bytes.pop();
+                    }
+                }
+                Secret::new(bytes).with_context(|| format!("secret file {}", path.display()))?
+            }
+            (None, None) => return Ok(None),
+        };
+        Ok(Some(Scenario::secret(&secret)))
+    }
+
+    pub fn audit(&self) -> bool {
+        self.audit
+    }
+
+    pub fn seeds(&self) -> usize {
+        self.seeds.map_or(0, usize::from)
+    }
 }
 
 /// How the plant is integrated (`judge` and `batch`).
@@ -105,8 +158,11 @@ pub fn run(args: JudgeArgs) -> Result<i32> {
         substeps,
         keep_traces: args.traces.is_some(),
         noise_seed: args.seed,
+        audit: args.integrity.audit(),
+        seeds: args.integrity.seeds(),
     };
-    let evaluation = Judge::new(options).evaluate(loaded.entry());
+    let scenario = args.integrity.scenario()?.unwrap_or_else(|| Scenario::standard(args.seed));
+    let evaluation = Judge::on(options, scenario).evaluate(loaded.entry());
 
     let (r1_doc, r2_doc) = read.docs();
     let description = if read.same_controller() {

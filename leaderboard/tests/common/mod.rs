@@ -214,6 +214,7 @@ pub fn documents() -> &'static Documents {
             ResultDoc::not_judged(
                 entry(XSS_NAME, Some(XSS_TEAM), Some("JaVaScRiPt:alert(1)"), true),
                 OptionsDoc::from(judge.options()),
+                armbench_results::ScenarioDoc::standard(),
                 XSS_REASON.into(),
             ),
             None,
