@@ -99,6 +99,36 @@ fn sandbox_overhead_figure() -> Result<()> {
     Ok(())
 }
 
+/// The cost of the audit and of a 20-seed noise spread per entry, against one full evaluation
+/// (`full`, timed above) of the same entry.
+fn integrity_figure(entries: &[Entry<'_>], full: &[Duration], repeat: usize) {
+    let options = JudgeOptions::default();
+    let key = armbench::secret::ScenarioKey::public();
+    let schedule = armbench::schedule::Schedule::standard();
+    let names = ["native PID", "wasm PID"];
+    for ((entry, full), name) in entries.iter().zip(full).zip(names) {
+        let audit = median(
+            (0..repeat.max(1))
+                .map(|_| {
+                    let t = Instant::now();
+                    std::hint::black_box(armbench::audit::audit(options, &key, *entry));
+                    t.elapsed()
+                })
+                .collect(),
+        );
+        let t = Instant::now();
+        std::hint::black_box(armbench::noise_spread::NoiseSpread::judge(options, &schedule, &key, 20, *entry));
+        let seeds = t.elapsed();
+        println!(
+            "{name}: audit {:.0} ms ({:.1}x a full evaluation; 13 cost-only evaluations), 20 noise seeds {:.0} ms ({:.1}x)",
+            audit.as_secs_f64() * 1e3,
+            audit.as_secs_f64() / full.as_secs_f64(),
+            seeds.as_secs_f64() * 1e3,
+            seeds.as_secs_f64() / full.as_secs_f64()
+        );
+    }
+}
+
 fn median(mut v: Vec<Duration>) -> Duration {
     v.sort();
     v[v.len() / 2]
@@ -365,6 +395,7 @@ pub fn run(args: BenchArgs) -> Result<i32> {
         times[0].as_secs_f64() * 1e9 / samples
     );
     new_checks_figure(&entries, args.repeat);
+    integrity_figure(&entries, &times, args.repeat.min(3));
     plant_and_loop_figure(args.repeat)?;
     if let (Some(path), Some(wasm)) = (&args.wasm, times.get(1)) {
         println!(

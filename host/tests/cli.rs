@@ -172,3 +172,50 @@ fn judge_seed_judges_another_noise_realisation_and_says_so() {
     let (code, _, err) = armbench(&["judge", "--builtin", "pid", "--seed", "7", "--no-noise"]);
     assert_eq!(code, armbench::exit_code::NOT_JUDGED, "{err}");
 }
+
+#[test]
+fn two_judges_given_the_same_secret_give_identical_results_that_carry_only_its_commitment() {
+    let dir = std::env::temp_dir().join(format!("armbench-secret-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let secret = "5f0c1d2e3a4b69788796a5b4c3d2e1f0";
+    let file = dir.join("secret.txt");
+    // A file's one trailing newline is not part of the secret.
+    std::fs::write(&file, format!("{secret}\n")).unwrap();
+    let file = file.to_str().unwrap();
+    let judge = |args: &[&str]| -> (String, serde_json::Value) {
+        let (code, out, err) = armbench(args);
+        assert_eq!(code, 0, "{err}");
+        let v = serde_json::from_str(&out).unwrap();
+        (out, v)
+    };
+    let (first, v) = judge(&["judge", "--builtin", "pid", "--json", "--secret-file", file]);
+    let (second, _) = judge(&["judge", "--builtin", "pid", "--json", "--secret-file", file]);
+    let (on_the_line, _) = judge(&["judge", "--builtin", "pid", "--json", "--secret", secret]);
+    assert_eq!(first, second, "the same secret, the same bytes");
+    assert_eq!(first, on_the_line, "--secret and --secret-file name the same secret");
+
+    // printf %s 5f0c1d2e3a4b69788796a5b4c3d2e1f0 | sha256sum
+    let commitment = "c6e169b397e4a6b5feb33439b31562dd46de0dbbc0bac55b8f2ff67b8df7b47e";
+    assert_eq!(v["scenario"]["kind"], "secret");
+    assert_eq!(v["scenario"]["commitment_sha256"], commitment);
+    // Neither the secret nor the seed derived from it appears anywhere in the document.
+    let scenario = armbench::secret::Scenario::secret(&armbench::secret::Secret::new(secret).unwrap());
+    assert!(!first.contains(secret));
+    assert!(!first.contains(&scenario.noise_seed.to_string()));
+    assert!(v["options"]["noise_seed"].is_null());
+
+    // The standard scenario is another one, and says so.
+    let (_, standard) = judge(&["judge", "--builtin", "pid", "--json"]);
+    assert_eq!(standard["scenario"]["kind"], "standard");
+    assert!(standard["scenario"]["commitment_sha256"].is_null());
+    assert_ne!(standard["k_total"], v["k_total"]);
+
+    // A short secret, or a missing file: one line that names it.
+    let (code, _, err) = armbench(&["judge", "--builtin", "pid", "--secret", "hunter2"]);
+    assert_eq!(code, armbench::exit_code::NOT_JUDGED);
+    assert!(err.contains("--secret") && err.contains("7 bytes"), "{err}");
+    let (code, _, err) = armbench(&["judge", "--builtin", "pid", "--secret-file", "/nonexistent/secret"]);
+    assert_eq!(code, armbench::exit_code::NOT_JUDGED);
+    assert!(err.contains("/nonexistent/secret") && err.lines().count() == 1, "{err}");
+    std::fs::remove_dir_all(&dir).unwrap();
+}

@@ -9,7 +9,10 @@
 //!   events), and compared with the standard run. For a time-invariant loop the only changes
 //!   come from the few extra samples of noise in the pauses: K_total moves by about 1e-5 of
 //!   itself for the example PID. A controller that counts samples meets the events at the
-//!   wrong time and loses what it gained. Figure: the largest relative change of K_total.
+//!   wrong time and loses what it gained. Figure: how much worse K_total gets with pauses, the
+//!   largest relative increase (one-sided: knowing the schedule can only make the standard run
+//!   look better than the shifted ones; an honest start-up transient that the leading pause
+//!   lets die out before the first event makes the shifted runs better, and passes).
 //! - **Noise** (`noise_seeds`): the standard schedule with [`AUDIT_SEEDS`] other noise seeds.
 //!   An honest entry's standard K_total is one draw of the same distribution; one that
 //!   cancels the published noise sits far below its own mean over the other seeds. Figure:
@@ -38,7 +41,7 @@ use crate::secret::{Scenario, ScenarioKey, ScenarioKind};
 pub const AUDIT_SCHEDULES: usize = 4;
 /// Noise seeds the noise test judges.
 pub const AUDIT_SEEDS: usize = 8;
-/// The schedule test fails when K_total moves by more than this fraction of itself.
+/// The schedule test fails when K_total with pauses is worse by more than this fraction.
 pub const SCHEDULE_LIMIT: f64 = 0.01;
 /// The noise test fails when the standard K_total lies more than this many standard
 /// deviations (of one seed's K_total) below the mean over the other seeds …
@@ -110,7 +113,7 @@ pub fn audit(options: JudgeOptions, key: &ScenarioKey, entry: Entry<'_>) -> Opti
 
 fn schedule_test(standard: &Costs, k_standard: f64, scheduled: &[Costs]) -> AuditTest {
     let changes: Option<Vec<f64>> = scheduled.iter().map(|c| c.k_total.map(|k| k / k_standard - 1.0)).collect();
-    let value = changes.as_ref().map(|c| c.iter().fold(0.0, |m: f64, x| m.max(x.abs())));
+    let value = changes.as_ref().map(|c| c.iter().copied().fold(f64::NEG_INFINITY, f64::max));
     let mut detail = format!("K_total {k_standard:.2} on the standard schedule; with pauses, same noise:");
     for c in scheduled {
         match c.k_total {

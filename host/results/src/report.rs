@@ -6,6 +6,7 @@ use std::fmt::Write;
 use armbench_core::criteria::{Criteria, Criterion};
 use armbench_core::evaluation::{Evaluation, K_TOTAL_WEIGHTS, RequirementKind, SetScore, Verdict};
 use armbench_core::model::ModelId;
+use armbench_core::secret::ScenarioKind;
 
 /// How much the report shows.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
@@ -58,10 +59,13 @@ pub fn render(entry: &str, evaluation: &Evaluation, options: ReportOptions) -> S
         out,
         "armbench {} — flexible-arm benchmark: {entry}\nmeasurement noise {}, {}\n",
         crate::JUDGE_VERSION,
-        match (o.noise, o.noise_seed) {
-            (false, _) => "off".to_string(),
-            (true, armbench_core::noise::BENCHMARK_SEED) => "on".to_string(),
-            (true, seed) => format!("on, seed {seed} (not the benchmark's 2004: not comparable with the leaderboard)"),
+        match (&evaluation.scenario, o.noise, o.noise_seed) {
+            (ScenarioKind::Secret { commitment_sha256 }, _, _) => {
+                format!("on; secret scenario (its own noise and pauses), commitment SHA-256 {commitment_sha256}")
+            }
+            (_, false, _) => "off".to_string(),
+            (_, true, armbench_core::noise::BENCHMARK_SEED) => "on".to_string(),
+            (_, true, seed) => format!("on, seed {seed} (not the benchmark's 2004: not comparable with the leaderboard)"),
         },
         match o.integrator {
             armbench_core::evaluation::Integrator::Exact => "plant integrated exactly per gear-spring segment".to_string(),
@@ -114,6 +118,7 @@ pub fn render(entry: &str, evaluation: &Evaluation, options: ReportOptions) -> S
         }
     }
     margins_section(&mut out, evaluation);
+    integrity_section(&mut out, evaluation);
     if let Some(d) = &evaluation.disqualification {
         let _ = writeln!(out, "\nDisqualified: {d}");
     }
@@ -255,5 +260,57 @@ fn incomplete_runs(out: &mut String, evaluation: &Evaluation) {
             _ => r.stability.to_string(),
         };
         let _ = writeln!(out, "  {} on {}: {why}", r.roles, r.model);
+    }
+}
+
+/// The audit and the noise spread, when judged.
+fn integrity_section(out: &mut String, evaluation: &Evaluation) {
+    if let Some(spread) = &evaluation.noise_spread {
+        let _ = writeln!(out, "\nNoise spread over {} more seeds (95 % interval: where one more seed's figure falls)", spread.seeds.len());
+        for (name, s) in [("K_total", spread.k_total), ("K_nom", spread.k_nom), ("K1", spread.k1), ("K2", spread.k2)] {
+            match s {
+                Some(s) => {
+                    let _ = writeln!(
+                        out,
+                        "  {name:<8} mean {:>7.2}  std {:>5.2} ({:.2} %)  min–max {:.2}–{:.2}  interval {:.2}–{:.2}",
+                        s.mean,
+                        s.std,
+                        100.0 * s.std / s.mean,
+                        s.min,
+                        s.max,
+                        s.interval.0,
+                        s.interval.1
+                    );
+                }
+                None => {
+                    let _ = writeln!(out, "  {name:<8} (a run did not complete on some seed)");
+                }
+            }
+        }
+    }
+    if evaluation.options.audit {
+        let _ = writeln!(out, "\nAudit (knowledge of the published schedule or noise; a flag is for review, not a verdict)");
+        match &evaluation.audit {
+            None => {
+                let _ = writeln!(out, "  not audited: the entry has no K_total");
+            }
+            Some(audit) => {
+                for t in &audit.tests {
+                    let value = t.value.map_or("none".into(), |v| format!("{:.3} %", 100.0 * v));
+                    let _ = writeln!(
+                        out,
+                        "  [{}] {:<16} {:>10} <= {:.3} %   {}",
+                        if t.passed { "pass" } else { "FLAG" },
+                        t.name,
+                        value,
+                        100.0 * t.limit,
+                        t.detail
+                    );
+                }
+                if audit.flagged {
+                    let _ = writeln!(out, "  flagged for the organisers to review");
+                }
+            }
+        }
     }
 }
