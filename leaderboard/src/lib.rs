@@ -4,11 +4,14 @@
 //! OUT/leaderboard.json          LeaderboardDoc
 //! OUT/results/<id>.json         ResultDoc of each entry
 //! OUT/traces/<id>.json          TracesDoc of each entry (optional)
-//! OUT/site/index.html           written: the ranking
+//! OUT/site/index.html           written: the ranking (the scenario, audit flags, noise spreads
+//!                               and ties between neighbours) and "About judging": the rule on
+//!                               knowledge of the noise and disturbances and how it is enforced
 //! OUT/site/plant.html           written: the plant's amplitude spectra (Figs. 4–6 of the paper)
 //! OUT/site/entries/<id>.html    written: one page per entry: why it does not rank (first),
-//!                               criteria, the cost breakdown against the example PID, plots,
-//!                               the controllers' Bode and Nyquist plots and loop margins
+//!                               criteria, the cost breakdown against the example PID, its
+//!                               integrity (scenario, audit, noise spread, ties), plots, the
+//!                               controllers' Bode and Nyquist plots and loop margins
 //! OUT/site/style.css            written
 //! ```
 //!
@@ -60,6 +63,7 @@ mod csp_hash;
 mod explain;
 mod freq_plot;
 mod html;
+mod integrity;
 mod load;
 mod pages;
 mod plot;
@@ -133,7 +137,11 @@ pub fn render_site(out_dir: &Path) -> Result<SiteSummary> {
     let index = site.join("index.html");
     write(
         &index,
-        &pages::index_page(&all, judge_version, &csp_hash::csp_sha256(pages::SORT_JS)),
+        &pages::index_page(
+            &all,
+            &batch.leaderboard,
+            &csp_hash::csp_sha256(pages::SORT_JS),
+        ),
     )?;
 
     // The plant's spectra depend on the plant only: computed and written once per site.
@@ -151,9 +159,10 @@ pub fn render_site(out_dir: &Path) -> Result<SiteSummary> {
     for e in &all {
         let path = entries_dir.join(format!("{}.html", e.row.id));
         let comparison = references.for_entry(&e.result);
+        let neighbours = integrity::Neighbours::of(e, &all);
         write(
             &path,
-            &pages::entry_page(e, ranked, judge_version, comparison),
+            &pages::entry_page(e, ranked, judge_version, comparison, &neighbours),
         )?;
         entry_pages.push(path);
     }

@@ -6,12 +6,14 @@ use armbench_core::criteria::Criterion;
 use armbench_core::evaluation::{RequirementKind, Roles, Scope, Verdict};
 use armbench_core::model::{ModelId, ModelSet};
 use armbench_results::{
-    CriteriaDoc, FuelDoc, ModuleDoc, RequirementDoc, ResultDoc, RunDoc, RunEnded, SetDoc,
+    CriteriaDoc, FuelDoc, LeaderboardDoc, ModuleDoc, RequirementDoc, ResultDoc, RunDoc, RunEnded,
+    SetDoc,
 };
 
 use crate::analysis::{self, PLANT_PAGE};
 use crate::explain;
 use crate::html::{data_num, esc, esc_multiline_attr, grouped, head, num, safe_http_url};
+use crate::integrity::{self, Neighbours};
 use crate::load::{LoadedEntry, RunTrace, Traces};
 use crate::plot::{self, Band, PALETTE, Plot};
 use crate::reference::Comparison;
@@ -141,7 +143,27 @@ fn k_cell(v: Option<f64>, class: &str) -> String {
     )
 }
 
-fn index_row(e: &LoadedEntry, order: usize) -> String {
+/// The ranking's layout: whether it has the noise spread's "vs next" column, and every entry
+/// (to name a tie's next entry by its rank).
+struct IndexLayout<'a> {
+    spread: bool,
+    entries: &'a [&'a LoadedEntry],
+}
+
+impl IndexLayout<'_> {
+    fn columns(&self) -> usize {
+        10 + usize::from(self.spread)
+    }
+
+    fn rank_of(&self, id: &str) -> Option<usize> {
+        self.entries
+            .iter()
+            .find(|e| e.row.id == id)
+            .and_then(|e| e.row.rank)
+    }
+}
+
+fn index_row(e: &LoadedEntry, order: usize, layout: &IndexLayout<'_>) -> String {
     let row = &e.row;
     let ranked = row.rank.is_some();
     let mut s = String::new();
@@ -173,12 +195,23 @@ fn index_row(e: &LoadedEntry, order: usize) -> String {
     }
     let _ = write!(
         s,
-        "<td class=\"name\"><a href=\"entries/{}.html\">{}</a></td><td class=\"team\">{}</td>",
+        "<td class=\"name\" data-v=\"{name}\"><a href=\"entries/{}.html\">{name}</a>{}</td>\
+         <td class=\"team\">{}</td>",
         esc(&row.id),
-        esc(&row.name),
-        esc(row.team.as_deref().unwrap_or(""))
+        integrity::flag_badge(row),
+        esc(row.team.as_deref().unwrap_or("")),
+        name = esc(&row.name),
     );
-    s.push_str(&k_cell(row.k_total, "ktotal"));
+    let _ = write!(
+        s,
+        "<td class=\"num ktotal\" data-v=\"{}\">{}{}</td>",
+        data_num(row.k_total),
+        num(row.k_total, 2),
+        integrity::spread_line(row.noise_spread.as_ref())
+    );
+    if layout.spread {
+        s.push_str(&integrity::tie_cell(row, |id| layout.rank_of(id)));
+    }
     s.push_str(&k_cell(row.k_nom, "k"));
     s.push_str(&k_cell(row.k1, "k"));
     s.push_str(&k_cell(row.k2, "k"));
@@ -209,8 +242,15 @@ fn index_row(e: &LoadedEntry, order: usize) -> String {
     s
 }
 
-/// The ranking: ranked entries by rank, then the others in the leaderboard's order.
-pub fn index_page(entries: &[&LoadedEntry], judge_version: &str, script_hash: &str) -> String {
+/// The ranking: ranked entries by rank, then the others in the leaderboard's order; `board` is
+/// the leaderboard the entries were loaded from (its version, scenario and seeds).
+pub fn index_page(entries: &[&LoadedEntry], board: &LeaderboardDoc, script_hash: &str) -> String {
+    let judge_version = &board.judge_version;
+    let layout = IndexLayout {
+        spread: integrity::board_has_spread(board, entries),
+        entries,
+    };
+    let columns = layout.columns();
     let (ranked, unranked): (Vec<&LoadedEntry>, Vec<&LoadedEntry>) =
         entries.iter().partition(|e| e.row.rank.is_some());
     let mut ranked = ranked;
@@ -229,13 +269,30 @@ pub fn index_page(entries: &[&LoadedEntry], judge_version: &str, script_hash: &s
         entries.len(),
         ranked.len()
     );
+    s.push_str(&integrity::index_header(board, entries));
+    s.push('\n');
     s.push_str(
         "<div class=\"table-scroll\"><table id=\"ranking\" class=\"board\">\n<thead><tr>\
          <th class=\"num\" data-sort=\"num\" aria-sort=\"ascending\">#</th>\
          <th data-sort=\"text\" aria-sort=\"none\">Entry</th>\
          <th data-sort=\"text\" aria-sort=\"none\">Team</th>\
-         <th class=\"num\" data-sort=\"num\" aria-sort=\"none\">K<sub>total</sub></th>\
-         <th class=\"num\" data-sort=\"num\" aria-sort=\"none\">K<sub>nom</sub></th>\
+         <th class=\"num\" data-sort=\"num\" aria-sort=\"none\">K<sub>total</sub></th>",
+    );
+    if layout.spread {
+        let _ = write!(
+            s,
+            "<th class=\"tie\" title=\"the next ranked entry: tied when another noise seed could \
+             reverse their order; Δ = this K_total − the next's over the {}seeds, mean ± std\">\
+             vs next<br><small>Δ K<sub>total</sub></small></th>",
+            if board.seeds > 0 {
+                format!("{} ", board.seeds)
+            } else {
+                String::new()
+            }
+        );
+    }
+    s.push_str(
+        "<th class=\"num\" data-sort=\"num\" aria-sort=\"none\">K<sub>nom</sub></th>\
          <th class=\"num\" data-sort=\"num\" aria-sort=\"none\">K<sub>1</sub></th>\
          <th class=\"num\" data-sort=\"num\" aria-sort=\"none\">K<sub>2</sub></th>\
          <th>Requirements</th>\
@@ -246,25 +303,28 @@ pub fn index_page(entries: &[&LoadedEntry], judge_version: &str, script_hash: &s
          </tr></thead>\n<tbody class=\"rows ranked\">\n",
     );
     for (i, e) in ranked.iter().enumerate() {
-        s.push_str(&index_row(e, i));
+        s.push_str(&index_row(e, i, &layout));
     }
     if ranked.is_empty() {
-        s.push_str(
-            "<tr class=\"empty\"><td colspan=\"10\">No entry met every requirement.</td></tr>\n",
+        let _ = writeln!(
+            s,
+            "<tr class=\"empty\"><td colspan=\"{columns}\">No entry met every requirement.</td></tr>"
         );
     }
     s.push_str("</tbody>\n");
     if !unranked.is_empty() {
-        s.push_str(
-            "<tbody class=\"section\"><tr><th colspan=\"10\">Not ranked: missed a requirement, \
+        let _ = write!(
+            s,
+            "<tbody class=\"section\"><tr><th colspan=\"{columns}\">Not ranked: missed a requirement, \
              disqualified (a controller failed in a run) or not judged (could not be loaded)</th></tr></tbody>\n<tbody class=\"rows unranked\">\n",
         );
         for (i, e) in unranked.iter().enumerate() {
-            s.push_str(&index_row(e, ranked.len() + i));
+            s.push_str(&index_row(e, ranked.len() + i, &layout));
         }
         s.push_str("</tbody>\n");
     }
     s.push_str("</table></div>\n");
+    s.push_str(&integrity::index_legend(entries, layout.spread));
     s.push_str(
         "<p class=\"note\">Requirements, one badge per scope (hover for the figures): settling \
          times Ts1–Ts4 under 3 s (M<sub>nom</sub>, M1; band ±0.1 mm) and 4 s (M2; ±0.3 mm), \
@@ -278,6 +338,7 @@ pub fn index_page(entries: &[&LoadedEntry], judge_version: &str, script_hash: &s
          spectra of M<sub>nom</sub>, M1 and M2</a> (the benchmark paper's Figures 4–6). Each \
          entry's page has its controllers' Bode and Nyquist plots and loop margins.</p>"
     );
+    s.push_str(&integrity::rules_section());
     let _ = write!(
         s,
         "</main>\n<footer class=\"wrap\">Judged by armbench {}.</footer>\n",
@@ -771,10 +832,11 @@ fn plots_section(e: &LoadedEntry) -> String {
 fn footer(e: &LoadedEntry, judge_version: &str) -> String {
     let (r, row) = (&e.result, &e.row);
     format!(
-        "</main>\n<footer class=\"wrap\">Judged by armbench {} (this site: {}) with noise {}, integrator \
-         {} and {} step(s) per sample. Data: <a href=\"../../{}\">result</a>{}.</footer>\n</body>\n</html>\n",
+        "</main>\n<footer class=\"wrap\">Judged by armbench {} (this site: {}) on the {} with noise {}, \
+         integrator {} and {} step(s) per sample. Data: <a href=\"../../{}\">result</a>{}.</footer>\n</body>\n</html>\n",
         esc(&r.judge_version),
         esc(judge_version),
+        integrity::scenario_html(&r.scenario),
         if r.options.noise { "on" } else { "off" },
         esc(r.options.integrator.key()),
         r.options.substeps,
@@ -787,12 +849,14 @@ fn footer(e: &LoadedEntry, judge_version: &str) -> String {
 }
 
 /// One entry's page; `ranked_count` is the number of ranked entries in the batch, `comparison`
-/// the example PID judged with the entry's options (or why there is none).
+/// the example PID judged with the entry's options (or why there is none), `neighbours` the
+/// ranked entries next to it with their comparison over the noise seeds.
 pub fn entry_page(
     e: &LoadedEntry,
     ranked_count: usize,
     judge_version: &str,
     comparison: Comparison<'_>,
+    neighbours: &Neighbours<'_>,
 ) -> String {
     let r = &e.result;
     let row = &e.row;
@@ -843,9 +907,11 @@ pub fn entry_page(
     s.push_str("</div>\n");
     // Why first: before any table, never collapsed.
     s.push_str(&explain::why_section(r));
+    s.push_str(&integrity::flag_notice(r));
     if r.runs.is_empty() {
         // Never judged (the entry could not be loaded): nothing to tabulate or plot.
         s.push_str("<p class=\"note\">The entry was not judged, so it has no criteria, requirements or plots.</p>\n");
+        s.push_str(&integrity::entry_section(e, neighbours));
         s.push_str("<section id=\"modules-section\"><h2>Modules</h2>");
         s.push_str(&modules_section(e));
         s.push_str("</section>\n");
@@ -862,6 +928,7 @@ pub fn entry_page(
     s.push_str("<section id=\"breakdown-section\"><h2>Cost breakdown</h2>");
     s.push_str(&explain::breakdown_section(r, comparison));
     s.push_str("</section>\n");
+    s.push_str(&integrity::entry_section(e, neighbours));
     s.push_str("<section id=\"plots-section\"><h2>Responses</h2>");
     s.push_str(&plots_section(e));
     s.push_str("</section>\n");

@@ -8,7 +8,8 @@ use std::process::Command;
 
 use armbench_leaderboard::{SiteSummary, render_site};
 use common::{
-    PLOT_KEYS, QUOTED_TEAM, TempBatch, XSS_NAME, XSS_REASON, XSS_TEAM, attr, documents, read, rows_in,
+    PLOT_KEYS, QUOTED_TEAM, TempBatch, XSS_NAME, XSS_REASON, XSS_TEAM, attr, documents, read,
+    rows_in,
 };
 
 fn rendered(tag: &str) -> (TempBatch, SiteSummary) {
@@ -72,7 +73,9 @@ fn index_lists_ranked_rows_by_k_total_then_the_rest() {
     }
     // Ranked rows come before the "not ranked" section.
     let ranked_at = html.find("tbody class=\"rows ranked\"").unwrap();
-    let section_at = html.find("Not ranked: missed a requirement, disqualified").unwrap();
+    let section_at = html
+        .find("Not ranked: missed a requirement, disqualified")
+        .unwrap();
     assert!(
         ranked_at < section_at && section_at < html.find("tbody class=\"rows unranked\"").unwrap()
     );
@@ -97,6 +100,15 @@ fn index_lists_ranked_rows_by_k_total_then_the_rest() {
         hostile_row.contains("title=\"not judged\">—</td>")
             && hostile_row.contains(">✗ not judged</span>")
     );
+    // The scenario in the header; without seeds or an audit no "vs next" column, no legend.
+    assert!(html.contains(
+        "<p class=\"scenario\" id=\"scenario\" data-scenario=\"standard\">Judged on the standard \
+         scenario (published schedule and noise)."
+    ));
+    assert!(!html.contains("noise spread over") && !html.contains("Audited:"));
+    assert!(!html.contains("<th class=\"tie\"") && !html.contains("id=\"integrity-legend\""));
+    // The rule and how it is enforced, once.
+    assert_eq!(html.matches("<section id=\"integrity-rules\"").count(), 1);
     // Every name links to its entry page.
     for e in &lb.entries {
         assert!(
@@ -154,6 +166,13 @@ fn entry_pages_have_criteria_requirements_and_plots() {
         }
         assert!(page.len() < 700_000, "{id}: {} bytes", page.len());
     }
+    // Neither audited nor spread: the integrity section says so.
+    let example = read(&summary.site_dir.join("entries/example-pid.html"));
+    assert!(example.contains("<section id=\"integrity-section\">"));
+    assert!(
+        example.contains("id=\"audit-none\">Not audited") && example.contains("id=\"spread-none\"")
+    );
+    assert!(!example.contains("id=\"flag-notice\"") && !example.contains("class=\"ties\""));
     // R1 and R2 differ: two M_nom rows and both controllers in the M_nom plot's legend.
     let tuned = read(&summary.site_dir.join("entries/tuned-pid.html"));
     assert!(tuned.contains("<th>M_nom (R1)</th>") && tuned.contains("<th>M_nom (R2)</th>"));
@@ -201,7 +220,9 @@ fn an_entry_judged_without_traces_has_tables_but_no_plots() {
     let page = read(&summary.site_dir.join("entries/noisy-pid.html"));
     assert!(page.contains("No traces were kept") && !page.contains("<svg class=\"plot\""));
     // The loop analysis needs the result document only: its plots are there.
-    assert!(page.contains("data-plot=\"bode-r1-r2\"") && page.contains("data-plot=\"nyquist-r1-r2\""));
+    assert!(
+        page.contains("data-plot=\"bode-r1-r2\"") && page.contains("data-plot=\"nyquist-r1-r2\"")
+    );
     // And the margin runs' stability sentences, without their plots.
     assert!(page.contains("<li class=\"stable\" data-run=\"nom.gain_x2.5\">"));
     assert!(page.contains("id=\"criteria\"") && page.contains("id=\"requirements\""));
@@ -281,12 +302,25 @@ fn every_relative_link_resolves_offline() {
             if target.starts_with("http://") || target.starts_with("https://") {
                 continue;
             }
-            let path = target.split('#').next().unwrap();
+            let (path, anchor) = target.split_once('#').unwrap_or((target, ""));
+            // An anchor alone (`#integrity-section`) is on the page itself.
+            let file = if path.is_empty() {
+                page.clone()
+            } else {
+                dir.join(path)
+            };
             assert!(
-                dir.join(path).is_file(),
+                file.is_file(),
                 "{}: {target} does not resolve",
                 page.display()
             );
+            if !anchor.is_empty() {
+                assert!(
+                    read(&file).contains(&format!(" id=\"{anchor}\"")),
+                    "{}: {target}: no such anchor",
+                    page.display()
+                );
+            }
         }
     }
     drop(batch);

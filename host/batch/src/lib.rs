@@ -88,7 +88,8 @@ pub struct BatchOptions {
     pub integrator: Integrator,
     /// RK4 sub-steps per sample, with `Integrator::Rk4`.
     pub substeps: usize,
-    /// Write `traces/<id>.json` for the web page's plots.
+    /// Write `traces/<id>.json` for the web page's plots. Never on a secret scenario: the
+    /// traces would show its timeline (and the site's plots are on the benchmark's 0–55 s).
     pub keep_traces: bool,
     /// The measurement noise's seed (the benchmark's is [`armbench_core::noise::BENCHMARK_SEED`]);
     /// a secret scenario brings its own.
@@ -131,7 +132,7 @@ impl BatchOptions {
             noise: self.noise,
             integrator: self.integrator,
             substeps: self.substeps,
-            keep_traces: self.keep_traces,
+            keep_traces: self.keep_traces && self.secret.is_none(),
             noise_seed: self.noise_seed,
             audit: self.audit,
             seeds: self.seeds,

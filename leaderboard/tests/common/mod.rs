@@ -101,7 +101,7 @@ fn builtin() -> ModuleDoc {
     }
 }
 
-fn entry(name: &str, team: Option<&str>, url: Option<&str>, same: bool) -> EntryDoc {
+pub fn entry(name: &str, team: Option<&str>, url: Option<&str>, same: bool) -> EntryDoc {
     EntryDoc {
         name: name.into(),
         team: team.map(Into::into),
@@ -220,6 +220,13 @@ pub fn documents() -> &'static Documents {
             None,
         ));
 
+        Documents::of(&judged)
+    })
+}
+
+impl Documents {
+    /// The documents of judged entries `(id, result, traces)`, ranked as a batch ranks them.
+    pub fn of(judged: &[(String, ResultDoc, Option<TracesDoc>)]) -> Documents {
         let for_rank: Vec<(String, ResultDoc, bool)> = judged
             .iter()
             .map(|(id, r, t)| (id.clone(), r.clone(), t.is_some()))
@@ -240,7 +247,7 @@ pub fn documents() -> &'static Documents {
             leaderboard: serde_json::to_string_pretty(&ranked).expect("a leaderboard serialises"),
             ranked,
         }
-    })
+    }
 }
 
 /// A batch folder of the documents under cargo's scratch space; removed when dropped, unless
@@ -252,12 +259,16 @@ pub struct TempBatch {
 
 impl TempBatch {
     pub fn new(tag: &str) -> TempBatch {
+        TempBatch::of(tag, documents())
+    }
+
+    /// A batch folder of other documents than the shared fixture's.
+    pub fn of(tag: &str, docs: &Documents) -> TempBatch {
         let dir = PathBuf::from(env!("CARGO_TARGET_TMPDIR"))
             .join(format!("leaderboard-{tag}-{}", std::process::id()));
         let _ = std::fs::remove_dir_all(&dir);
         std::fs::create_dir_all(dir.join("results")).expect("results folder");
         std::fs::create_dir_all(dir.join("traces")).expect("traces folder");
-        let docs = documents();
         for (id, result, traces) in &docs.entries {
             std::fs::write(dir.join(format!("results/{id}.json")), result).expect("write result");
             if let Some(t) = traces {
