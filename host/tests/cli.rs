@@ -219,3 +219,20 @@ fn two_judges_given_the_same_secret_give_identical_results_that_carry_only_its_c
     assert!(err.contains("/nonexistent/secret") && err.lines().count() == 1, "{err}");
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+#[test]
+fn the_report_and_the_document_show_the_differences_from_the_example_pid() {
+    // The hand-written PID is the example PID: every difference is zero.
+    let wat = concat!(env!("CARGO_MANIFEST_DIR"), "/../sample-controllers/pid-wat/pid.wat");
+    let (code, report, err) = armbench(&["judge", wat]);
+    assert_eq!(code, 0, "{err}");
+    assert!(report.contains("Versus the example PID judged alike"), "{report}");
+    assert!(report.contains("K_total +0.0 against the example PID's 182.6"), "{report}");
+    let (_, out, _) = armbench(&["judge", wat, "--json", "--no-noise"]);
+    let v: serde_json::Value = serde_json::from_str(&out).unwrap();
+    let versus = &v["versus_example_pid"];
+    assert_eq!(versus["delta_k_total"], 0.0);
+    // Judged alike: noise off for both, so the example's K_total is SPEC §8's.
+    assert!((versus["example_k_nom"].as_f64().unwrap() - 80.0034).abs() < 1e-3, "{versus}");
+    assert_eq!(versus["delta_contributions"]["m1"]["e4"], 0.0);
+}

@@ -768,6 +768,61 @@ pub struct ResultDoc {
     pub audit: Option<AuditDoc>,
     /// With `--seeds N`: the costs over N more noise seeds; null otherwise.
     pub noise_spread: Option<NoiseSpreadDoc>,
+    /// The organisers' example PID judged alike (same scenario and options), and how this
+    /// entry differs from it; null when not judged alongside (or the entry has no scores).
+    pub versus_example_pid: Option<VersusDoc>,
+}
+
+/// How an entry's costs differ from the example PID's, judged on the same scenario.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[schemars(deny_unknown_fields)]
+pub struct VersusDoc {
+    /// The example PID's costs.
+    pub example_k_nom: Option<f64>,
+    pub example_k1: Option<f64>,
+    pub example_k2: Option<f64>,
+    pub example_k_total: Option<f64>,
+    /// This entry's K_total minus the example's (negative: better).
+    pub delta_k_total: Option<f64>,
+    /// Per set, this entry's contribution `0.702 · weight · value` minus the example's,
+    /// criterion by criterion (negative: better); null where either set has no score.
+    pub delta_contributions: VersusSetsDoc,
+}
+
+/// [`VersusDoc::delta_contributions`] per set.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[schemars(deny_unknown_fields)]
+pub struct VersusSetsDoc {
+    pub nom: Option<CriteriaDoc>,
+    pub m1: Option<CriteriaDoc>,
+    pub m2: Option<CriteriaDoc>,
+}
+
+impl VersusDoc {
+    /// `entry` against `example`; `None` when the entry has no score at all.
+    pub fn of(entry: &Evaluation, example: &Evaluation) -> Option<VersusDoc> {
+        entry.k_nom()?;
+        let delta = |a: &SetScore, b: &SetScore| -> Option<CriteriaDoc> {
+            let (a, b) = (a.worst?.contributions(), b.worst?.contributions());
+            let mut d = a;
+            for c in Criterion::ALL {
+                d[c] = a[c] - b[c];
+            }
+            Some(CriteriaDoc(d))
+        };
+        Some(VersusDoc {
+            example_k_nom: example.k_nom(),
+            example_k1: example.k1(),
+            example_k2: example.k2(),
+            example_k_total: example.k_total(),
+            delta_k_total: entry.k_total().zip(example.k_total()).map(|(a, b)| a - b),
+            delta_contributions: VersusSetsDoc {
+                nom: delta(&entry.nominal, &example.nominal),
+                m1: delta(&entry.m1, &example.m1),
+                m2: delta(&entry.m2, &example.m2),
+            },
+        })
+    }
 }
 
 /// A controller identified from its response to probes of fresh instances.
@@ -992,7 +1047,14 @@ impl ResultDoc {
             margins,
             audit: evaluation.audit.as_ref().map(|a| AuditDoc::of(a, &evaluation.scenario)),
             noise_spread: evaluation.noise_spread.as_ref().map(NoiseSpreadDoc::from),
+            versus_example_pid: None,
         }
+    }
+
+    /// With the comparison against the example PID judged alike (`example`).
+    pub fn versus(mut self, evaluation: &Evaluation, example: &Evaluation) -> Self {
+        self.versus_example_pid = VersusDoc::of(evaluation, example);
+        self
     }
 
     /// A document for an entry that could not be judged at all (unloadable module, bad
@@ -1026,6 +1088,7 @@ impl ResultDoc {
             margins: Vec::new(),
             audit: None,
             noise_spread: None,
+            versus_example_pid: None,
         }
     }
 

@@ -9,10 +9,12 @@ use armbench_core::model::ModelId;
 use armbench_core::secret::ScenarioKind;
 
 /// How much the report shows.
-#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
-pub struct ReportOptions {
+#[derive(Debug, Clone, Copy, Default)]
+pub struct ReportOptions<'a> {
     /// One row per model of M1 and M2 as well as their maxima.
     pub per_model: bool,
+    /// The example PID judged alike, to show the differences from it.
+    pub example: Option<&'a Evaluation>,
 }
 
 fn header(out: &mut String) {
@@ -91,6 +93,9 @@ pub fn render(entry: &str, evaluation: &Evaluation, options: ReportOptions) -> S
     );
 
     breakdown(&mut out, evaluation);
+    if let Some(example) = options.example {
+        versus(&mut out, evaluation, example);
+    }
     incomplete_runs(&mut out, evaluation);
 
     let _ = writeln!(out, "\nRequirements");
@@ -240,6 +245,34 @@ fn breakdown(out: &mut String, evaluation: &Evaluation) {
             let _ = write!(out, "{:>7.1}%", shares[c] * 100.0);
         }
         let _ = writeln!(out);
+    }
+}
+
+/// The differences from the example PID: per set its K and this entry's, and per criterion the
+/// change of the contribution (negative: better than the example).
+fn versus(out: &mut String, evaluation: &Evaluation, example: &Evaluation) {
+    let Some(doc) = crate::VersusDoc::of(evaluation, example) else { return };
+    let _ = writeln!(
+        out,
+        "\nVersus the example PID judged alike (contribution of each criterion minus the example's; negative is better)"
+    );
+    header(out);
+    let sets = [
+        ("M_nom", &evaluation.nominal, &example.nominal, doc.delta_contributions.nom),
+        ("M1 (max)", &evaluation.m1, &example.m1, doc.delta_contributions.m1),
+        ("M2 (max)", &evaluation.m2, &example.m2, doc.delta_contributions.m2),
+    ];
+    for (label, mine, theirs, delta) in sets {
+        let Some(delta) = delta else { continue };
+        let _ = write!(out, "{label:<14}");
+        for c in Criterion::ALL {
+            let _ = write!(out, "{:>+8.2}", delta[c]);
+        }
+        let (a, b) = (mine.k.unwrap_or(f64::NAN), theirs.k.unwrap_or(f64::NAN));
+        let _ = writeln!(out, "{:>+8.1}", a - b);
+    }
+    if let (Some(d), Some(k)) = (doc.delta_k_total, doc.example_k_total) {
+        let _ = writeln!(out, "K_total {:+.1} against the example PID's {k:.1}", d);
     }
 }
 

@@ -6,7 +6,7 @@ use anyhow::{Context, Result, bail};
 use clap::Args;
 
 use armbench::batch::submission::{Builtin, ControllerSource, ReadEntry};
-use armbench::evaluation::{DEFAULT_SUBSTEPS, Integrator, Judge, JudgeOptions};
+use armbench::evaluation::{DEFAULT_SUBSTEPS, Entry, Integrator, Judge, JudgeOptions};
 use armbench::secret::{Scenario, Secret};
 use armbench::exit_code::{self, OutputNotWritten};
 use armbench::output::{EntryDoc, ResultDoc, TracesDoc};
@@ -162,7 +162,15 @@ pub fn run(args: JudgeArgs) -> Result<i32> {
         seeds: args.integrity.seeds(),
     };
     let scenario = args.integrity.scenario()?.unwrap_or_else(|| Scenario::standard(args.seed));
-    let evaluation = Judge::on(options, scenario).evaluate(loaded.entry());
+    let judge = Judge::on(options, scenario);
+    let evaluation = judge.evaluate(loaded.entry());
+    // The example PID judged alike, for the differences the report and the document show (its
+    // own audit and spread are not needed; a tenth of the entry's time).
+    let example = Judge::on(
+        JudgeOptions { audit: false, seeds: 0, keep_traces: false, ..options },
+        judge.scenario().clone(),
+    )
+    .evaluate(Entry::single(&armbench_sdk::ExamplePid::new));
 
     let (r1_doc, r2_doc) = read.docs();
     let description = if read.same_controller() {
@@ -179,11 +187,11 @@ pub fn run(args: JudgeArgs) -> Result<i32> {
         same_controller: read.same_controller(),
         manifest_sha256: None,
     };
-    let doc = ResultDoc::new(entry_doc, &evaluation);
+    let doc = ResultDoc::new(entry_doc, &evaluation).versus(&evaluation, &example);
     if args.json {
         println!("{}", serde_json::to_string_pretty(&doc).context("encoding the result")?);
     } else {
-        print!("{}", report::render(&description, &evaluation, ReportOptions { per_model: args.per_model }));
+        print!("{}", report::render(&description, &evaluation, ReportOptions { per_model: args.per_model, example: Some(&example) }));
     }
     if let Some(path) = &args.traces {
         let written = serde_json::to_string(&TracesDoc::new(&evaluation, doc.inputs()))
