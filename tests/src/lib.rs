@@ -51,13 +51,24 @@ pub fn wasm_target_dir() -> PathBuf {
 fn built_modules() -> Result<&'static Path, &'static str> {
     static BUILT: OnceLock<Result<PathBuf, String>> = OnceLock::new();
     BUILT
-        .get_or_init(build)
+        .get_or_init(|| {
+            let packages: Vec<&str> = RUST_SAMPLES.iter().flat_map(|&(p, _)| ["-p", p]).collect();
+            let dir = build(&packages, "the sample controllers")?;
+            for (package, file) in RUST_SAMPLES {
+                if !dir.join(file).is_file() {
+                    return Err(format!("{package} built, but {} is missing", dir.join(file).display()));
+                }
+            }
+            Ok(dir)
+        })
         .as_ref()
         .map(PathBuf::as_path)
         .map_err(String::as_str)
 }
 
-fn build() -> Result<PathBuf, String> {
+/// `cargo build --release --target wasm32-unknown-unknown ARGS` into [`wasm_target_dir`];
+/// the folder of the built modules, or the one-line reason `what` could not be built.
+fn build(args: &[&str], what: &str) -> Result<PathBuf, String> {
     let cargo = std::env::var_os("CARGO").unwrap_or_else(|| "cargo".into());
     let target_dir = wasm_target_dir();
     let started = Instant::now();
@@ -65,16 +76,14 @@ fn build() -> Result<PathBuf, String> {
     cmd.current_dir(workspace_root())
         .args(["build", "--release", "--target", TARGET, "--target-dir"])
         .arg(&target_dir);
-    for (package, _) in RUST_SAMPLES {
-        cmd.args(["-p", package]);
-    }
+    cmd.args(args);
     // A build-dir set in a config would otherwise be shared with the outer cargo (and its lock).
     cmd.env("CARGO_BUILD_BUILD_DIR", &target_dir)
         .env_remove("CARGO_TARGET_DIR")
         .env_remove("CARGO_BUILD_TARGET");
     let out = cmd.output().map_err(|e| {
         format!(
-            "cannot run {} to build the sample controllers: {e}",
+            "cannot run {} to build {what}: {e}",
             Path::new(&cargo).display()
         )
     })?;
@@ -85,28 +94,20 @@ fn build() -> Result<PathBuf, String> {
             || stderr.contains("can't find crate for `std`");
         return Err(if missing_target {
             format!(
-                "the {TARGET} target is not installed, so the sample controllers cannot be \
-                 built to WebAssembly: run `rustup target add {TARGET}`"
+                "the {TARGET} target is not installed, so {what} cannot be built to \
+                 WebAssembly: run `rustup target add {TARGET}`"
             )
         } else {
             format!(
-                "building the sample controllers for {TARGET} failed ({}); if the target is \
-                 missing, run `rustup target add {TARGET}`; cargo said:\n{stderr}",
+                "building {what} for {TARGET} failed ({}); if the target is missing, run \
+                 `rustup target add {TARGET}`; cargo said:\n{stderr}",
                 out.status
             )
         });
     }
     let dir = target_dir.join(TARGET).join("release");
-    for (package, file) in RUST_SAMPLES {
-        if !dir.join(file).is_file() {
-            return Err(format!(
-                "{package} built, but {} is missing",
-                dir.join(file).display()
-            ));
-        }
-    }
     eprintln!(
-        "armbench-e2e: sample controllers built for {TARGET} in {:.1} s ({})",
+        "armbench-e2e: {what} built for {TARGET} in {:.1} s ({})",
         started.elapsed().as_secs_f64(),
         dir.display()
     );
@@ -130,4 +131,25 @@ pub fn sample_module(file: &str) -> PathBuf {
         Ok(dir) => dir.join(file),
         Err(why) => panic!("{why}"),
     }
+}
+
+/// The fixture controllers' modules (`tests/fixture-controllers`: rule-breakers and honest
+/// controllers of other kinds, one example each), built here once per process.
+pub const FIXTURE_MODULES: [&str; 7] =
+    ["schedule_feedforward", "resync_clock", "noise_canceller", "quiet_in_t_noise", "lqg", "startup_ramp", "adaptive"];
+
+/// The fixture module `name` (one of [`FIXTURE_MODULES`]), built on first use.
+pub fn fixture_module(name: &str) -> PathBuf {
+    static BUILT: OnceLock<Result<PathBuf, String>> = OnceLock::new();
+    assert!(FIXTURE_MODULES.contains(&name), "no fixture module {name:?}: they are {FIXTURE_MODULES:?}");
+    let dir = BUILT
+        .get_or_init(|| {
+            build(&["-p", "armbench-fixture-controllers", "--examples"], "the fixture controllers")
+                .map(|dir| dir.join("examples"))
+        })
+        .as_ref()
+        .unwrap_or_else(|why| panic!("{why}"));
+    let path = dir.join(format!("{name}.wasm"));
+    assert!(path.is_file(), "the fixture controllers built, but {} is missing", path.display());
+    path
 }
