@@ -1,15 +1,8 @@
 //! The `armbench` command line: the report, the JSON document and the exit codes.
 
-use std::process::Command;
+mod common;
+use common::armbench;
 
-fn armbench(args: &[&str]) -> (i32, String, String) {
-    let out = Command::new(env!("CARGO_BIN_EXE_armbench")).args(args).output().unwrap();
-    (
-        out.status.code().unwrap_or(-1),
-        String::from_utf8_lossy(&out.stdout).into_owned(),
-        String::from_utf8_lossy(&out.stderr).into_owned(),
-    )
-}
 
 #[test]
 fn judge_builtin_pid_prints_the_report_in_the_original_layout() {

@@ -1,16 +1,9 @@
 //! `armbench model`: the plant-model export end to end (the document itself is tested in
 //! `host/results/tests/model_doc.rs`).
 
-use std::process::Command;
+mod common;
+use common::armbench;
 
-fn armbench(args: &[&str]) -> (i32, String, String) {
-    let out = Command::new(env!("CARGO_BIN_EXE_armbench")).args(args).output().unwrap();
-    (
-        out.status.code().unwrap_or(-1),
-        String::from_utf8_lossy(&out.stdout).into_owned(),
-        String::from_utf8_lossy(&out.stderr).into_owned(),
-    )
-}
 
 #[test]
 fn model_json_exports_every_model_at_every_slope() {

@@ -124,8 +124,8 @@ impl Schedule {
         first..=last
     }
 
-    /// The benchmark's sample at the run's sample `j`; `None` in a pause.
-    pub fn benchmark_index(&self, j: usize) -> Option<usize> {
+    /// The run's sample `j`: the benchmark's sample it is (`Ok`), or the pause it falls in.
+    fn locate(&self, j: usize) -> Result<usize, &Pause> {
         let mut shift = 0;
         for p in &self.pauses {
             let start = p.before + shift;
@@ -133,31 +133,26 @@ impl Schedule {
                 break;
             }
             if j < start + p.samples {
-                return None;
+                return Err(p);
             }
             shift += p.samples;
         }
-        Some(j - shift).filter(|&m| m < SAMPLES)
+        Ok(j - shift)
+    }
+
+    /// The benchmark's sample at the run's sample `j`; `None` in a pause.
+    pub fn benchmark_index(&self, j: usize) -> Option<usize> {
+        self.locate(j).ok().filter(|&m| m < SAMPLES)
     }
 
     /// Where the run's interval `[t_j, t_j+1)` takes its disturbances from: a pause repeats the
     /// benchmark's (constant) interval just before the event it precedes.
     pub fn interval_source(&self, j: usize) -> IntervalSource {
-        let mut shift = 0;
-        for p in &self.pauses {
-            let start = p.before + shift;
-            if j < start {
-                break;
-            }
-            if j < start + p.samples {
-                return match p.before {
-                    0 => IntervalSource::Rest,
-                    n => IntervalSource::Benchmark(n - 1),
-                };
-            }
-            shift += p.samples;
+        match self.locate(j) {
+            Ok(m) => IntervalSource::Benchmark(m),
+            Err(Pause { before: 0, .. }) => IntervalSource::Rest,
+            Err(p) => IntervalSource::Benchmark(p.before - 1),
         }
-        IntervalSource::Benchmark(j - shift)
     }
 
     /// Every run interval's source, in order (`samples() - 1` of them): what the disturbance
