@@ -26,7 +26,7 @@
 pub use armbench_core::SCORING_REVISION;
 pub use armbench_core::{
     Entry, Evaluation, Judge, JudgeOptions, audit, closed_loop, controller, criteria, evaluation,
-    gear_spring, identification, judge_native, linearisation, margins, model, model_sets, noise,
+    full_trace, gear_spring, identification, judge_native, linearisation, margins, model, model_sets, noise,
     noise_spread, plant, scenario, schedule, secret, stability,
 };
 pub use armbench_batch as batch;

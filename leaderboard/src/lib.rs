@@ -12,15 +12,16 @@
 //!                               criteria, the cost breakdown against the example PID, its
 //!                               integrity (scenario, audit, noise spread, ties), plots, the
 //!                               controllers' Bode and Nyquist plots and loop margins
+//! OUT/site/entries/zoom/<id>.html  written: the entry's nominal run (R1 on M_nom), zoomable
 //! OUT/site/style.css            written
 //! ```
 //!
 //! The pages are plain HTML with inline SVG plots drawn here; they load nothing from the
-//! network (a Content-Security-Policy forbids it) and the only script is the ranking's column
-//! sort, allowed by its hash. The organisers' example PID is judged once per site build (per
-//! distinct set of options the entries were judged with) for the comparison. Entries are
-//! untrusted: every string from the documents is escaped, and only `http(s)` source links are
-//! linked.
+//! network (a Content-Security-Policy forbids it) and the only scripts are the ranking's column
+//! sort and the zoom pages' view, each inline and allowed by its hash. The organisers' example
+//! PID is judged once per site build (per distinct set of options the entries were judged with)
+//! for the comparison. Entries are untrusted: every string from the documents is escaped, and
+//! only `http(s)` source links are linked.
 //!
 //! `armbench batch` writes such a folder; here one is made by hand from a single evaluation:
 //!
@@ -68,6 +69,7 @@ mod load;
 mod pages;
 mod plot;
 mod reference;
+mod zoom;
 
 pub use load::LEADERBOARD_FILE;
 
@@ -88,6 +90,8 @@ pub struct SiteSummary {
     pub plant_page: PathBuf,
     /// `OUT/site/entries/<id>.html`, in the leaderboard's order.
     pub entry_pages: Vec<PathBuf>,
+    /// `OUT/site/entries/zoom/<id>.html`: the zoomable nominal run of each entry with traces.
+    pub zoom_pages: Vec<PathBuf>,
     /// Entries with a rank.
     pub ranked: usize,
     /// Entries that missed a requirement, were disqualified or were not judged.
@@ -114,8 +118,87 @@ pub fn file_url(path: &Path) -> String {
     url
 }
 
+/// Prefix of the temporary files [`write`] renames into place (the batch's own prefix); a
+/// killed build's leftovers are removed by the next.
+const TEMP_PREFIX: &str = ".armbench-tmp-";
+
+/// Writes a page atomically: to a temporary file in the same folder, flushed to disk, then
+/// renamed over `path` and the folder flushed, so that a reader (a web server, the next build
+/// after a kill) sees the old page or the new one, never part of one. (The batch's
+/// `write_atomic` does the same; the site does not depend on the batch.)
 fn write(path: &Path, contents: &str) -> Result<()> {
-    std::fs::write(path, contents).with_context(|| format!("{}: cannot write", path.display()))
+    write_atomic(path, contents.as_bytes())
+        .with_context(|| format!("{}: cannot write", path.display()))
+}
+
+fn write_atomic(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
+    use std::io::Write;
+    use std::sync::atomic::{AtomicU64, Ordering};
+    static COUNTER: AtomicU64 = AtomicU64::new(0);
+    let dir = path
+        .parent()
+        .filter(|d| !d.as_os_str().is_empty())
+        .unwrap_or(Path::new("."));
+    let name = path
+        .file_name()
+        .map(|n| n.to_string_lossy().into_owned())
+        .unwrap_or_default();
+    let mut attempts = 0;
+    let (tmp, mut file) = loop {
+        let n = COUNTER.fetch_add(1, Ordering::Relaxed);
+        let tmp = dir.join(format!("{TEMP_PREFIX}{}-{n}-{name}", std::process::id()));
+        // The permissions of an ordinary write (0o666 less the umask), so that a web server
+        // running as another user can serve the page.
+        match std::fs::File::options()
+            .write(true)
+            .create_new(true)
+            .open(&tmp)
+        {
+            Ok(file) => break (tmp, file),
+            // Another build's leftover under the same name (a process id used again).
+            Err(e) if e.kind() == std::io::ErrorKind::AlreadyExists && attempts < 100 => {
+                attempts += 1
+            }
+            Err(e) => return Err(e),
+        }
+    };
+    let written = file
+        .write_all(bytes)
+        .and_then(|()| file.sync_all())
+        .and_then(|()| std::fs::rename(&tmp, path));
+    if let Err(e) = written {
+        let _ = std::fs::remove_file(&tmp);
+        return Err(e);
+    }
+    sync_dir(dir)
+}
+
+#[cfg(unix)]
+fn sync_dir(dir: &Path) -> std::io::Result<()> {
+    std::fs::File::open(dir)?.sync_all()
+}
+
+#[cfg(not(unix))]
+fn sync_dir(_dir: &Path) -> std::io::Result<()> {
+    Ok(()) // folders cannot be opened for syncing there; the rename is still atomic
+}
+
+/// Removes the temporary files a killed build left in `dir`.
+fn remove_stale_temps(dir: &Path) -> Result<()> {
+    let listing =
+        std::fs::read_dir(dir).with_context(|| format!("{}: cannot list", dir.display()))?;
+    for item in listing.flatten() {
+        if item
+            .file_name()
+            .as_encoded_bytes()
+            .starts_with(TEMP_PREFIX.as_bytes())
+        {
+            let path = item.path();
+            std::fs::remove_file(&path)
+                .with_context(|| format!("{}: cannot remove", path.display()))?;
+        }
+    }
+    Ok(())
 }
 
 /// Reads `out_dir/leaderboard.json` and the result and traces files it names, and writes the
@@ -130,6 +213,8 @@ pub fn render_site(out_dir: &Path) -> Result<SiteSummary> {
         .canonicalize()
         .with_context(|| format!("{}: cannot resolve", site.display()))?;
     let entries_dir = site.join("entries");
+    remove_stale_temps(&site)?;
+    remove_stale_temps(&entries_dir)?;
 
     write(&site.join("style.css"), STYLE_CSS)?;
     let all: Vec<&load::LoadedEntry> = batch.entries.iter().collect();
@@ -156,6 +241,8 @@ pub fn render_site(out_dir: &Path) -> Result<SiteSummary> {
 
     let ranked = all.iter().filter(|e| e.row.rank.is_some()).count();
     let mut entry_pages = Vec::with_capacity(all.len());
+    let zoom_dir = zoom::create_dir(&entries_dir)?;
+    let (mut zoom_pages, zoom_hash) = (Vec::new(), csp_hash::csp_sha256(zoom::ZOOM_JS));
     for e in &all {
         let path = entries_dir.join(format!("{}.html", e.row.id));
         let comparison = references.for_entry(&e.result);
@@ -165,6 +252,11 @@ pub fn render_site(out_dir: &Path) -> Result<SiteSummary> {
             &pages::entry_page(e, ranked, judge_version, comparison, &neighbours),
         )?;
         entry_pages.push(path);
+        if let Some(page) = zoom::page(e, judge_version, &zoom_hash) {
+            let path = zoom_dir.join(format!("{}.html", e.row.id));
+            write(&path, &page)?;
+            zoom_pages.push(path);
+        }
     }
     // Remove pages of entries that left the leaderboard.
     let listing = std::fs::read_dir(&entries_dir)
@@ -176,11 +268,13 @@ pub fn render_site(out_dir: &Path) -> Result<SiteSummary> {
                 .with_context(|| format!("{}: cannot remove", path.display()))?;
         }
     }
+    zoom::remove_others(&zoom_dir, &zoom_pages)?;
     Ok(SiteSummary {
         site_dir: site,
         index,
         plant_page,
         entry_pages,
+        zoom_pages,
         ranked,
         not_ranked: all.len() - ranked,
     })
@@ -189,6 +283,53 @@ pub fn render_site(out_dir: &Path) -> Result<SiteSummary> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// A page is replaced, not rewritten in place: a reader holding the old file (a web server
+    /// sending it) never sees a mix, and nothing is left beside it.
+    #[cfg(unix)]
+    #[test]
+    fn pages_are_written_to_a_temporary_file_and_renamed_over_the_old_one() {
+        use std::os::unix::fs::MetadataExt;
+        let dir = std::env::temp_dir().join(format!("armbench-site-write-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let page = dir.join("index.html");
+        write(&page, "old").unwrap();
+        // What a reader opened before the new page is written.
+        let reader = std::fs::File::open(&page).unwrap();
+        let old_inode = std::fs::metadata(&page).unwrap().ino();
+        // A killed build's leftover, removed when the next build starts.
+        std::fs::write(
+            dir.join(format!("{TEMP_PREFIX}1-0-index.html")),
+            "half a pa",
+        )
+        .unwrap();
+        remove_stale_temps(&dir).unwrap();
+        let new = "new ".repeat(10_000);
+        write(&page, &new).unwrap();
+        assert_eq!(std::fs::read_to_string(&page).unwrap(), new);
+        assert_ne!(
+            std::fs::metadata(&page).unwrap().ino(),
+            old_inode,
+            "renamed into place"
+        );
+        let mut old = String::new();
+        std::io::Read::read_to_string(&mut &reader, &mut old).unwrap();
+        assert_eq!(old, "old", "the open page was not overwritten in place");
+        let names: Vec<_> = std::fs::read_dir(&dir)
+            .unwrap()
+            .map(|i| i.unwrap().file_name())
+            .collect();
+        assert_eq!(names, ["index.html"], "no temporary file left");
+        let ordinary = dir.join("ordinary");
+        std::fs::write(&ordinary, "x").unwrap();
+        let mode = |p: &Path| std::fs::metadata(p).unwrap().mode() & 0o777;
+        assert_eq!(
+            mode(&page),
+            mode(&ordinary),
+            "the permissions of an ordinary write"
+        );
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
 
     #[test]
     fn file_urls_are_percent_encoded() {

@@ -21,7 +21,7 @@ use crate::reference::Comparison;
 /// The index page's script: sorting the ranking by a column.
 pub const SORT_JS: &str = include_str!("sort.js");
 
-fn top_bar(home_href: &str, here: &str) -> String {
+pub(crate) fn top_bar(home_href: &str, here: &str) -> String {
     format!(
         "<header class=\"top\"><div class=\"wrap\"><a class=\"brand\" href=\"{}\">armbench</a>\
          <span class=\"sub\">ABB flexible-arm benchmark · {}</span></div></header>\n",
@@ -777,7 +777,11 @@ fn plots_section(e: &LoadedEntry) -> String {
         if g.runs.is_empty() {
             continue;
         }
-        let _ = write!(s, "<h3>{}</h3><div class=\"plots\">", g.caption);
+        let _ = write!(s, "<h3>{}</h3>", g.caption);
+        if g.key == "nom" {
+            s.push_str(&crate::zoom::entry_link(e));
+        }
+        s.push_str("<div class=\"plots\">");
         for (signal, title, y_label, envelope) in SIGNALS {
             let bands: Vec<Band> = g
                 .runs

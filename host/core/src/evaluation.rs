@@ -524,6 +524,11 @@ impl Judge {
         self.options
     }
 
+    /// The measurement noise every run of this judge is given (`None` with the noise off).
+    pub fn noise_rad(&self) -> Option<&[f64]> {
+        self.options.noise.then_some(&self.noise_rad[..])
+    }
+
     /// The runs of an entry, in the order results are reported.
     pub fn planned_runs(same_controller: bool) -> Vec<PlannedRun> {
         let margins = [ModelId::Nominal, ModelId::GainMargin, ModelId::DelayMargin];

@@ -6,7 +6,9 @@ use anyhow::{Context, Result, bail};
 use clap::Args;
 
 use armbench::batch::submission::{Builtin, ControllerSource, ReadEntry};
-use armbench::evaluation::{DEFAULT_SUBSTEPS, Entry, Integrator, Judge, JudgeOptions};
+use armbench::evaluation::{ControllerRole, DEFAULT_SUBSTEPS, Entry, Integrator, Judge, JudgeOptions, PlannedRun};
+use armbench::model::ModelId;
+use armbench_core::full_trace::{self, TraceRow};
 use armbench::secret::{Scenario, Secret};
 use armbench::exit_code::{self, OutputNotWritten};
 use armbench::output::{EntryDoc, ResultDoc, TracesDoc};
@@ -47,6 +49,71 @@ pub struct JudgeArgs {
     /// Write every run's tool position and torque (min/max per 50 ms) to this JSON file.
     #[arg(long, value_name = "FILE")]
     traces: Option<PathBuf>,
+    /// Write one run at every sample to FILE as CSV: t_s, y_rad (the measurement the controller
+    /// got), u_nm (the clamped torque), z_mm, w_nm, v_nm, gear_deflection_rad. RUN is a model
+    /// key as in the result's runs (`nom`, `m1.3`, `m2.10`, `nom.gain_x2.5`, `nom.delay_x4`),
+    /// with `@R1` or `@R2` to choose the controller when they differ (default: R1 where it
+    /// runs). May be given more than once. Not with a secret scenario: w and v show its pauses.
+    #[arg(long, value_name = "RUN=FILE", conflicts_with_all = ["secret", "secret_file"])]
+    trace_csv: Vec<String>,
+}
+
+/// One `--trace-csv RUN=FILE`.
+#[derive(Debug, Clone)]
+struct TraceCsv {
+    model: ModelId,
+    /// The controller named with `@R1`/`@R2`, if any.
+    role: Option<ControllerRole>,
+    path: PathBuf,
+}
+
+impl TraceCsv {
+    /// `RUN=FILE` (see [`JudgeArgs::trace_csv`]); an error names what is wrong with it.
+    fn parse(arg: &str) -> Result<TraceCsv> {
+        let (run, path) =
+            arg.split_once('=').with_context(|| format!("--trace-csv `{arg}`: expected RUN=FILE, e.g. nom=trace.csv"))?;
+        if path.is_empty() {
+            bail!("--trace-csv `{arg}`: no FILE after `=`");
+        }
+        let (key, role) = match run.rsplit_once('@') {
+            Some((key, "R1" | "r1")) => (key, Some(ControllerRole::R1)),
+            Some((key, "R2" | "r2")) => (key, Some(ControllerRole::R2)),
+            Some((_, other)) => bail!("--trace-csv: unknown controller `{other}` in `{run}` (known: R1, R2)"),
+            None => (run, None),
+        };
+        let Some(model) = ModelId::from_key(key) else {
+            let known: Vec<String> = ModelId::all().map(ModelId::key).collect();
+            bail!("--trace-csv: unknown run `{key}` (known: {})", known.join(", "));
+        };
+        Ok(TraceCsv { model, role, path: PathBuf::from(path) })
+    }
+
+    /// The run it names among the runs of an entry (R1's by default where R1 runs).
+    fn pick(&self, runs: &[PlannedRun]) -> Result<PlannedRun> {
+        let of = |role| runs.iter().find(|r| r.model == self.model && r.roles.includes(role)).copied();
+        let (model, key) = (self.model, self.model.key());
+        match self.role {
+            Some(role) => {
+                of(role).with_context(|| format!("--trace-csv: {role} is not judged on {model}: it has no run {key}@{role}"))
+            }
+            None => Ok(of(ControllerRole::R1).or_else(|| of(ControllerRole::R2)).expect("R1 or R2 runs every model")),
+        }
+    }
+}
+
+/// Writes a run's rows as CSV, every number in the shortest form that reads back to its bits.
+fn write_trace_csv(path: &std::path::Path, rows: &[TraceRow]) -> std::io::Result<()> {
+    use std::io::Write as _;
+    let mut out = std::io::BufWriter::new(std::fs::File::create(path)?);
+    writeln!(out, "t_s,y_rad,u_nm,z_mm,w_nm,v_nm,gear_deflection_rad")?;
+    for r in rows {
+        writeln!(
+            out,
+            "{:?},{:?},{:?},{:?},{:?},{:?},{:?}",
+            r.t_s, r.y_rad, r.u_nm, r.z_mm, r.w_nm, r.v_nm, r.gear_deflection_rad
+        )?;
+    }
+    out.into_inner().map_err(std::io::IntoInnerError::into_error)?.sync_all()
 }
 
 /// Official judging and its checks (`judge` and `batch`; docs/integrity.md).
@@ -147,16 +214,20 @@ fn sources(args: &JudgeArgs) -> Result<(ControllerSource, ControllerSource)> {
 
 pub fn run(args: JudgeArgs) -> Result<i32> {
     let (r1_source, r2_source) = sources(&args)?;
+    let trace_csv = args.trace_csv.iter().map(|arg| TraceCsv::parse(arg)).collect::<Result<Vec<_>>>()?;
     let engine = WasmEngine::new().context("starting the WebAssembly engine")?;
     let read = ReadEntry::read(&r1_source, &r2_source, engine.limits().max_module_bytes)?;
     let loaded = read.compile(&engine)?;
+    // A run the entry does not have is an error before judging, not after.
+    let planned = Judge::planned_runs(read.same_controller());
+    let trace_runs = trace_csv.iter().map(|t| t.pick(&planned).map(|run| (t, run))).collect::<Result<Vec<_>>>()?;
 
     let (integrator, substeps) = args.integration.choice()?;
     let options = JudgeOptions {
         noise: !args.no_noise,
         integrator,
         substeps,
-        keep_traces: args.traces.is_some(),
+        keep_traces: args.traces.is_some() || !trace_csv.is_empty(),
         noise_seed: args.seed,
         audit: args.integrity.audit(),
         seeds: args.integrity.seeds(),
@@ -199,6 +270,15 @@ pub fn run(args: JudgeArgs) -> Result<i32> {
             .and_then(|text| std::fs::write(path, text).map_err(anyhow::Error::from));
         if let Err(source) = written {
             return Err(OutputNotWritten { what: format!("the traces to {}", path.display()), source }.into());
+        }
+    }
+    for (csv, planned) in trace_runs {
+        let run = evaluation.runs.iter().find(|r| r.model == planned.model && r.roles == planned.roles);
+        let trace = run.and_then(|r| r.trace.as_ref()).expect("every planned run is judged and kept its trace");
+        let rows = full_trace::rows(trace, &planned.model.parameters(), judge.noise_rad(), &judge.scenario().schedule);
+        if let Err(source) = write_trace_csv(&csv.path, &rows) {
+            let what = format!("the trace of run {} to {}", planned.model.key(), csv.path.display());
+            return Err(OutputNotWritten { what, source: source.into() }.into());
         }
     }
     Ok(exit_code::of_verdict(evaluation.verdict))
