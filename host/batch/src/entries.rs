@@ -45,8 +45,37 @@ pub fn entry_id(name: &OsStr) -> String {
     id
 }
 
+/// Why an entry folder is not read: it is a symbolic link out of the entries folder. One
+/// line, naming the folder (as the entries folder lists it), never what it points to.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+pub enum FolderProblem {
+    #[error(
+        "{folder}: the entry folder is a symbolic link that leads out of the entries folder (nothing in it was read)"
+    )]
+    LinkEscapes { folder: String },
+    #[error("{folder}: cannot resolve the entry folder: {message}")]
+    Unresolvable { folder: String, message: String },
+}
+
+/// Whether `folder` stays inside `entries_dir` (canonical): an entry folder that is a symbolic
+/// link must lead to a folder strictly inside it, the rule `entry.json` and the modules follow
+/// inside an entry folder. Reads nothing in the folder.
+pub fn check_inside(entries_dir: &Path, folder: &EntryFolder) -> Result<(), FolderProblem> {
+    let name = || crate::manifest::fragment(&folder.folder_name);
+    let target = folder
+        .path
+        .canonicalize()
+        .map_err(|e| FolderProblem::Unresolvable { folder: name(), message: e.to_string() })?;
+    if target != entries_dir && target.starts_with(entries_dir) {
+        Ok(())
+    } else {
+        Err(FolderProblem::LinkEscapes { folder: name() })
+    }
+}
+
 /// Every sub-folder of `entries_dir` except hidden ones (`.git`, …) and `skip` (the output
-/// folder, if it is inside), sorted by name, with unique ids: names that differ only in case
+/// folder, if it is inside), sorted by name, symbolic links to folders included (entries that
+/// [`check_inside`] refuses when they lead out), with unique ids: names that differ only in case
 /// (distinct folders on a case-sensitive file system, one file on others) get the hash suffix.
 pub fn list_entries(entries_dir: &Path, skip: Option<&Path>) -> std::io::Result<Vec<EntryFolder>> {
     let mut folders = Vec::new();

@@ -6,17 +6,20 @@ use std::panic::{AssertUnwindSafe, catch_unwind};
 use std::path::Path;
 use std::time::Instant;
 
-use super::entries::EntryFolder;
-use super::manifest::{check_manifest, one_line, read_manifest_bytes};
+use super::entries::{EntryFolder, check_inside};
+use super::manifest::{check_manifest, fragment, read_manifest_bytes};
 use super::store::{EntryFiles, remove_if_present, write_atomic};
 use super::EntryReport;
 use crate::submission::{ReadEntry, sha256_hex};
 use armbench_core::evaluation::{Judge, Verdict};
+use armbench_results::sanitise::{self, MAX_NAME_CHARS, MAX_REASON_CHARS};
 use armbench_results::{EntryDoc, EntryManifest, ModuleDoc, OptionsDoc, ResultDoc, ResultInputs, ScenarioDoc, TracesDoc};
 use armbench_sandbox::WasmEngine;
 
 /// What every entry of a batch shares.
 pub(crate) struct Context<'a> {
+    /// Canonical: entry folders must stay inside it.
+    pub entries_dir: &'a Path,
     pub out_dir: &'a Path,
     pub engine: &'a WasmEngine,
     pub judge: &'a Judge,
@@ -46,7 +49,8 @@ pub(crate) struct Processed {
 
 enum Outcome {
     Reused { result: ResultDoc, has_traces: bool },
-    Fresh { result: ResultDoc, traces: Option<TracesDoc> },
+    /// The traces boxed: the two variants stay about the same size.
+    Fresh { result: ResultDoc, traces: Option<Box<TracesDoc>> },
 }
 
 pub(crate) fn process(ctx: &Context<'_>, folder: &EntryFolder) -> std::io::Result<Processed> {
@@ -80,7 +84,7 @@ fn write(
     folder: &EntryFolder,
     files: &EntryFiles,
     result: ResultDoc,
-    traces: Option<TracesDoc>,
+    traces: Option<Box<TracesDoc>>,
 ) -> std::io::Result<(ResultDoc, bool)> {
     // A result of older inputs must not outlive them if we are killed mid-write.
     remove_if_present(&files.result)?;
@@ -121,7 +125,7 @@ fn internal_error(ctx: &Context<'_>, folder: &EntryFolder, message: &str) -> Out
             placeholder_entry(folder, None),
             ctx.options_doc(),
             ctx.scenario_doc(),
-            format!("internal error: {}", one_line(message)),
+            format!("internal error: {}", sanitise::one_line(message, MAX_REASON_CHARS)),
         ),
         traces: None,
     }
@@ -133,9 +137,11 @@ fn placeholder_entry(folder: &EntryFolder, parsed: Option<&EntryManifest>) -> En
     let good = |s: Option<&String>| {
         s.filter(|s| super::manifest::check_text("name", Some(s), super::manifest::MAX_TEXT_CHARS).is_ok()).cloned()
     };
-    let module = |given: Option<&String>| ModuleDoc { source: given.cloned().unwrap_or_default(), sha256: None };
+    let module = |given: Option<&String>| ModuleDoc { source: given.map(|g| fragment(g)).unwrap_or_default(), sha256: None };
     EntryDoc {
-        name: parsed.and_then(|m| good(Some(&m.name))).unwrap_or_else(|| folder.folder_name.clone()),
+        name: parsed
+            .and_then(|m| good(Some(&m.name)))
+            .unwrap_or_else(|| sanitise::one_line(&folder.folder_name, MAX_NAME_CHARS)),
         team: parsed.and_then(|m| good(m.team.as_ref())),
         source_url: None,
         r1: module(parsed.map(|m| &m.r1)),
@@ -149,7 +155,7 @@ fn placeholder_entry(folder: &EntryFolder, parsed: Option<&EntryManifest>) -> En
 /// if traces are wanted, its traces are there and were judged from the same inputs.
 fn reusable(ctx: &Context<'_>, files: &EntryFiles, inputs: &ResultInputs) -> Option<Outcome> {
     let result: ResultDoc = serde_json::from_slice(&std::fs::read(&files.result).ok()?).ok()?;
-    if result.inputs() != *inputs {
+    if result.inputs() != *inputs || !texts_sanitised(&result) {
         return None;
     }
     // An entry that was not judged has no traces to keep.
@@ -171,6 +177,19 @@ fn reusable(ctx: &Context<'_>, files: &EntryFiles, inputs: &ResultInputs) -> Opt
     Some(Outcome::Reused { result, has_traces })
 }
 
+/// Whether the entry's texts in a stored result are as this judge writes them: a result
+/// written before they were sanitised is judged again rather than shown.
+fn texts_sanitised(result: &ResultDoc) -> bool {
+    let entry = &result.entry;
+    let fits = sanitise::is_one_line;
+    fits(&entry.name, MAX_NAME_CHARS)
+        && entry.team.as_deref().is_none_or(|t| fits(t, MAX_NAME_CHARS))
+        && entry.source_url.as_deref().is_none_or(|u| fits(u, super::manifest::MAX_URL_CHARS))
+        && fits(&entry.r1.source, sanitise::MAX_FRAGMENT_CHARS)
+        && fits(&entry.r2.source, sanitise::MAX_FRAGMENT_CHARS)
+        && result.disqualified.as_ref().is_none_or(|d| fits(&d.reason, MAX_REASON_CHARS))
+}
+
 /// Entry ids whose judging panics (to test the last line of defence; nothing else can panic).
 #[cfg(test)]
 pub(crate) static PANIC_FOR: std::sync::Mutex<Vec<String>> = std::sync::Mutex::new(Vec::new());
@@ -179,6 +198,12 @@ fn judge_entry(ctx: &Context<'_>, folder: &EntryFolder, files: &EntryFiles) -> O
     #[cfg(test)]
     if PANIC_FOR.lock().unwrap().contains(&folder.id) {
         panic!("injected for {}", folder.id);
+    }
+    // A folder that is a link out of the entries folder: not a byte of it is read.
+    if let Err(e) = check_inside(ctx.entries_dir, folder) {
+        let result =
+            ResultDoc::not_judged(placeholder_entry(folder, None), ctx.options_doc(), ctx.scenario_doc(), e.to_string());
+        return Outcome::Fresh { result, traces: None };
     }
     let manifest_bytes = read_manifest_bytes(&folder.path);
     let checked = match &manifest_bytes {
@@ -238,6 +263,6 @@ fn judge_entry(ctx: &Context<'_>, folder: &EntryFolder, files: &EntryFiles) -> O
         }
     };
     let evaluation = ctx.judge.evaluate(loaded.entry());
-    let traces = ctx.keep_traces().then(|| TracesDoc::new(&evaluation, inputs));
+    let traces = ctx.keep_traces().then(|| Box::new(TracesDoc::new(&evaluation, inputs)));
     Outcome::Fresh { result: ResultDoc::new(entry, &evaluation), traces }
 }

@@ -63,12 +63,13 @@ use std::sync::atomic::{AtomicUsize, Ordering};
 use std::time::{Duration, Instant};
 
 pub use console::ConsoleProgress;
-pub use entries::{EntryFolder, entry_id, list_entries};
+pub use entries::{EntryFolder, FolderProblem, check_inside, entry_id, list_entries};
 pub use manifest::{MANIFEST_FILE, Manifest, ManifestError, ManifestProblem, load_manifest};
 pub use store::{LOCK_FILE, TEMP_PREFIX, write_atomic};
 
 use armbench_core::evaluation::{DEFAULT_SUBSTEPS, Integrator, Judge, JudgeOptions, Verdict};
 use armbench_core::secret::Scenario;
+use armbench_results::sanitise::{self, MAX_NAME_CHARS, MAX_REASON_CHARS};
 use armbench_results::{LeaderboardDoc, ResultDoc};
 use armbench_sandbox::WasmEngine;
 
@@ -188,15 +189,17 @@ pub struct EntryReport {
 }
 
 impl EntryReport {
+    /// The entry's texts [sanitised](sanitise::one_line), a stored result's too: the report's
+    /// lines go to a terminal.
     pub fn new(id: String, result: &ResultDoc, reused: bool, elapsed: Duration) -> Self {
         EntryReport {
             id,
-            name: result.entry.name.clone(),
-            team: result.entry.team.clone(),
+            name: sanitise::one_line(&result.entry.name, MAX_NAME_CHARS),
+            team: result.entry.team.as_deref().map(|t| sanitise::one_line(t, MAX_NAME_CHARS)),
             verdict: result.verdict,
             k_total: result.k_total,
             reasons: result.reasons(),
-            disqualified_reason: result.disqualified.as_ref().map(|d| d.reason.clone()),
+            disqualified_reason: result.disqualified.as_ref().map(|d| sanitise::one_line(&d.reason, MAX_REASON_CHARS)),
             reused,
             elapsed,
         }
@@ -323,6 +326,53 @@ fn out_problem(path: &Path, problem: &str) -> BatchError {
     out_error(path, std::io::Error::other(problem.to_string()))
 }
 
+/// `path` made absolute with every symbolic link resolved, also when its last components do
+/// not exist yet: its nearest existing ancestor canonicalised, the rest appended (`..` taken
+/// lexically, which is what it will mean once the missing folders are created).
+fn resolve(path: &Path) -> std::io::Result<PathBuf> {
+    let absolute = std::path::absolute(path)?;
+    let mut missing = Vec::new();
+    let mut existing = absolute.as_path();
+    let mut resolved = loop {
+        match existing.canonicalize() {
+            Ok(p) => break p,
+            Err(e) if e.kind() == std::io::ErrorKind::NotFound => {
+                let (Some(parent), Some(last)) = (existing.parent(), existing.components().next_back()) else {
+                    return Err(e);
+                };
+                missing.push(last);
+                existing = parent;
+            }
+            Err(e) => return Err(e),
+        }
+    };
+    for component in missing.into_iter().rev() {
+        match component {
+            std::path::Component::ParentDir => {
+                resolved.pop();
+            }
+            std::path::Component::CurDir => {}
+            other => resolved.push(other),
+        }
+    }
+    Ok(resolved)
+}
+
+/// Refuses an output folder that is the entries folder (canonical), inside it (its folders
+/// would be listed as entries, or it would write into an entry) or around it.
+fn check_out_dir(out: &Path, entries_dir: &Path) -> Result<(), BatchError> {
+    let resolved = resolve(out).map_err(|e| out_error(out, e))?;
+    if resolved == entries_dir {
+        Err(out_problem(out, "is the entries folder; give another one"))
+    } else if resolved.starts_with(entries_dir) {
+        Err(out_problem(out, "is inside the entries folder; give one outside it"))
+    } else if entries_dir.starts_with(&resolved) {
+        Err(out_problem(out, "holds the entries folder; give one outside it"))
+    } else {
+        Ok(())
+    }
+}
+
 /// Judges every entry of `options.entries_dir` into `options.out_dir` (see the module docs),
 /// calling `progress` as entries finish (from several threads, one call at a time).
 pub fn run_batch(
@@ -336,13 +386,12 @@ pub fn run_batch(
         return Err(entries_error(std::io::Error::other("not a folder")));
     }
     let out = &options.out_dir;
+    // Before anything is created: a refused folder is left as it was.
+    check_out_dir(out, &entries_dir)?;
     for dir in [out.clone(), out.join("results"), out.join("traces")] {
         std::fs::create_dir_all(&dir).map_err(|e| out_error(&dir, e))?;
     }
     let out_canonical = out.canonicalize().map_err(|e| out_error(out, e))?;
-    if out_canonical == entries_dir {
-        return Err(out_problem(out, "is the entries folder; give another one"));
-    }
     let _lock = store::OutputLock::acquire(out)
         .map_err(|e| out_problem(out, &format!("cannot lock: {e}")))?
         .ok_or_else(|| out_problem(out, "another batch is writing to it"))?;
@@ -354,7 +403,7 @@ pub fn run_batch(
 
     let engine = WasmEngine::new().map_err(BatchError::Engine)?;
     let judge = Judge::on(options.judge_options(), options.scenario());
-    let ctx = judging::Context { out_dir: out, engine: &engine, judge: &judge };
+    let ctx = judging::Context { entries_dir: &entries_dir, out_dir: out, engine: &engine, judge: &judge };
 
     progress(Progress::Started { total });
     let next = AtomicUsize::new(0);

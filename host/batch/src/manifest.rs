@@ -1,20 +1,28 @@
 //! `entry.json`, an entry's manifest: read, parsed and checked, with one clear line per problem
 //! that names the file. Everything in an entry folder is the contestant's: sizes are capped,
-//! module paths must stay inside the folder (also through symbolic links), the texts that end
-//! up on the leaderboard page have no control characters, and the link is http(s) only.
+//! the manifest and the module paths must stay inside the folder (also through symbolic links:
+//! a link out is refused, never read), the texts that end up on the leaderboard page have no
+//! control, format or other hidden characters ([`armbench_results::sanitise::hidden`]), and the
+//! link is http(s) only. Whatever of the entry a message quotes is
+//! [sanitised](armbench_results::sanitise::one_line).
 
-use std::path::{Component, Path};
+use std::path::{Component, Path, PathBuf};
 
 use crate::submission::{ControllerSource, ReadProblem, read_capped};
-pub(crate) use armbench_sandbox::one_line;
 use armbench_results::EntryManifest;
+use armbench_results::sanitise::{self, Hidden, MAX_FRAGMENT_CHARS};
+
+/// Entry text (a parser's message quoting the manifest, a folder's name) as a message quotes it.
+pub(crate) fn fragment(text: &str) -> String {
+    sanitise::one_line(text, MAX_FRAGMENT_CHARS)
+}
 
 /// The manifest's file name inside an entry folder.
 pub const MANIFEST_FILE: &str = "entry.json";
 /// Largest accepted manifest file.
 pub const MAX_MANIFEST_BYTES: u64 = 64 * 1024;
-/// Longest name or team, in characters.
-pub const MAX_TEXT_CHARS: usize = 100;
+/// Longest name or team, in characters (what every document and line shows whole).
+pub const MAX_TEXT_CHARS: usize = sanitise::MAX_NAME_CHARS;
 /// Longest `source_url`, in characters.
 pub const MAX_URL_CHARS: usize = 500;
 
@@ -32,6 +40,9 @@ pub struct ManifestError {
 pub enum ManifestProblem {
     #[error("missing file (every entry folder needs an entry.json manifest)")]
     Missing,
+    /// The manifest is a symbolic link to a file outside its entry folder (which is not read).
+    #[error("is a symbolic link that leads out of the entry folder (the file it points to was not read)")]
+    ManifestLinkEscapes,
     #[error("cannot read: {0}")]
     Unreadable(String),
     #[error("the manifest is {size} bytes, over the limit of {limit} bytes")]
@@ -46,8 +57,11 @@ pub enum ManifestProblem {
     Empty { field: &'static str },
     #[error("\"{field}\" is {chars} characters long, over the limit of {limit}")]
     TooLong { field: &'static str, chars: usize, limit: usize },
-    #[error("\"{field}\" contains a control character")]
-    ControlCharacter { field: &'static str },
+    /// A character that could break a line, drive a terminal or make the text look like
+    /// another entry's. (A name that differs from another only by such characters cannot get
+    /// this far, so names that look alike need no comparison with each other.)
+    #[error("\"{field}\" contains {} (U+{:04X}){}", .kind.noun(), *.character as u32, .kind.why())]
+    HiddenCharacter { field: &'static str, character: char, kind: Hidden },
     #[error("\"source_url\" {url:?} is not an https:// or http:// address")]
     BadUrl { url: String },
     #[error("\"{field}\" {path:?} escapes the entry folder (give a relative path inside it, without ..)")]
@@ -78,7 +92,7 @@ pub fn manifest_label(entry_dir: &Path) -> String {
     let folder = entry_dir
         .file_name()
         .map_or_else(|| entry_dir.display().to_string(), |n| n.to_string_lossy().into_owned());
-    format!("{folder}/{MANIFEST_FILE}")
+    format!("{}/{MANIFEST_FILE}", fragment(&folder))
 }
 
 /// Reads and checks `entry_dir/entry.json`, module files included.
@@ -87,10 +101,11 @@ pub fn load_manifest(entry_dir: &Path) -> Result<Manifest, ManifestError> {
     check_manifest(entry_dir, &bytes)
 }
 
-/// The manifest's bytes (at most [`MAX_MANIFEST_BYTES`]).
+/// The manifest's bytes (at most [`MAX_MANIFEST_BYTES`]). A manifest that is a symbolic link
+/// is read only when it leads to a file inside its entry folder.
 pub fn read_manifest_bytes(entry_dir: &Path) -> Result<Vec<u8>, ManifestError> {
     let fail = |problem| ManifestError { file: manifest_label(entry_dir), problem };
-    let path = entry_dir.join(MANIFEST_FILE);
+    let path = manifest_inside(entry_dir).map_err(fail)?;
     match std::fs::metadata(&path) {
         Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Err(fail(ManifestProblem::Missing)),
         Err(e) => return Err(fail(ManifestProblem::Unreadable(e.to_string()))),
@@ -103,6 +118,28 @@ pub fn read_manifest_bytes(entry_dir: &Path) -> Result<Vec<u8>, ManifestError> {
             ReadProblem::Unreadable(message) => ManifestProblem::Unreadable(message),
         })
     })
+}
+
+/// Where `entry_dir/entry.json` is: the file itself, or the target of a symbolic link that
+/// stays inside the entry folder (the rule for modules too).
+fn manifest_inside(entry_dir: &Path) -> Result<PathBuf, ManifestProblem> {
+    let path = entry_dir.join(MANIFEST_FILE);
+    let unreadable = |e: std::io::Error| ManifestProblem::Unreadable(e.to_string());
+    match std::fs::symlink_metadata(&path) {
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => Err(ManifestProblem::Missing),
+        Err(e) => Err(unreadable(e)),
+        Ok(m) if !m.file_type().is_symlink() => Ok(path),
+        Ok(_) => {
+            let folder = entry_dir.canonicalize().map_err(unreadable)?;
+            let target = match path.canonicalize() {
+                Ok(target) => target,
+                // A link to nothing: saying so reveals nothing outside.
+                Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Err(ManifestProblem::Missing),
+                Err(e) => return Err(unreadable(e)),
+            };
+            if target.starts_with(&folder) { Ok(target) } else { Err(ManifestProblem::ManifestLinkEscapes) }
+        }
+    }
 }
 
 /// Parses and checks manifest bytes; module paths are resolved against `entry_dir`.
@@ -121,10 +158,11 @@ pub fn check_manifest(entry_dir: &Path, bytes: &[u8]) -> Result<Manifest, Manife
             };
             return Err(fail(ManifestProblem::Invalid(format!("expected a JSON object, found {kind}"))));
         }
-        Err(e) => return Err(fail(ManifestProblem::NotJson(one_line(&e.to_string())))),
+        Err(e) => return Err(fail(ManifestProblem::NotJson(fragment(&e.to_string())))),
     }
     let doc: EntryManifest = serde_json::from_slice(bytes).map_err(|e| {
-        let message = one_line(&e.to_string());
+        // The message may quote the manifest (an unknown field's name).
+        let message = fragment(&e.to_string());
         fail(match e.classify() {
             serde_json::error::Category::Data => ManifestProblem::Invalid(message),
             _ => ManifestProblem::NotJson(message),
@@ -137,7 +175,7 @@ pub fn check_manifest(entry_dir: &Path, bytes: &[u8]) -> Result<Manifest, Manife
         let lower = url.to_ascii_lowercase();
         let rest = lower.strip_prefix("https://").or_else(|| lower.strip_prefix("http://"));
         if rest.is_none_or(|r| r.is_empty() || r.contains(char::is_whitespace)) {
-            return Err(fail(ManifestProblem::BadUrl { url: url.clone() }));
+            return Err(fail(ManifestProblem::BadUrl { url: fragment(url) }));
         }
     }
     let r1 = module_path(entry_dir, "r1", &doc.r1).map_err(fail)?;
@@ -157,50 +195,55 @@ pub(crate) fn check_text(field: &'static str, value: Option<&str>, limit: usize)
     if chars > limit {
         return Err(ManifestProblem::TooLong { field, chars, limit });
     }
-    if value.chars().any(char::is_control) {
-        return Err(ManifestProblem::ControlCharacter { field });
+    no_hidden(field, value)
+}
+
+fn no_hidden(field: &'static str, value: &str) -> Result<(), ManifestProblem> {
+    match sanitise::first_hidden(value) {
+        Some((character, kind)) => Err(ManifestProblem::HiddenCharacter { field, character, kind }),
+        None => Ok(()),
     }
-    Ok(())
 }
 
 fn module_path(entry_dir: &Path, field: &'static str, given: &str) -> Result<ControllerSource, ManifestProblem> {
     if given.is_empty() {
         return Err(ManifestProblem::Empty { field });
     }
-    if given.chars().any(char::is_control) {
-        return Err(ManifestProblem::ControlCharacter { field });
-    }
+    no_hidden(field, given)?;
     let relative = Path::new(given);
+    // What documents and messages show of it: the path as given, bounded (no hidden
+    // characters are left to escape).
+    let shown = fragment(given);
     let plain = relative.components().all(|c| matches!(c, Component::Normal(_) | Component::CurDir));
     if !plain || relative.is_absolute() {
-        return Err(ManifestProblem::PathEscapes { field, path: given.into() });
+        return Err(ManifestProblem::PathEscapes { field, path: shown.clone() });
     }
     let path = entry_dir.join(relative);
     let metadata = match std::fs::metadata(&path) {
         Ok(m) => m,
         Err(e) if e.kind() == std::io::ErrorKind::NotFound => {
-            return Err(ManifestProblem::ModuleMissing { field, path: given.into() });
+            return Err(ManifestProblem::ModuleMissing { field, path: shown.clone() });
         }
         Err(e) => {
             return Err(ManifestProblem::ModuleUnreadable {
                 field,
-                path: given.into(),
+                path: shown.clone(),
                 message: e.to_string(),
             });
         }
     };
     if !metadata.is_file() {
-        return Err(ManifestProblem::NotAFile { field, path: given.into() });
+        return Err(ManifestProblem::NotAFile { field, path: shown.clone() });
     }
     let unreadable = |e: std::io::Error| ManifestProblem::ModuleUnreadable {
         field,
-        path: given.into(),
+        path: shown.clone(),
         message: e.to_string(),
     };
     let folder = entry_dir.canonicalize().map_err(unreadable)?;
     let target = path.canonicalize().map_err(unreadable)?;
     if !target.starts_with(&folder) {
-        return Err(ManifestProblem::LinkEscapes { field, path: given.into() });
+        return Err(ManifestProblem::LinkEscapes { field, path: shown.clone() });
     }
-    Ok(ControllerSource::Module { given: given.into(), path })
+    Ok(ControllerSource::Module { given: shown, path })
 }

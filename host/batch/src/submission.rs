@@ -10,7 +10,7 @@ use std::path::{Path, PathBuf};
 
 use armbench_core::controller::ControllerFactory;
 use armbench_core::evaluation::{ControllerRole, Entry, Roles};
-use armbench_results::ModuleDoc;
+use armbench_results::{ModuleDoc, sanitise};
 use armbench_sandbox::{ModuleError, WasmEngine, WasmModule};
 use sha2::{Digest, Sha256};
 
@@ -144,9 +144,15 @@ impl ReadController {
 }
 
 /// Why an entry's controllers could not be loaded: `R1 x.wasm: <reason>` (the role is `R1=R2`
-/// when one controller serves as both).
+/// when one controller serves as both). The path and the module's words in the reason (its
+/// import and export names, its function names in a trap) are
+/// [sanitised](armbench_results::sanitise::one_line): one line, nothing hidden, bounded.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
-#[error("{roles} {given}: {problem}")]
+#[error(
+    "{roles} {}: {}",
+    sanitise::one_line(.given, sanitise::MAX_FRAGMENT_CHARS),
+    sanitise::one_line(&.problem.to_string(), sanitise::MAX_REASON_CHARS)
+)]
 pub struct LoadError {
     pub roles: Roles,
     pub given: String,

@@ -29,6 +29,245 @@ pub use model_doc::{MODEL_SCHEMA, ModelDoc};
 pub mod report;
 pub mod schema;
 
+/// Text from an entry (names, teams, links, module paths, import and export names, the
+/// name-section function names inside trap messages) as it may appear in a reason, a document
+/// or a terminal line that people read: one line, nothing hidden, bounded.
+///
+/// [`one_line`](sanitise::one_line) replaces every character that could break the line, drive
+/// a terminal (ANSI and window-title escapes start with ESC, a control character) or make one
+/// text look like another (Unicode format characters: bidi overrides and isolates, zero-width
+/// spaces and joiners, the BOM, tags; line separators; spaces other than U+0020; characters
+/// that render as nothing) by a visible escape such as `\u{202e}`, so a reader sees that
+/// something was there, and cuts the text to a number of characters, ending it with `…`.
+/// It is idempotent: a sanitised text comes back unchanged, which is how a batch tells a stored
+/// result written before texts were sanitised.
+///
+/// ```
+/// use armbench_results::sanitise::{one_line, hidden};
+/// assert_eq!(one_line("Org\u{200b}/PID\n[1/1] x", 80), "Org\\u{200b}/PID\\n[1/1] x");
+/// assert_eq!(one_line("\x1b]0;title\x07", 80), "\\u{1b}]0;title\\u{7}");
+/// assert_eq!(one_line(&"x".repeat(500), 10), "xxxxxxxxx…");
+/// assert!(hidden('\u{202e}').is_some() && hidden('é').is_none());
+/// ```
+pub mod sanitise {
+    /// Longest name or team, in characters (the manifest's limit: a name it accepts is shown
+    /// whole).
+    pub const MAX_NAME_CHARS: usize = 100;
+    /// Longest piece of an entry's text inside a reason (a module path, an import name, a
+    /// parser's message quoting the entry).
+    pub const MAX_FRAGMENT_CHARS: usize = 200;
+    /// Longest reason, in characters.
+    pub const MAX_REASON_CHARS: usize = 500;
+
+    /// What kind of character [`one_line`] escapes and a manifest refuses in a name.
+    #[derive(Debug, Clone, Copy, PartialEq, Eq)]
+    pub enum Hidden {
+        /// C0, DEL or C1 (newlines, ESC, BEL, …).
+        Control,
+        /// Unicode category Cf: bidi overrides and isolates, zero-width characters, the BOM, …
+        Format,
+        /// U+2028 and U+2029, which end a line.
+        LineSeparator,
+        /// A space other than U+0020 (no-break, em, ideographic, …).
+        Space,
+        /// Renders as nothing: variation selectors, fillers, the blank braille pattern, …
+        Invisible,
+    }
+
+    impl Hidden {
+        /// `a format character`, for `"name" contains a format character (U+202E) …`.
+        pub fn noun(self) -> &'static str {
+            match self {
+                Hidden::Control => "a control character",
+                Hidden::Format => "a format character",
+                Hidden::LineSeparator => "a line separator",
+                Hidden::Space => "a space other than U+0020",
+                Hidden::Invisible => "an invisible character",
+            }
+        }
+
+        /// Why it matters, after the noun and code point.
+        pub fn why(self) -> &'static str {
+            match self {
+                Hidden::Control | Hidden::LineSeparator => "",
+                Hidden::Format | Hidden::Space | Hidden::Invisible => {
+                    " that can make it look like another entry's"
+                }
+            }
+        }
+    }
+
+    /// Unicode 16's general category Cf (format characters), as inclusive ranges.
+    const FORMAT: &[(u32, u32)] = &[
+        (0x00AD, 0x00AD),
+        (0x0600, 0x0605),
+        (0x061C, 0x061C),
+        (0x06DD, 0x06DD),
+        (0x070F, 0x070F),
+        (0x0890, 0x0891),
+        (0x08E2, 0x08E2),
+        (0x180E, 0x180E),
+        (0x200B, 0x200F),
+        (0x202A, 0x202E),
+        (0x2060, 0x2064),
+        (0x2066, 0x206F),
+        (0xFEFF, 0xFEFF),
+        (0xFFF9, 0xFFFB),
+        (0x110BD, 0x110BD),
+        (0x110CD, 0x110CD),
+        (0x13430, 0x1343F),
+        (0x1BCA0, 0x1BCA3),
+        (0x1D173, 0x1D17A),
+        (0xE0001, 0xE0001),
+        (0xE0020, 0xE007F),
+    ];
+
+    /// Spaces (category Zs) other than U+0020.
+    const SPACES: &[(u32, u32)] = &[
+        (0x00A0, 0x00A0),
+        (0x1680, 0x1680),
+        (0x2000, 0x200A),
+        (0x202F, 0x202F),
+        (0x205F, 0x205F),
+        (0x3000, 0x3000),
+    ];
+
+    /// Characters that are not Cf but render as nothing (default-ignorable ones and blanks).
+    const INVISIBLE: &[(u32, u32)] = &[
+        (0x034F, 0x034F),
+        (0x115F, 0x1160),
+        (0x17B4, 0x17B5),
+        (0x180B, 0x180F),
+        (0x2065, 0x2065),
+        (0x2800, 0x2800),
+        (0x3164, 0x3164),
+        (0xFE00, 0xFE0F),
+        (0xFFA0, 0xFFA0),
+        (0x1D159, 0x1D159),
+        (0xE0000, 0xE0FFF),
+    ];
+
+    fn within(table: &[(u32, u32)], c: char) -> bool {
+        let c = c as u32;
+        table.iter().any(|&(lo, hi)| (lo..=hi).contains(&c))
+    }
+
+    /// Whether `c` is one of the characters [`one_line`] escapes, and which kind.
+    pub fn hidden(c: char) -> Option<Hidden> {
+        if c.is_control() {
+            Some(Hidden::Control)
+        } else if c.is_ascii() {
+            None
+        } else if within(FORMAT, c) {
+            Some(Hidden::Format)
+        } else if matches!(c, '\u{2028}' | '\u{2029}') {
+            Some(Hidden::LineSeparator)
+        } else if within(SPACES, c) {
+            Some(Hidden::Space)
+        } else if within(INVISIBLE, c) {
+            Some(Hidden::Invisible)
+        } else {
+            None
+        }
+    }
+
+    /// The first character of `text` that [`one_line`] would escape.
+    pub fn first_hidden(text: &str) -> Option<(char, Hidden)> {
+        text.chars().find_map(|c| hidden(c).map(|h| (c, h)))
+    }
+
+    /// `text` as one line of at most `max_chars` characters (see the [module](self)): each
+    /// hidden character as `\n`, `\r`, `\t` or `\u{…}`, a longer text cut (never inside an
+    /// escape) and ended with `…`. Reads no further than it needs, however long `text` is.
+    pub fn one_line(text: &str, max_chars: usize) -> String {
+        if max_chars == 0 {
+            return String::new();
+        }
+        let mut out = String::with_capacity(text.len().min(4 * max_chars));
+        let mut count = 0;
+        // Where `out` ends when what it holds leaves room for the `…`.
+        let mut room_for_ellipsis = 0;
+        for c in text.chars() {
+            let escape = hidden(c).map(|_| match c {
+                '\n' => "\\n".to_string(),
+                '\r' => "\\r".to_string(),
+                '\t' => "\\t".to_string(),
+                _ => c.escape_unicode().to_string(),
+            });
+            let chars = escape.as_ref().map_or(1, |e| e.len()); // escapes are ASCII
+            if count + chars > max_chars {
+                out.truncate(room_for_ellipsis);
+                out.push('…');
+                return out;
+            }
+            match escape {
+                Some(e) => out.push_str(&e),
+                None => out.push(c),
+            }
+            count += chars;
+            if count < max_chars {
+                room_for_ellipsis = out.len();
+            }
+        }
+        out
+    }
+
+    /// Whether `text` is already what [`one_line`] makes of it.
+    pub fn is_one_line(text: &str, max_chars: usize) -> bool {
+        text.chars().count() <= max_chars && first_hidden(text).is_none()
+    }
+
+    #[cfg(test)]
+    mod tests {
+        use super::*;
+
+        #[test]
+        fn a_forged_progress_line_terminal_escapes_and_bidi_tricks_stay_on_one_visible_line() {
+            let forged = "x\n[1/1] Org/Baseline PID: K_total 1.0 (valid)\r\x1b[2J\x1b]0;title\x07\u{85}\u{2028}";
+            let line = one_line(forged, MAX_REASON_CHARS);
+            assert_eq!(
+                line,
+                "x\\n[1/1] Org/Baseline PID: K_total 1.0 (valid)\\r\\u{1b}[2J\\u{1b}]0;title\\u{7}\\u{85}\\u{2028}"
+            );
+            assert_eq!(one_line("Baseline PID\u{202e}\u{2066}", 80), "Baseline PID\\u{202e}\\u{2066}");
+            for c in ['\u{200b}', '\u{200f}', '\u{202a}', '\u{2069}', '\u{feff}', '\u{ad}', '\u{e0041}'] {
+                assert_eq!(hidden(c), Some(Hidden::Format), "{:04x}", c as u32);
+            }
+            assert_eq!(hidden('\u{a0}'), Some(Hidden::Space));
+            assert_eq!(hidden('\u{3164}'), Some(Hidden::Invisible));
+            assert_eq!(hidden('\u{7f}'), Some(Hidden::Control));
+            for plain in ["Équipe Ω", "汉字", "naïve café", "a-b_c.d (e) [f] {g} \\ \" '", "🚀"] {
+                assert_eq!(one_line(plain, 80), plain);
+                assert!(is_one_line(plain, 80));
+            }
+        }
+
+        #[test]
+        fn long_texts_are_cut_with_an_ellipsis_never_inside_an_escape() {
+            let long = "é".repeat(8 << 20);
+            let cut = one_line(&long, MAX_FRAGMENT_CHARS);
+            assert_eq!(cut.chars().count(), MAX_FRAGMENT_CHARS);
+            assert!(cut.ends_with("é…"), "{cut}");
+            assert_eq!(one_line("abcdef", 6), "abcdef");
+            assert_eq!(one_line("abcdefg", 6), "abcde…");
+            // `ab` + an 8-character escape does not fit in 9: the escape goes whole.
+            assert_eq!(one_line("ab\u{202e}cd", 9), "ab…");
+            assert_eq!(one_line("ab\u{202e}", 10), "ab\\u{202e}");
+            assert_eq!(one_line("anything", 0), "");
+            assert_eq!(one_line("ab", 1), "…");
+            for text in ["abcdefg", "ab\u{202e}cd", "x\ny", &long[..4000]] {
+                for max in [1, 5, 9, 10, 50] {
+                    let once = one_line(text, max);
+                    assert!(once.chars().count() <= max, "{once:?} over {max}");
+                    assert_eq!(one_line(&once, max), once, "idempotent");
+                    assert!(is_one_line(&once, max));
+                }
+            }
+            assert!(!is_one_line("x\ny", 10) && !is_one_line("abc", 2));
+        }
+    }
+}
+
 use keyed::{ModelKey, ModelLabel};
 
 /// The README's example, run as a doc test.
@@ -1025,7 +1264,8 @@ impl ResultDoc {
                 controller: Some(d.controller),
                 run: Some(ModelKey(d.model)),
                 sample: d.sample,
-                reason: d.to_string(),
+                // A trap's message names the module's function (its name section's text).
+                reason: sanitise::one_line(&d.to_string(), sanitise::MAX_REASON_CHARS),
             }),
             k_nom: evaluation.k_nom(),
             k1: evaluation.k1(),
@@ -1058,8 +1298,10 @@ impl ResultDoc {
     }
 
     /// A document for an entry that could not be judged at all (unloadable module, bad
-    /// manifest): disqualified, with the reason, so a batch still lists it.
+    /// manifest): disqualified, with the reason, so a batch still lists it. The reason quotes
+    /// the entry (import names, paths, its manifest): it is made [one line](sanitise::one_line).
     pub fn not_judged(entry: EntryDoc, options: OptionsDoc, scenario: ScenarioDoc, reason: String) -> Self {
+        let reason = sanitise::one_line(&reason, sanitise::MAX_REASON_CHARS);
         let empty = || SetDoc { k: None, criteria: None, contributions: None, shares: None, models: None };
         ResultDoc {
             schema: RESULT_SCHEMA.into(),
@@ -1106,7 +1348,9 @@ impl ResultDoc {
         if let Some(d) = &self.disqualified {
             // The verdict's own word: an entry that could not be loaded was not judged at all,
             // one whose controller failed in a run was disqualified.
-            out.push(format!("{}: {}", self.verdict.label(), d.reason));
+            // Sanitised again: a stored document may come from an older judge.
+            let reason = sanitise::one_line(&d.reason, sanitise::MAX_REASON_CHARS);
+            out.push(format!("{}: {reason}", self.verdict.label()));
         }
         for r in self.requirements.iter().filter(|r| !r.passed) {
             // A failed stability row is explained by its reason, not by the z figure (which
@@ -1324,8 +1568,8 @@ impl LeaderboardDoc {
             .iter()
             .map(|(id, r, has_traces)| LeaderboardRow {
                 rank: None,
-                name: r.entry.name.clone(),
-                team: r.entry.team.clone(),
+                name: sanitise::one_line(&r.entry.name, sanitise::MAX_NAME_CHARS),
+                team: r.entry.team.as_deref().map(|t| sanitise::one_line(t, sanitise::MAX_NAME_CHARS)),
                 verdict: r.verdict,
                 valid: r.valid,
                 disqualified: r.disqualified.is_some(),

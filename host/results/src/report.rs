@@ -125,7 +125,7 @@ pub fn render(entry: &str, evaluation: &Evaluation, options: ReportOptions) -> S
     margins_section(&mut out, evaluation);
     integrity_section(&mut out, evaluation);
     if let Some(d) = &evaluation.disqualification {
-        let _ = writeln!(out, "\nDisqualified: {d}");
+        let _ = writeln!(out, "\nDisqualified: {}", crate::sanitise::one_line(&d.to_string(), crate::sanitise::MAX_REASON_CHARS));
     }
     for (role, fuel) in [("R1", evaluation.fuel_r1), ("R2", evaluation.fuel_r2)] {
         if let Some(f) = fuel {
