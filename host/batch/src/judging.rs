@@ -257,12 +257,17 @@ fn judge_entry(ctx: &Context<'_>, folder: &EntryFolder, files: &EntryFiles) -> O
     }
     let loaded = match read.compile(ctx.engine) {
         Ok(loaded) => loaded,
+        // The judge's own failure: not the entry's verdict, and nothing is written to reuse.
+        Err(e) if e.is_host_failure() => return internal_error(ctx, folder, &e.to_string()),
         // Reusable: the reason follows from the hashed bytes alone.
         Err(e) => {
             return Outcome::Fresh { result: ResultDoc::not_judged(entry, ctx.options_doc(), ctx.scenario_doc(), e.to_string()), traces: None };
         }
     };
     let evaluation = ctx.judge.evaluate(loaded.entry());
+    if let Some(host) = loaded.host_failure() {
+        return internal_error(ctx, folder, &host.to_string());
+    }
     let traces = ctx.keep_traces().then(|| Box::new(TracesDoc::new(&evaluation, inputs)));
     Outcome::Fresh { result: ResultDoc::new(entry, &evaluation), traces }
 }

@@ -11,7 +11,7 @@ use std::path::{Path, PathBuf};
 use armbench_core::controller::ControllerFactory;
 use armbench_core::evaluation::{ControllerRole, Entry, Roles};
 use armbench_results::{ModuleDoc, sanitise};
-use armbench_sandbox::{ModuleError, WasmEngine, WasmModule};
+use armbench_sandbox::{HostError, HostFailures, ModuleError, WasmEngine, WasmModule};
 use sha2::{Digest, Sha256};
 
 /// Controllers the judge carries itself.
@@ -133,11 +133,20 @@ impl ReadController {
         ModuleDoc { source: self.given(), sha256: self.sha256().map(String::from) }
     }
 
-    fn compile(&self, engine: &WasmEngine, roles: Roles) -> Result<Box<dyn ControllerFactory + Send>, LoadError> {
+    /// The controller's factory, and for a module the handle on which its runs record a
+    /// failure of the judge (see [`HostFailures`]).
+    fn compile(
+        &self,
+        engine: &WasmEngine,
+        roles: Roles,
+    ) -> Result<(Box<dyn ControllerFactory + Send>, Option<HostFailures>), LoadError> {
         match self {
-            ReadController::Builtin(b) => Ok(b.factory()),
+            ReadController::Builtin(b) => Ok((b.factory(), None)),
             ReadController::Module { given, bytes, .. } => WasmModule::from_bytes(engine, bytes)
-                .map(|m| Box::new(m) as Box<dyn ControllerFactory + Send>)
+                .map(|m| {
+                    let failures = m.host_failures();
+                    (Box::new(m) as Box<dyn ControllerFactory + Send>, Some(failures))
+                })
                 .map_err(|e| LoadError { roles, given: given.clone(), problem: e.into() }),
         }
     }
@@ -158,6 +167,14 @@ pub struct LoadError {
     pub given: String,
     #[source]
     pub problem: LoadProblem,
+}
+
+impl LoadError {
+    /// The judge failed (an allocation or reservation of its own), not the module: never a
+    /// verdict, never reused.
+    pub fn is_host_failure(&self) -> bool {
+        matches!(&self.problem, LoadProblem::Module(e) if e.is_host_failure())
+    }
 }
 
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -217,12 +234,16 @@ impl ReadEntry {
     /// Compiles and checks both controllers.
     pub fn compile(&self, engine: &WasmEngine) -> Result<LoadedEntry, LoadError> {
         let r1_roles = if self.same_controller() { Roles::Both } else { Roles::Only(ControllerRole::R1) };
-        let r1 = self.r1.compile(engine, r1_roles)?;
-        let r2 = match &self.r2 {
-            Some(r2) => Some(r2.compile(engine, Roles::Only(ControllerRole::R2))?),
-            None => None,
+        let (r1, r1_failures) = self.r1.compile(engine, r1_roles)?;
+        let (r2, r2_failures) = match &self.r2 {
+            Some(r2) => {
+                let (factory, failures) = r2.compile(engine, Roles::Only(ControllerRole::R2))?;
+                (Some(factory), failures)
+            }
+            None => (None, None),
         };
-        Ok(LoadedEntry { r1, r2 })
+        let host_failures = r1_failures.into_iter().chain(r2_failures).collect();
+        Ok(LoadedEntry { r1, r2, host_failures })
     }
 }
 
@@ -230,9 +251,16 @@ impl ReadEntry {
 pub struct LoadedEntry {
     r1: Box<dyn ControllerFactory + Send>,
     r2: Option<Box<dyn ControllerFactory + Send>>,
+    host_failures: Vec<HostFailures>,
 }
 
 impl LoadedEntry {
+    /// A failure of the judge met while judging (an instance it could not reserve memory for):
+    /// the evaluation is not the entry's and must be discarded, never recorded.
+    pub fn host_failure(&self) -> Option<HostError> {
+        self.host_failures.iter().find_map(|f| f.first().cloned())
+    }
+
     /// The entry as the judge evaluates it.
     pub fn entry(&self) -> Entry<'_> {
         match &self.r2 {

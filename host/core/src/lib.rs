@@ -60,4 +60,8 @@ pub use evaluation::{Entry, Evaluation, Judge, JudgeOptions, judge_native};
 /// - 4: the plant is integrated exactly per gear-spring segment (`discretisation`) instead of
 ///   by RK4 with two sub-steps: every figure moves in its last digits (within 2.4e-8 of RK4 at
 ///   16 sub-steps, where RK4 at two was within 1.1e-6); no verdict of the samples changes.
-pub const SCORING_REVISION: u32 = 4;
+/// - 5: modules beyond the sandbox's structural limits (functions, locals, nesting, loops,
+///   element entries, …; controller-abi §5) are refused before compiling, where some loaded
+///   before; a failure of the judge's own (an allocation, a reservation) is no longer a verdict.
+///   No figure of the samples changes.
+pub const SCORING_REVISION: u32 = 5;

@@ -1,5 +1,8 @@
-//! One run's instance of a module, and the mapping of every wasmtime failure to the
-//! [`ControllerFault`] the verdict names.
+//! One run's instance of a module, and the mapping of every wasmtime failure either to the
+//! [`ControllerFault`] the verdict names or, when the judge's machine failed and not the module,
+//! to a [`HostError`].
+
+use std::sync::{Arc, OnceLock};
 
 use armbench_controller_abi::{INIT_EXPORT, STEP_EXPORT};
 use wasmtime::{Instance, InstancePre, Store, Trap, TypedFunc, WasmBacktrace};
@@ -16,6 +19,52 @@ pub const PHASE_STEP: &str = "step";
 /// The trial call of `armbench_abi_version` made when a module is loaded.
 pub const PHASE_ABI_VERSION: &str = "armbench_abi_version";
 
+/// A failure of the judge's own machine while compiling or running a module: an allocation or
+/// an address-space reservation that the operating system refused (`mmap` under `ulimit -v`,
+/// memory exhausted by other processes). The module did nothing wrong: a module within the
+/// ABI's limits is owed a run, so this is never a verdict; the entry must be judged again on a
+/// machine that can run it, and nothing judged with a host failure may be recorded or reused.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+#[error("internal error of the judge, not a fault of the module (in {phase}): {message}")]
+pub struct HostError {
+    /// `compilation`, or the phase of the run (`instantiation`, `init`, `step`, ...).
+    pub phase: &'static str,
+    /// wasmtime's error, one line.
+    pub message: String,
+}
+
+/// Why a fresh instance could not be made: the module's fault, or the judge's.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum InstanceError {
+    /// The module's fault: a verdict.
+    #[error(transparent)]
+    Fault(#[from] ControllerFault),
+    /// The judge's: never a verdict.
+    #[error(transparent)]
+    Host(#[from] HostError),
+}
+
+/// The first host failure met by any run of a module, shared by the module and every controller
+/// it made. [`ControllerFactory::instantiate`](armbench_core::controller::ControllerFactory) and
+/// [`FallibleController::try_step`] can only return a [`ControllerFault`], so a host failure
+/// there comes out as a placeholder fault (whose message says it is the judge's) *and* is
+/// recorded here: a caller that boxes the module keeps a clone of this handle
+/// ([`WasmModule::host_failures`](super::WasmModule::host_failures)) and, when it is set after
+/// judging, discards the evaluation as an internal error instead of recording a verdict.
+#[derive(Debug, Clone, Default)]
+pub struct HostFailures(Arc<OnceLock<HostError>>);
+
+impl HostFailures {
+    /// The first host failure, if there was one.
+    pub fn first(&self) -> Option<&HostError> {
+        self.0.get()
+    }
+
+    pub(crate) fn record(&self, error: &HostError) {
+        let _ = self.0.set(error.clone());
+    }
+}
+
 /// What a store carries: its own limiter, so nothing is shared between runs.
 pub(crate) struct StoreState {
     limiter: StoreLimiter,
@@ -26,7 +75,7 @@ pub(crate) struct StoreState {
 pub(crate) fn start_instance(
     engine: &WasmEngine,
     pre: &InstancePre<StoreState>,
-) -> Result<(Store<StoreState>, Instance), ControllerFault> {
+) -> Result<(Store<StoreState>, Instance), InstanceError> {
     let limits = engine.limits();
     let mut store = Store::new(
         engine.engine(),
@@ -42,7 +91,7 @@ pub(crate) fn start_instance(
     set_fuel(&mut store, limits.setup_fuel);
     let instance = pre
         .instantiate(&mut store)
-        .map_err(|e| fault_from_error(&e, PHASE_INSTANTIATION, limits.setup_fuel, limits))?;
+        .map_err(|e| classify_error(&e, PHASE_INSTANTIATION, limits.setup_fuel, limits))?;
     Ok((store, instance))
 }
 
@@ -58,6 +107,7 @@ pub struct WasmController {
     setup_fuel_used: u64,
     fault: Option<ControllerFault>,
     limits: SandboxLimits,
+    host_failures: HostFailures,
 }
 
 impl std::fmt::Debug for WasmController {
@@ -75,7 +125,8 @@ impl WasmController {
         engine: &WasmEngine,
         pre: &InstancePre<StoreState>,
         has_init: bool,
-    ) -> Result<Self, ControllerFault> {
+        host_failures: &HostFailures,
+    ) -> Result<Self, InstanceError> {
         let limits = engine.limits();
         let (mut store, instance) = start_instance(engine, pre)?;
         // The module was type-checked when loaded, so these lookups fail only on a judge bug;
@@ -89,7 +140,7 @@ impl WasmController {
             // The init shares the setup budget with the start function: what the start
             // function left is what init gets.
             init.call(&mut store, ())
-                .map_err(|e| fault_from_error(&e, PHASE_INIT, limits.setup_fuel, limits))?;
+                .map_err(|e| classify_error(&e, PHASE_INIT, limits.setup_fuel, limits))?;
         }
         let step = instance
             .get_typed_func::<f64, f64>(&mut store, STEP_EXPORT)
@@ -103,6 +154,7 @@ impl WasmController {
             setup_fuel_used,
             fault: None,
             limits: limits.clone(),
+            host_failures: host_failures.clone(),
         })
     }
 
@@ -138,7 +190,13 @@ impl FallibleController for WasmController {
                 Ok(if u.is_nan() { f64::NAN } else { u })
             }
             Err(e) => {
-                let fault = fault_from_error(&e, PHASE_STEP, self.step_fuel, &self.limits);
+                let fault = match classify_error(&e, PHASE_STEP, self.step_fuel, &self.limits) {
+                    InstanceError::Fault(fault) => fault,
+                    InstanceError::Host(host) => {
+                        self.host_failures.record(&host);
+                        ControllerFault::Trap(host.to_string())
+                    }
+                };
                 self.fault = Some(fault.clone());
                 Err(fault)
             }
@@ -157,26 +215,35 @@ fn set_fuel(store: &mut Store<StoreState>, fuel: u64) {
     let _ = store.set_fuel(fuel);
 }
 
-/// Maps a failed instantiation or call to the fault the verdict names. The order matters: a
-/// cap breach arrives as an error that also carries a backtrace, and must not read as a trap.
-pub(crate) fn fault_from_error(
+/// Maps a failed instantiation or call to the fault the verdict names, or to a [`HostError`]
+/// when the machine failed and not the module. The order matters: a cap breach arrives as an
+/// error that also carries a backtrace, and must not read as a trap; a trap is the module's
+/// even if it happened to follow a host problem; only what is left is looked at for a host
+/// failure.
+pub(crate) fn classify_error(
     error: &wasmtime::Error,
     phase: &'static str,
     budget: u64,
     limits: &SandboxLimits,
-) -> ControllerFault {
+) -> InstanceError {
     if let Some(limit) = error.downcast_ref::<LimitExceeded>() {
-        return match *limit {
+        return InstanceError::Fault(match *limit {
             LimitExceeded::Memory { cap, .. } => ControllerFault::MemoryCap {
                 cap_bytes: cap as u64,
             },
             LimitExceeded::Table { cap, .. } => ControllerFault::TableCap {
                 cap_elements: cap as u64,
             },
-        };
+        });
     }
     let trap = error.downcast_ref::<Trap>().copied();
-    match trap {
+    if trap.is_none() && is_host_failure(error) {
+        return InstanceError::Host(HostError {
+            phase,
+            message: one_line(&format!("{error:#}")),
+        });
+    }
+    InstanceError::Fault(match trap {
         Some(Trap::OutOfFuel) => ControllerFault::FuelExhausted { phase, budget },
         Some(Trap::Interrupt) => ControllerFault::WallClock {
             limit_s: limits.run_wall_clock.as_secs_f64(),
@@ -190,8 +257,8 @@ pub(crate) fn fault_from_error(
                 ControllerFault::Trap(message)
             }
         }
-        // Not a trap: a resource limit of wasmtime itself (too many tables, an initial table
-        // past the module's own maximum, ...) or an allocation failure.
+        // Neither a trap nor the machine's failure: a resource limit of wasmtime itself (too
+        // many tables, an initial table past the module's own maximum, ...).
         None => {
             let message = one_line(&format!("{error:#}"));
             if phase == PHASE_STEP {
@@ -200,7 +267,32 @@ pub(crate) fn fault_from_error(
                 ControllerFault::Instantiation(message)
             }
         }
-    }
+    })
+}
+
+/// Whether an error that is not a trap is the machine's failure rather than the module's: an
+/// allocation wasmtime could not make ([`wasmtime::OutOfMemory`]), or an operating-system error
+/// anywhere in its chain (a refused `mmap` or `mprotect` is wasmtime's context, "mmap failed to
+/// reserve ...", over the `errno` of the call, which prints as `... (os error 12)`). The texts
+/// looked at are wasmtime's and the operating system's: a module has no imports, and traps,
+/// the only errors that carry names from the module, never get here.
+pub(crate) fn is_host_failure(error: &wasmtime::Error) -> bool {
+    error.chain().any(|cause| {
+        cause.is::<wasmtime::OutOfMemory>()
+            || cause.is::<std::io::Error>()
+            || cause.source().is_none() && is_os_error_text(&cause.to_string())
+    })
+}
+
+/// `Cannot allocate memory (os error 12)`, or `os error 12`: how the standard library and
+/// rustix print an `errno`.
+fn is_os_error_text(text: &str) -> bool {
+    let text = text.trim_end().trim_end_matches(')');
+    let Some(at) = text.rfind("os error ") else {
+        return false;
+    };
+    let code = &text[at + "os error ".len()..];
+    !code.is_empty() && code.bytes().all(|b| b.is_ascii_digit())
 }
 
 /// ` in function `name` (#3) at module offset 0x2f`, from the innermost frame, if known.
@@ -219,5 +311,19 @@ fn trap_location(error: &wasmtime::Error) -> String {
     match frame.module_offset() {
         Some(offset) => format!(" in function {name} at module offset {offset:#x}"),
         None => format!(" in function {name}"),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::is_os_error_text;
+
+    #[test]
+    fn os_errors_are_recognised_as_the_standard_library_and_rustix_print_them() {
+        assert!(is_os_error_text("Cannot allocate memory (os error 12)"));
+        assert!(is_os_error_text("os error 12"));
+        assert!(!is_os_error_text("out of bounds memory access"));
+        assert!(!is_os_error_text("os error"));
+        assert!(!is_os_error_text("os error 12 or so"));
     }
 }

@@ -11,6 +11,11 @@ use super::limits::SandboxLimits;
 /// limit worth having and costs the process a hundred wake-ups a second, nothing per step.
 pub const EPOCH_TICK: Duration = Duration::from_millis(10);
 
+/// The guard region after (and before) each linear memory's reservation. Small: with a
+/// reservation of only the memory cap, bounds are checked in code anyway; the guard only lets
+/// accesses with a small constant offset share one check.
+pub const MEMORY_GUARD_BYTES: u64 = 64 * 1024;
+
 /// The compilation and execution settings every contestant's module runs under, plus the
 /// limits that are checked outside the engine (size, fuel budgets, caps, wall clock).
 ///
@@ -37,6 +42,13 @@ pub const EPOCH_TICK: Duration = Duration::from_millis(10);
 ///   rather than a crash of the judge.
 /// - **backtrace details off**: trap messages must not depend on an environment variable
 ///   (`WASMTIME_BACKTRACE_DETAILS`) of whoever runs the judge.
+/// - **memory reservation = the memory cap**: wasmtime's default reserves 4 GiB of address
+///   space per linear memory (plus 32 MiB guards on each side) so that compiled code needs no
+///   bounds checks. The ABI caps memory at 16 MiB, so the judge reserves exactly the cap plus a
+///   small guard ([`MEMORY_GUARD_BYTES`]) on each side, nothing for growth past it, and compiled
+///   code checks bounds explicitly (one compare per access; results, traps and fuel are the
+///   same). With the default, every instance needed about 4.1 GiB of address space, and under
+///   an address-space limit (`ulimit -v`) every instantiation failed.
 #[derive(Clone)]
 pub struct WasmEngine {
     engine: Engine,
@@ -77,7 +89,10 @@ impl WasmEngine {
             .wasm_memory64(false)
             .wasm_features(wasmtime::WasmFeatures::THREADS, false)
             .wasm_features(wasmtime::WasmFeatures::SHARED_EVERYTHING_THREADS, false)
-            .wasm_backtrace_details(WasmBacktraceDetails::Disable);
+            .wasm_backtrace_details(WasmBacktraceDetails::Disable)
+            .memory_reservation(limits.max_memory_bytes as u64)
+            .memory_reservation_for_growth(0)
+            .memory_guard_size(MEMORY_GUARD_BYTES);
         config
     }
 

@@ -123,7 +123,7 @@ pub fn inspect(engine: &WasmEngine, bytes: &[u8]) -> Inspection {
                             });
                     }
                 }
-                Err(fault) => inspection.problems.push(ModuleError::Setup(fault)),
+                Err(error) => inspection.problems.push(error.into()),
             },
         }
     }

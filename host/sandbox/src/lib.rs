@@ -11,9 +11,10 @@
 //!   interruption, NaN canonicalisation, ...; see its docs for why each), and a ticker thread
 //!   that is the wall clock.
 //! - **once per entry**: [`WasmModule::from_bytes`] / [`WasmModule::from_file`] reject what can
-//!   be rejected before running anything (size, format, validity, imports, export types, the
-//!   ABI version) with a [`ModuleError`]; they compile once and resolve imports once
-//!   (`InstancePre`), so nothing of that is repeated per run.
+//!   be rejected before running anything (size, format, the [`StructuralLimits`] — read before
+//!   compiling, because compilation is the one cost fuel cannot bound —, validity, imports,
+//!   export types, the ABI version) with a [`ModuleError`]; they compile once and resolve
+//!   imports once (`InstancePre`), so nothing of that is repeated per run.
 //! - **once per run**: [`WasmModule`] is a [`ControllerFactory`]; each `instantiate()` makes a
 //!   new `Store` (so no global, memory or limiter state survives from one run to the next),
 //!   runs the start function and `armbench_init` under one setup fuel budget, and arms the
@@ -26,7 +27,18 @@
 //! wasmtime's message, fuel per phase, wall clock, memory cap, table cap, stack overflow,
 //! instantiation), so a verdict says what happened instead of "it crashed". Nothing a module
 //! does can panic or hang the judge: compute is bounded by fuel, time by the epoch deadline,
-//! memory and tables by the limiter, the stack by wasmtime's stack limit.
+//! memory and tables by the limiter, the stack by wasmtime's stack limit, compilation by the
+//! structural limits.
+//!
+//! A failure of the *machine* is not the module's: an allocation or address-space reservation
+//! the operating system refuses is a [`HostError`] ([`ModuleError::Host`] when loading,
+//! [`InstanceError::Host`] from [`WasmModule::instantiate_controller`]), never a fault. Through
+//! the core's [`ControllerFactory`] and [`FallibleController`](armbench_core::controller::FallibleController)
+//! traits, which can only return a [`ControllerFault`], it comes out as a placeholder fault *and*
+//! is recorded in [`WasmModule::host_failures`]: a caller checks that handle after judging and
+//! treats a recorded failure as an internal error, recording no verdict. Each linear memory
+//! reserves only the ABI's 16 MiB cap (plus small guards), not wasmtime's default 4 GiB, so the
+//! judge runs under an address-space limit at all.
 //!
 //! [`inspect`] is the same checking for people: all the reasons at once, for `armbench inspect`.
 //!
@@ -94,14 +106,19 @@ mod engine;
 mod inspect;
 mod limits;
 mod module;
+mod structure;
 
 pub use controller::{
-    PHASE_ABI_VERSION, PHASE_INIT, PHASE_INSTANTIATION, PHASE_STEP, WasmController,
+    HostError, HostFailures, InstanceError, PHASE_ABI_VERSION, PHASE_INIT, PHASE_INSTANTIATION,
+    PHASE_STEP, WasmController,
 };
-pub use engine::{EPOCH_TICK, WasmEngine};
+pub use engine::{EPOCH_TICK, MEMORY_GUARD_BYTES, WasmEngine};
 pub use inspect::{ExportInfo, ImportInfo, Inspection, inspect, inspect_file};
 pub use limits::{LimitExceeded, SandboxLimits};
-pub use module::{ModuleError, WasmFormat, WasmModule, one_line, read_capped};
+pub use module::{ModuleError, PHASE_COMPILATION, WasmFormat, WasmModule, one_line, read_capped};
+pub use structure::{
+    FunctionCount, ModuleCount, ModuleShape, StructuralLimits, StructureError, module_shape,
+};
 
 /// The README's example is run as a doctest too, so it cannot go stale.
 #[cfg(doctest)]

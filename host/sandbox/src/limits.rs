@@ -14,6 +14,8 @@ use std::time::Duration;
 
 use armbench_controller_abi::limits as abi;
 
+use super::structure::StructuralLimits;
+
 /// Every limit the sandbox enforces. [`SandboxLimits::ABI_V1`] (the `Default`) is the contract
 /// every contestant is judged under; other values exist so tests can provoke a limit cheaply
 /// (a 50 ms wall clock, say) without writing modules that run for two minutes.
@@ -36,6 +38,8 @@ pub struct SandboxLimits {
     pub setup_fuel: u64,
     /// Wall-clock backstop for one whole run, from instantiation to the last step.
     pub run_wall_clock: Duration,
+    /// The limits on the module's structure, checked before it is compiled.
+    pub structure: StructuralLimits,
 }
 
 impl SandboxLimits {
@@ -44,13 +48,15 @@ impl SandboxLimits {
         max_module_bytes: abi::MAX_MODULE_BYTES,
         max_memory_bytes: abi::MAX_MEMORY_BYTES,
         max_table_elements: abi::MAX_TABLE_ELEMENTS,
-        // The ABI fixes no number; a compiled Rust or C module has one table, hand-written
-        // ones a few. A cap stops a module from defining thousands of capped tables.
-        max_tables: 16,
+        // A compiled Rust or C module has one table, hand-written ones a few. A cap stops a
+        // module from defining thousands of capped tables. The structural check refuses more
+        // before compiling; the limiter refuses them again at instantiation.
+        max_tables: StructuralLimits::ABI_V1.max_tables as usize,
         max_wasm_stack_bytes: abi::MAX_WASM_STACK_BYTES,
         step_fuel: abi::STEP_FUEL,
         setup_fuel: abi::SETUP_FUEL,
         run_wall_clock: Duration::from_secs(abi::RUN_WALL_CLOCK_S),
+        structure: StructuralLimits::ABI_V1,
     };
 }
 

@@ -8,9 +8,16 @@ use std::path::{Path, PathBuf};
 use armbench_controller_abi::{ABI_VERSION, ABI_VERSION_EXPORT, INIT_EXPORT, STEP_EXPORT};
 use wasmtime::{ExternType, FuncType, InstancePre, Linker, Module, ValType};
 
-use super::controller::{PHASE_ABI_VERSION, StoreState, WasmController, fault_from_error};
+use super::controller::{
+    HostError, HostFailures, InstanceError, PHASE_ABI_VERSION, StoreState, WasmController,
+    classify_error, is_host_failure,
+};
 use super::engine::WasmEngine;
+use super::structure::{ScanError, StructureError, scan};
 use armbench_core::controller::{ControllerFactory, ControllerFault, FallibleController};
+
+/// The phase named in a [`HostError`] of compilation.
+pub const PHASE_COMPILATION: &str = "compilation";
 
 /// Why a module cannot be judged. Each case's `Display` is one line that names the reason, for
 /// the verdict table and the CLI.
@@ -24,6 +31,10 @@ pub enum ModuleError {
     NotWasm { reason: String },
     #[error("invalid WebAssembly module: {reason}")]
     Invalid { reason: String },
+    /// Over one of the structural limits (`SandboxLimits::structure`), found by reading the
+    /// module before compiling it.
+    #[error("the module is over a structural limit: {0}")]
+    Structure(StructureError),
     /// Each entry reads `module.name (kind)`.
     #[error("imports are not allowed: {}", .imports.join(", "))]
     Imports { imports: Vec<String> },
@@ -46,6 +57,27 @@ pub enum ModuleError {
     /// start function, initial memory over the cap, ...
     #[error("instantiating the module failed: {0}")]
     Setup(ControllerFault),
+    /// Not the module's fault: the judge's machine failed while compiling it or making its trial
+    /// instance (see [`HostError`]). Never a verdict, never to be recorded or reused.
+    #[error(transparent)]
+    Host(HostError),
+}
+
+impl ModuleError {
+    /// Whether this is the judge's failure ([`ModuleError::Host`]) rather than a reason to refuse
+    /// the module.
+    pub fn is_host_failure(&self) -> bool {
+        matches!(self, ModuleError::Host(_))
+    }
+}
+
+impl From<InstanceError> for ModuleError {
+    fn from(e: InstanceError) -> Self {
+        match e {
+            InstanceError::Fault(fault) => ModuleError::Setup(fault),
+            InstanceError::Host(host) => ModuleError::Host(host),
+        }
+    }
 }
 
 /// The type each ABI export must have, as the verdicts spell it.
@@ -64,6 +96,7 @@ pub struct WasmModule {
     pre: InstancePre<StoreState>,
     has_init: bool,
     size: usize,
+    host_failures: HostFailures,
 }
 
 impl std::fmt::Debug for WasmModule {
@@ -84,9 +117,10 @@ impl WasmModule {
         Self::from_bytes(engine, &bytes)
     }
 
-    /// Compiles and checks a module: size, format, validity, no imports, the ABI exports and
-    /// their types, and the ABI version (which needs a trial instance, run under the setup
-    /// fuel budget).
+    /// Checks and compiles a module: size, format, the structural limits (before compiling),
+    /// validity, no imports, the ABI exports and their types, and the ABI version (which needs a
+    /// trial instance, run under the setup fuel budget). A failure of the machine rather than
+    /// the module is [`ModuleError::Host`].
     pub fn from_bytes(engine: &WasmEngine, bytes: &[u8]) -> Result<Self, ModuleError> {
         check_size(bytes.len(), engine.limits().max_module_bytes)?;
         let module = compile(engine, bytes)?;
@@ -106,6 +140,7 @@ impl WasmModule {
             pre,
             has_init,
             size: bytes.len(),
+            host_failures: HostFailures::default(),
         };
         this.check_abi_version()?;
         Ok(this)
@@ -127,13 +162,25 @@ impl WasmModule {
     }
 
     /// A fresh [`WasmController`] (the concrete type behind
-    /// [`ControllerFactory::instantiate`]).
-    pub fn instantiate_controller(&self) -> Result<WasmController, ControllerFault> {
-        WasmController::new(&self.engine, &self.pre, self.has_init)
+    /// [`ControllerFactory::instantiate`]), or why not: the module's fault, or the judge's.
+    pub fn instantiate_controller(&self) -> Result<WasmController, InstanceError> {
+        let controller =
+            WasmController::new(&self.engine, &self.pre, self.has_init, &self.host_failures);
+        if let Err(InstanceError::Host(host)) = &controller {
+            self.host_failures.record(host);
+        }
+        controller
+    }
+
+    /// The first host failure met by this module's instances since it was loaded, shared with
+    /// every clone of the handle: keep one before boxing the module as a [`ControllerFactory`]
+    /// and check it after judging (see [`HostFailures`]).
+    pub fn host_failures(&self) -> HostFailures {
+        self.host_failures.clone()
     }
 
     fn check_abi_version(&self) -> Result<(), ModuleError> {
-        let version = read_abi_version(&self.engine, &self.pre).map_err(ModuleError::Setup)?;
+        let version = read_abi_version(&self.engine, &self.pre)?;
         if version != ABI_VERSION {
             return Err(ModuleError::UnsupportedAbiVersion {
                 found: version,
@@ -145,8 +192,15 @@ impl WasmModule {
 }
 
 impl ControllerFactory for WasmModule {
+    /// A host failure comes out as a placeholder [`ControllerFault::Instantiation`] whose message
+    /// says it is the judge's, and is recorded in [`WasmModule::host_failures`], which the caller
+    /// must check before using the evaluation.
     fn instantiate(&self) -> Result<Box<dyn FallibleController + '_>, ControllerFault> {
-        Ok(Box::new(self.instantiate_controller()?))
+        match self.instantiate_controller() {
+            Ok(controller) => Ok(Box::new(controller)),
+            Err(InstanceError::Fault(fault)) => Err(fault),
+            Err(InstanceError::Host(host)) => Err(ControllerFault::Instantiation(host.to_string())),
+        }
     }
 }
 
@@ -156,7 +210,7 @@ impl ControllerFactory for WasmModule {
 pub(crate) fn read_abi_version(
     engine: &WasmEngine,
     pre: &InstancePre<StoreState>,
-) -> Result<i32, ControllerFault> {
+) -> Result<i32, InstanceError> {
     let (mut store, instance) = super::controller::start_instance(engine, pre)?;
     let limits = engine.limits();
     let version = instance
@@ -164,7 +218,7 @@ pub(crate) fn read_abi_version(
         .map_err(|e| ControllerFault::Instantiation(one_line(&format!("{e:#}"))))?;
     version
         .call(&mut store, ())
-        .map_err(|e| fault_from_error(&e, PHASE_ABI_VERSION, limits.setup_fuel, limits))
+        .map_err(|e| classify_error(&e, PHASE_ABI_VERSION, limits.setup_fuel, limits))
 }
 
 fn check_size(size: usize, limit: usize) -> Result<(), ModuleError> {
@@ -237,7 +291,12 @@ pub(crate) fn detect_format(bytes: &[u8]) -> WasmFormat {
 }
 
 /// Compiles a module as submitted (binary or text), telling "not WebAssembly at all" from
-/// "broken WebAssembly".
+/// "broken WebAssembly", after checking the structural limits.
+///
+/// Text is turned into a binary first, by the `wat` crate wasmtime itself uses for text (the
+/// same version), so that the limits are checked on the very binary that is compiled. Then the
+/// binary is scanned ([`scan`]): a module over a structural limit is refused before the compiler
+/// sees it. Only then is it compiled.
 pub(crate) fn compile(engine: &WasmEngine, bytes: &[u8]) -> Result<Module, ModuleError> {
     let format = detect_format(bytes);
     if format == WasmFormat::Unknown {
@@ -249,32 +308,63 @@ pub(crate) fn compile(engine: &WasmEngine, bytes: &[u8]) -> Result<Module, Modul
         };
         return Err(ModuleError::NotWasm { reason });
     }
-    Module::new(engine.engine(), bytes).map_err(|e| {
-        let full = format!("{e:#}");
-        // Text goes through the WAT parser first, then the same decoding and validation as a
-        // binary. The parser's errors point at the text (`--> <anon>:1:9`, then the quoted
-        // line); validation errors point at a binary offset. Only the first kind means "this
-        // is not WebAssembly at all". (With the `wat` crate as a direct dependency this could
-        // downcast to `wat::Error` instead of reading the message.)
-        let location = full
-            .lines()
-            .find_map(|line| line.trim_start().strip_prefix("--> "));
-        match location {
-            Some(location) if format == WasmFormat::Text => {
-                let what = full.lines().next().unwrap_or_default().trim();
-                let mut parts = location.rsplitn(3, ':');
-                let (column, line) = (parts.next().unwrap_or("?"), parts.next().unwrap_or("?"));
-                ModuleError::NotWasm {
-                    reason: format!(
-                        "not valid WebAssembly text: {what} (line {line}, column {column})"
-                    ),
-                }
+    let binary = match format {
+        WasmFormat::Text => wat::parse_bytes(bytes).map_err(|e| text_error(&e))?,
+        _ => std::borrow::Cow::Borrowed(bytes),
+    };
+    check_structure(engine, &binary)?;
+    Module::from_binary(engine.engine(), &binary).map_err(|e| {
+        if is_host_failure(&e) {
+            ModuleError::Host(HostError {
+                phase: PHASE_COMPILATION,
+                message: one_line(&format!("{e:#}")),
+            })
+        } else {
+            ModuleError::Invalid {
+                reason: one_line(&format!("{e:#}")),
             }
-            _ => ModuleError::Invalid {
-                reason: one_line(&full),
-            },
         }
     })
+}
+
+/// The structural limits, checked on a binary before it is compiled.
+pub(crate) fn check_structure(engine: &WasmEngine, binary: &[u8]) -> Result<(), ModuleError> {
+    match scan(binary, &engine.limits().structure) {
+        Ok(_) => Ok(()),
+        Err(ScanError::Limit(e)) => Err(ModuleError::Structure(e)),
+        Err(ScanError::Malformed(reason)) => Err(ModuleError::Invalid {
+            reason: one_line(&reason),
+        }),
+    }
+}
+
+/// A WebAssembly text that does not parse: its first line (the message) and where. The `wat`
+/// error prints `message\n --> <anon>:LINE:COLUMN` and the quoted line, or, for a column past
+/// 500, `message at <anon>:LINE:COLUMN`.
+fn text_error(error: &wat::Error) -> ModuleError {
+    let full = error.to_string();
+    let first = full.lines().next().unwrap_or_default().trim();
+    let (what, location) = match full
+        .lines()
+        .find_map(|line| line.trim_start().strip_prefix("--> "))
+    {
+        Some(location) => (first, Some(location)),
+        None => match first.rsplit_once(" at ") {
+            Some((what, location)) if location.contains(':') => (what, Some(location)),
+            _ => (first, None),
+        },
+    };
+    let reason = match location {
+        Some(location) => {
+            let mut parts = location.rsplitn(3, ':');
+            let (column, line) = (parts.next().unwrap_or("?"), parts.next().unwrap_or("?"));
+            format!("not valid WebAssembly text: {what} (line {line}, column {column})")
+        }
+        None => format!("not valid WebAssembly text: {what}"),
+    };
+    ModuleError::NotWasm {
+        reason: one_line(&reason),
+    }
 }
 
 /// Every interface problem of a compiled module, in the order a contestant should fix them.

@@ -7,8 +7,8 @@ use std::time::{Duration, Instant};
 
 use armbench_core::controller::{ControllerFactory, ControllerFault, FallibleController};
 use armbench_sandbox::{
-    LimitExceeded, ModuleError, SandboxLimits, WasmEngine, WasmFormat, WasmModule, inspect,
-    inspect_file,
+    LimitExceeded, ModuleCount, ModuleError, SandboxLimits, StructureError, WasmEngine, WasmFormat,
+    WasmModule, inspect, inspect_file,
 };
 
 /// One engine for the whole test binary, as in the judge.
@@ -327,12 +327,22 @@ fn a_trap_in_the_start_function_is_an_instantiation_failure() {
 }
 
 #[test]
-fn too_many_tables_is_an_instantiation_failure() {
+fn too_many_tables_are_refused_before_compiling() {
+    // Refused by the structural limits (before compiling); the limiter would refuse them again
+    // at instantiation.
     let err = load_err("too_many_tables.wat");
-    let ModuleError::Setup(ControllerFault::Instantiation(message)) = &err else {
-        panic!("expected an instantiation failure, got {err:?}")
-    };
-    assert!(message.contains("table"), "{message}");
+    assert_eq!(
+        err,
+        ModuleError::Structure(StructureError::Module {
+            what: ModuleCount::Tables,
+            count: 17,
+            limit: 16
+        })
+    );
+    assert_eq!(
+        err.to_string(),
+        "the module is over a structural limit: 17 tables, over the limit of 16"
+    );
 }
 
 #[test]

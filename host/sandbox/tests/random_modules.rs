@@ -28,7 +28,7 @@
 use std::panic::{AssertUnwindSafe, catch_unwind};
 
 use armbench_core::controller::{ControllerFault, FallibleController, StepCost};
-use armbench_sandbox::{ModuleError, SandboxLimits, WasmEngine, WasmModule};
+use armbench_sandbox::{InstanceError, ModuleError, SandboxLimits, WasmEngine, WasmModule};
 
 /// The ABI v1 limits, except a smaller setup budget: random start functions like infinite
 /// loops, and a hundred million units per instantiation would make the test slow for nothing.
@@ -244,7 +244,7 @@ struct Trace {
     setup_fuel: u64,
 }
 
-fn run(module: &WasmModule) -> Result<Trace, ControllerFault> {
+fn run(module: &WasmModule) -> Result<Trace, InstanceError> {
     let mut c = module.instantiate_controller()?;
     let setup_fuel = c.setup_fuel_used();
     let mut torques = Vec::new();

@@ -235,6 +235,10 @@ pub fn run(args: JudgeArgs) -> Result<i32> {
     let scenario = args.integrity.scenario()?.unwrap_or_else(|| Scenario::standard(args.seed));
     let judge = Judge::on(options, scenario);
     let evaluation = judge.evaluate(loaded.entry());
+    if let Some(host) = loaded.host_failure() {
+        // Not the module's fault: no verdict, no document (exit code 2 with the reason).
+        bail!("{host}");
+    }
     // The example PID judged alike, for the differences the report and the document show (its
     // own audit and spread are not needed; a tenth of the entry's time).
     let example = Judge::on(

@@ -1,0 +1,594 @@
+//! The structural limits of a module, checked by reading its binary before it is compiled.
+//!
+//! Compiling is the one thing the judge does with a module that fuel and the epoch deadline do
+//! not bound, and Cranelift's time and memory are not linear in every dimension of a module:
+//! the number of functions, the locals a loop nest keeps alive, the blocks of one function, the
+//! entries of an element segment. A module of a few hundred kilobytes can keep the compiler busy
+//! for minutes and take gigabytes. So before any compilation the bytes are read once with
+//! `wasmparser` (the parser wasmtime itself uses), every count that drives the compiler's cost
+//! is taken, and a module over any of [`StructuralLimits`] is refused with a
+//! [`StructureError`] that names the count and the limit.
+//!
+//! The scan is one linear pass over the bytes that allocates nothing per operator and stops
+//! at the first count over its limit, so it costs little more than reading the module
+//! (`tests/structural_limits.rs` prints the time it takes for each bomb and for a large
+//! module). It does not validate: a module that is malformed for the parser is refused
+//! here as invalid, everything else wasmtime validates afterwards as before.
+//!
+//! Every limit is far above what a controller needs (the organisers' controllers and the
+//! fixtures of the test suite use a few percent of each at most), and each is stated in the ABI
+//! (`controller-abi/README.md` §5).
+
+use std::fmt;
+
+use wasmparser::{
+    CompositeInnerType, Encoding, FunctionBody, Operator, OperatorsReader, Parser, Payload, TypeRef,
+};
+
+/// The limits on the structure of a module. [`StructuralLimits::ABI_V1`] is what ABI version 1
+/// states.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct StructuralLimits {
+    /// Types (function signatures) in the type section.
+    pub max_types: u64,
+    /// Imports (each import is refused anyway; this bounds the work of listing them).
+    pub max_imports: u64,
+    /// Functions, imported and defined.
+    pub max_functions: u64,
+    /// Tables, imported and defined.
+    pub max_tables: u64,
+    /// Globals, imported and defined.
+    pub max_globals: u64,
+    /// Exception tags, imported and defined.
+    pub max_tags: u64,
+    /// Exports.
+    pub max_exports: u64,
+    /// Element segments.
+    pub max_element_segments: u64,
+    /// Entries of all element segments together.
+    pub max_element_entries: u64,
+    /// Data segments (their bytes are part of the module, so the module's size caps those).
+    pub max_data_segments: u64,
+    /// Bytes of one function body (its locals declaration and its code).
+    pub max_function_bytes: u64,
+    /// Locals of one function, its parameters included.
+    pub max_function_locals: u64,
+    /// `block`, `loop`, `if`, `try` and `try_table` instructions in one function.
+    pub max_function_blocks: u64,
+    /// `loop` instructions in one function.
+    pub max_function_loops: u64,
+    /// How deeply blocks, loops, ifs and trys nest in one function (the body itself is depth 0).
+    pub max_nesting_depth: u64,
+    /// Over one function: its locals (parameters included) times its loops. Each loop of a
+    /// function makes the compiler carry every local around it, so this product, not either
+    /// factor, is what a loop nest costs.
+    pub max_function_locals_times_loops: u64,
+    /// `block`, `loop`, `if`, `try` and `try_table` instructions in the whole module.
+    pub max_blocks: u64,
+    /// `loop` instructions in the whole module.
+    pub max_loops: u64,
+    /// The sum over the module's functions of each one's locals times loops.
+    pub max_locals_times_loops: u64,
+}
+
+impl StructuralLimits {
+    /// The structural limits of ABI version 1.
+    pub const ABI_V1: StructuralLimits = StructuralLimits {
+        max_types: 10_000,
+        max_imports: 1_000,
+        max_functions: 10_000,
+        max_tables: 16,
+        max_globals: 10_000,
+        max_tags: 1_000,
+        max_exports: 10_000,
+        max_element_segments: 10_000,
+        max_element_entries: 100_000,
+        max_data_segments: 10_000,
+        max_function_bytes: 1 << 20,
+        max_function_locals: 5_000,
+        max_function_blocks: 5_000,
+        max_function_loops: 1_000,
+        max_nesting_depth: 1_000,
+        max_function_locals_times_loops: 50_000,
+        max_blocks: 100_000,
+        max_loops: 10_000,
+        max_locals_times_loops: 250_000,
+    };
+
+    /// No limit at all (for measuring a module's shape).
+    pub const UNLIMITED: StructuralLimits = StructuralLimits {
+        max_types: u64::MAX,
+        max_imports: u64::MAX,
+        max_functions: u64::MAX,
+        max_tables: u64::MAX,
+        max_globals: u64::MAX,
+        max_tags: u64::MAX,
+        max_exports: u64::MAX,
+        max_element_segments: u64::MAX,
+        max_element_entries: u64::MAX,
+        max_data_segments: u64::MAX,
+        max_function_bytes: u64::MAX,
+        max_function_locals: u64::MAX,
+        max_function_blocks: u64::MAX,
+        max_function_loops: u64::MAX,
+        max_nesting_depth: u64::MAX,
+        max_function_locals_times_loops: u64::MAX,
+        max_blocks: u64::MAX,
+        max_loops: u64::MAX,
+        max_locals_times_loops: u64::MAX,
+    };
+}
+
+impl Default for StructuralLimits {
+    fn default() -> Self {
+        Self::ABI_V1
+    }
+}
+
+/// A count of the whole module that has a limit.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum ModuleCount {
+    Types,
+    Imports,
+    Functions,
+    Tables,
+    Globals,
+    Tags,
+    Exports,
+    ElementSegments,
+    ElementEntries,
+    DataSegments,
+    /// `block`, `loop`, `if`, `try`, `try_table` over all functions.
+    Blocks,
+    /// `loop` over all functions.
+    Loops,
+    /// Locals times loops, summed over the functions.
+    LocalsTimesLoops,
+}
+
+impl ModuleCount {
+    fn words(self) -> &'static str {
+        match self {
+            ModuleCount::Types => "types",
+            ModuleCount::Imports => "imports",
+            ModuleCount::Functions => "functions",
+            ModuleCount::Tables => "tables",
+            ModuleCount::Globals => "globals",
+            ModuleCount::Tags => "tags",
+            ModuleCount::Exports => "exports",
+            ModuleCount::ElementSegments => "element segments",
+            ModuleCount::ElementEntries => "element-segment entries",
+            ModuleCount::DataSegments => "data segments",
+            ModuleCount::Blocks => "block, loop, if and try instructions",
+            ModuleCount::Loops => "loops",
+            ModuleCount::LocalsTimesLoops => "locals times loops (summed over the functions)",
+        }
+    }
+}
+
+impl fmt::Display for ModuleCount {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(self.words())
+    }
+}
+
+/// A count of one function that has a limit.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum FunctionCount {
+    /// Bytes of the body.
+    Bytes,
+    /// Locals, parameters included.
+    Locals,
+    /// `block`, `loop`, `if`, `try`, `try_table`.
+    Blocks,
+    Loops,
+    /// Nesting depth of blocks, loops, ifs and trys.
+    NestingDepth,
+    /// Locals (parameters included) times loops.
+    LocalsTimesLoops,
+}
+
+impl FunctionCount {
+    fn words(self) -> &'static str {
+        match self {
+            FunctionCount::Bytes => "bytes of code",
+            FunctionCount::Locals => "locals (parameters included)",
+            FunctionCount::Blocks => "block, loop, if and try instructions",
+            FunctionCount::Loops => "loops",
+            FunctionCount::NestingDepth => "levels of nested blocks, loops, ifs and trys",
+            FunctionCount::LocalsTimesLoops => "locals times loops",
+        }
+    }
+}
+
+impl fmt::Display for FunctionCount {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(self.words())
+    }
+}
+
+/// A module over one of the [`StructuralLimits`]. `count` is what was counted when the scan
+/// stopped: the scan stops at the first count over its limit, so it may be a lower bound
+/// (at least that many).
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+pub enum StructureError {
+    #[error("{count} {what}, over the limit of {limit}")]
+    Module {
+        what: ModuleCount,
+        count: u64,
+        limit: u64,
+    },
+    /// `function` is the index in the function index space (imported functions first).
+    #[error("function #{function} has {count} {what}, over the limit of {limit}")]
+    Function {
+        function: u32,
+        what: FunctionCount,
+        count: u64,
+        limit: u64,
+    },
+}
+
+/// What a scan found: the largest value of each count (all of them, when the module is within
+/// its limits). For tests and for measuring real modules.
+#[derive(Debug, Clone, Default, PartialEq, Eq)]
+pub struct ModuleShape {
+    pub types: u64,
+    pub imports: u64,
+    pub functions: u64,
+    pub tables: u64,
+    pub globals: u64,
+    pub tags: u64,
+    pub exports: u64,
+    pub element_segments: u64,
+    pub element_entries: u64,
+    pub data_segments: u64,
+    /// The largest value of each count over the module's functions.
+    pub max_function_bytes: u64,
+    pub max_function_locals: u64,
+    pub max_function_blocks: u64,
+    pub max_function_loops: u64,
+    pub max_nesting_depth: u64,
+    pub max_function_locals_times_loops: u64,
+    /// Module totals of the counts of functions.
+    pub blocks: u64,
+    pub loops: u64,
+    pub locals_times_loops: u64,
+}
+
+/// Why a scan stopped.
+#[derive(Debug)]
+pub(crate) enum ScanError {
+    /// Over a limit.
+    Limit(StructureError),
+    /// The bytes are not a well-formed module (wasmparser's message, one line).
+    Malformed(String),
+}
+
+impl From<wasmparser::BinaryReaderError> for ScanError {
+    fn from(e: wasmparser::BinaryReaderError) -> Self {
+        ScanError::Malformed(e.to_string())
+    }
+}
+
+impl From<StructureError> for ScanError {
+    fn from(e: StructureError) -> Self {
+        ScanError::Limit(e)
+    }
+}
+
+/// The shape of a module binary (every count the limits are about), or why it cannot be read.
+/// For tools and tests: measuring how far a real module is from each limit.
+pub fn module_shape(bytes: &[u8]) -> Result<ModuleShape, String> {
+    match scan(bytes, &StructuralLimits::UNLIMITED) {
+        Ok(shape) => Ok(shape),
+        Err(ScanError::Malformed(reason)) => Err(reason),
+        Err(ScanError::Limit(e)) => Err(e.to_string()),
+    }
+}
+
+/// Checks a module binary against `limits` and returns its shape. A component (not a core
+/// module) is left to wasmtime, which refuses it with its own message; so are things the parser
+/// reads but wasmtime does not accept (validation is wasmtime's).
+pub(crate) fn scan(bytes: &[u8], limits: &StructuralLimits) -> Result<ModuleShape, ScanError> {
+    let mut scanner = Scanner {
+        limits,
+        shape: ModuleShape::default(),
+        params_of_type: Vec::new(),
+        type_of_function: Vec::new(),
+        imported_functions: 0,
+        next_body: 0,
+    };
+    for payload in Parser::new(0).parse_all(bytes) {
+        if scanner.payload(payload?)? == Flow::Stop {
+            break;
+        }
+    }
+    Ok(scanner.shape)
+}
+
+#[derive(PartialEq, Eq)]
+enum Flow {
+    Continue,
+    Stop,
+}
+
+struct Scanner<'l> {
+    limits: &'l StructuralLimits,
+    shape: ModuleShape,
+    /// Parameters of each type (0 for a type that is not a function type).
+    params_of_type: Vec<u32>,
+    /// The type index of each defined function, in order.
+    type_of_function: Vec<u32>,
+    imported_functions: u32,
+    /// Index (among the defined functions) of the next code-section entry.
+    next_body: u32,
+}
+
+/// Adds `n` to a module count and checks it against its limit.
+fn add(count: &mut u64, n: u64, limit: u64, what: ModuleCount) -> Result<(), StructureError> {
+    *count = count.saturating_add(n);
+    if *count > limit {
+        return Err(StructureError::Module {
+            what,
+            count: *count,
+            limit,
+        });
+    }
+    Ok(())
+}
+
+/// Refuses a section whose header alone claims more items than the limit.
+fn check_header(count: u32, limit: u64, what: ModuleCount) -> Result<(), StructureError> {
+    if u64::from(count) > limit {
+        return Err(StructureError::Module {
+            what,
+            count: u64::from(count),
+            limit,
+        });
+    }
+    Ok(())
+}
+
+impl Scanner<'_> {
+    fn payload(&mut self, payload: Payload<'_>) -> Result<Flow, ScanError> {
+        let l = self.limits;
+        let s = &mut self.shape;
+        match payload {
+            // A component is left to wasmtime, which refuses it with its own message.
+            Payload::Version { encoding, .. } if encoding != Encoding::Module => {
+                return Ok(Flow::Stop);
+            }
+            Payload::TypeSection(reader) => {
+                // The header's count first, so a huge count costs nothing; then each type, as
+                // a recursion group may hold several.
+                check_header(reader.count(), l.max_types, ModuleCount::Types)?;
+                for group in reader {
+                    for sub in group?.into_types() {
+                        add(&mut s.types, 1, l.max_types, ModuleCount::Types)?;
+                        let params = match &sub.composite_type.inner {
+                            CompositeInnerType::Func(f) => f.params().len() as u32,
+                            _ => 0,
+                        };
+                        self.params_of_type.push(params);
+                    }
+                }
+            }
+            Payload::ImportSection(reader) => {
+                // Groups of compact imports hold several each: counted again one by one.
+                check_header(reader.count(), l.max_imports, ModuleCount::Imports)?;
+                for import in reader.into_imports() {
+                    add(&mut s.imports, 1, l.max_imports, ModuleCount::Imports)?;
+                    match import?.ty {
+                        TypeRef::Func(_) | TypeRef::FuncExact(_) => {
+                            self.imported_functions = self.imported_functions.saturating_add(1);
+                            add(&mut s.functions, 1, l.max_functions, ModuleCount::Functions)?;
+                        }
+                        TypeRef::Table(_) => {
+                            add(&mut s.tables, 1, l.max_tables, ModuleCount::Tables)?
+                        }
+                        TypeRef::Global(_) => {
+                            add(&mut s.globals, 1, l.max_globals, ModuleCount::Globals)?
+                        }
+                        TypeRef::Tag(_) => add(&mut s.tags, 1, l.max_tags, ModuleCount::Tags)?,
+                        TypeRef::Memory(_) => {}
+                    }
+                }
+            }
+            Payload::FunctionSection(reader) => {
+                add(
+                    &mut s.functions,
+                    u64::from(reader.count()),
+                    l.max_functions,
+                    ModuleCount::Functions,
+                )?;
+                for ty in reader {
+                    self.type_of_function.push(ty?);
+                }
+            }
+            Payload::TableSection(reader) => {
+                add(
+                    &mut s.tables,
+                    u64::from(reader.count()),
+                    l.max_tables,
+                    ModuleCount::Tables,
+                )?;
+            }
+            Payload::GlobalSection(reader) => {
+                add(
+                    &mut s.globals,
+                    u64::from(reader.count()),
+                    l.max_globals,
+                    ModuleCount::Globals,
+                )?;
+            }
+            Payload::TagSection(reader) => {
+                add(
+                    &mut s.tags,
+                    u64::from(reader.count()),
+                    l.max_tags,
+                    ModuleCount::Tags,
+                )?;
+            }
+            Payload::ExportSection(reader) => {
+                add(
+                    &mut s.exports,
+                    u64::from(reader.count()),
+                    l.max_exports,
+                    ModuleCount::Exports,
+                )?;
+            }
+            Payload::ElementSection(reader) => {
+                add(
+                    &mut s.element_segments,
+                    u64::from(reader.count()),
+                    l.max_element_segments,
+                    ModuleCount::ElementSegments,
+                )?;
+                // Reading a segment's header skips its entries (a linear walk over bytes that
+                // are in the module anyway); the count is checked before the next one.
+                for segment in reader {
+                    let entries = match segment?.items {
+                        wasmparser::ElementItems::Functions(items) => items.count(),
+                        wasmparser::ElementItems::Expressions(_, items) => items.count(),
+                    };
+                    add(
+                        &mut s.element_entries,
+                        u64::from(entries),
+                        l.max_element_entries,
+                        ModuleCount::ElementEntries,
+                    )?;
+                }
+            }
+            Payload::DataSection(reader) => {
+                add(
+                    &mut s.data_segments,
+                    u64::from(reader.count()),
+                    l.max_data_segments,
+                    ModuleCount::DataSegments,
+                )?;
+            }
+            Payload::CodeSectionStart { count, .. } => {
+                // Normally equal to the function section's count; a module whose code section
+                // claims more is invalid, but it must not be read body by body first.
+                let defined = u64::from(count);
+                let total = u64::from(self.imported_functions).saturating_add(defined);
+                if total > l.max_functions {
+                    return Err(StructureError::Module {
+                        what: ModuleCount::Functions,
+                        count: total,
+                        limit: l.max_functions,
+                    }
+                    .into());
+                }
+            }
+            Payload::CodeSectionEntry(body) => {
+                let defined = self.next_body;
+                self.next_body = self.next_body.saturating_add(1);
+                let params = self
+                    .type_of_function
+                    .get(defined as usize)
+                    .and_then(|&ty| self.params_of_type.get(ty as usize))
+                    .copied()
+                    .unwrap_or(0);
+                let index = self.imported_functions.saturating_add(defined);
+                scan_body(&body, index, params, l, s)?;
+            }
+            _ => {}
+        }
+        Ok(Flow::Continue)
+    }
+}
+
+/// One function body: its size, its locals, then its operators once, counting blocks and loops
+/// and tracking the nesting depth. Stops at the first count over its limit.
+fn scan_body(
+    body: &FunctionBody<'_>,
+    function: u32,
+    params: u32,
+    l: &StructuralLimits,
+    s: &mut ModuleShape,
+) -> Result<(), ScanError> {
+    let over = |what, count, limit| StructureError::Function {
+        function,
+        what,
+        count,
+        limit,
+    };
+    let bytes = body.range().len() as u64;
+    s.max_function_bytes = s.max_function_bytes.max(bytes);
+    if bytes > l.max_function_bytes {
+        return Err(over(FunctionCount::Bytes, bytes, l.max_function_bytes).into());
+    }
+    let mut locals_reader = body.get_locals_reader()?;
+    let mut locals = u64::from(params);
+    for _ in 0..locals_reader.get_count() {
+        let (n, _) = locals_reader.read()?;
+        locals = locals.saturating_add(u64::from(n));
+        if locals > l.max_function_locals {
+            s.max_function_locals = s.max_function_locals.max(locals);
+            return Err(over(FunctionCount::Locals, locals, l.max_function_locals).into());
+        }
+    }
+    s.max_function_locals = s.max_function_locals.max(locals);
+
+    let mut operators = OperatorsReader::new(locals_reader.get_binary_reader());
+    let (mut depth, mut blocks, mut loops) = (0u64, 0u64, 0u64);
+    let mut result = Ok(());
+    while !operators.eof() {
+        let opens = match operators.read()? {
+            Operator::Loop { .. } => {
+                loops += 1;
+                true
+            }
+            Operator::Block { .. }
+            | Operator::If { .. }
+            | Operator::Try { .. }
+            | Operator::TryTable { .. } => true,
+            Operator::End | Operator::Delegate { .. } => {
+                depth = depth.saturating_sub(1);
+                false
+            }
+            _ => false,
+        };
+        if opens {
+            depth += 1;
+            blocks += 1;
+            s.max_nesting_depth = s.max_nesting_depth.max(depth);
+            if depth > l.max_nesting_depth {
+                result = Err(over(
+                    FunctionCount::NestingDepth,
+                    depth,
+                    l.max_nesting_depth,
+                ));
+            } else if blocks > l.max_function_blocks {
+                result = Err(over(FunctionCount::Blocks, blocks, l.max_function_blocks));
+            } else if loops > l.max_function_loops {
+                result = Err(over(FunctionCount::Loops, loops, l.max_function_loops));
+            } else if locals.saturating_mul(loops) > l.max_function_locals_times_loops {
+                result = Err(over(
+                    FunctionCount::LocalsTimesLoops,
+                    locals.saturating_mul(loops),
+                    l.max_function_locals_times_loops,
+                ));
+            }
+            if result.is_err() {
+                break;
+            }
+        }
+    }
+    s.max_function_blocks = s.max_function_blocks.max(blocks);
+    s.max_function_loops = s.max_function_loops.max(loops);
+    s.max_function_locals_times_loops = s
+        .max_function_locals_times_loops
+        .max(locals.saturating_mul(loops));
+    result?;
+    add(&mut s.blocks, blocks, l.max_blocks, ModuleCount::Blocks)?;
+    add(&mut s.loops, loops, l.max_loops, ModuleCount::Loops)?;
+    add(
+        &mut s.locals_times_loops,
+        locals.saturating_mul(loops),
+        l.max_locals_times_loops,
+        ModuleCount::LocalsTimesLoops,
+    )?;
+    Ok(())
+}
