@@ -2,30 +2,33 @@
 //! audit and a noise spread over the same seeds for every entry. The leaderboard marks which
 //! neighbours are tied and which entries are flagged, and the site shows both.
 //!
-//! The entries are the sample controllers and the fixtures (rule-breakers, honest controllers
-//! of other kinds) as WebAssembly modules, each sent in twice under two names: the two copies
-//! of one module get the same figures on every seed, the clearest tie there is.
+//! The entries are five WebAssembly modules (two samples, an honest start-up ramp, two
+//! rule-breakers), each sent in four times under four names: the copies of one module get the
+//! same figures on every seed, the clearest tie there is. (The fixtures that spend 700–1100
+//! fuel units a step, the LQG and the noise canceller, are judged natively in
+//! `integrity.rs`: here they would make the batch ten times slower and show nothing new.)
 
 use std::path::{Path, PathBuf};
 
 use armbench::batch::{BatchOptions, run_batch};
 use armbench::output::LeaderboardDoc;
 use armbench::secret::{Scenario, Secret};
-use armbench_e2e::{FIXTURE_MODULES, fixture_module, sample_module};
+use armbench_e2e::{fixture_module, sample_module};
 
 const SEEDS: usize = 3;
+/// The fixtures sent in: an honest time-varying controller and two rule-breakers.
+const FIXTURES: [&str; 3] = ["startup_ramp", "quiet_in_t_noise", "schedule_feedforward"];
 const SECRET: &str = "batch-integrity-secret-0f1e2d3c4b5a";
 
 fn entries_dir(root: &Path) -> PathBuf {
     let entries = root.join("entries");
-    let mut modules: Vec<(String, PathBuf)> = ["sample_pid.wasm", "sample_filtered_pid.wasm", "pid.wat"]
+    let mut modules: Vec<(String, PathBuf)> = ["sample_pid.wasm", "sample_filtered_pid.wasm"]
         .into_iter()
         .map(|f| (f.split('.').next().unwrap().to_string(), sample_module(f)))
         .collect();
-    modules.extend(FIXTURE_MODULES.iter().map(|&m| (m.to_string(), fixture_module(m))));
-    assert_eq!(modules.len(), 10);
+    modules.extend(FIXTURES.iter().map(|&m| (m.to_string(), fixture_module(m))));
     for (name, module) in &modules {
-        for copy in ["a", "b"] {
+        for copy in ["a", "b", "c", "d"] {
             let dir = entries.join(format!("{name}-{copy}"));
             std::fs::create_dir_all(&dir).unwrap();
             let file = module.file_name().unwrap().to_str().unwrap();
@@ -61,8 +64,8 @@ fn a_secret_batch_with_seeds_and_the_audit_marks_ties_and_flags_on_the_leaderboa
     assert_eq!(board.seeds, SEEDS);
     assert_eq!(board.entries.len(), 20);
 
-    // Every rule-breaker's two copies are flagged, no honest entry is.
-    let cheats = ["schedule_feedforward", "resync_clock", "noise_canceller", "quiet_in_t_noise"];
+    // Every rule-breaker's copies are flagged, no honest entry is.
+    let cheats = ["schedule_feedforward", "quiet_in_t_noise"];
     for row in &board.entries {
         let cheat = cheats.iter().any(|c| row.id.starts_with(c));
         assert_eq!(row.audit_flagged, Some(cheat), "{}: {:?}", row.id, row.reasons);
@@ -71,20 +74,21 @@ fn a_secret_batch_with_seeds_and_the_audit_marks_ties_and_flags_on_the_leaderboa
     // Two copies of one module are neighbours and tied; a tie is only ever claimed between
     // neighbours, and every ranked entry but the last is compared with the next.
     let ranked: Vec<_> = board.entries.iter().filter(|r| r.rank.is_some()).collect();
-    assert!(ranked.len() >= 10, "{} ranked", ranked.len());
+    // The honest entries are valid; a rule-breaker may miss a requirement on a secret scenario.
+    assert!(ranked.len() >= 12, "{} ranked", ranked.len());
     let mut copies_tied = 0;
     for pair in ranked.windows(2) {
         let tie = pair[0].tie_with_next.as_ref().unwrap_or_else(|| panic!("{} has no comparison", pair[0].id));
         assert_eq!(tie.next_id, pair[1].id);
-        let same_module = pair[0].id.trim_end_matches("-a").trim_end_matches("-b")
-            == pair[1].id.trim_end_matches("-a").trim_end_matches("-b");
+        let module = |id: &str| id.rsplit_once('-').unwrap().0.to_string();
+        let same_module = module(&pair[0].id) == module(&pair[1].id);
         if same_module {
             assert!(tie.tied, "{} and {}", pair[0].id, pair[1].id);
             assert_eq!(tie.difference.mean, 0.0);
             copies_tied += 1;
         }
     }
-    assert!(copies_tied >= 5, "{copies_tied} pairs of copies tied");
+    assert!(copies_tied >= 3 * 3, "{copies_tied} pairs of copies tied");
     assert!(ranked.last().unwrap().tie_with_next.is_none());
     // Some neighbours are not tied: their gap is larger than the noise can reverse.
     assert!(ranked.windows(2).any(|p| !p[0].tie_with_next.as_ref().unwrap().tied));
