@@ -235,6 +235,12 @@ fn a_batch_ranks_the_valid_entries_and_gives_every_other_one_its_reason() {
         assert_eq!(result.entry.name, row.name);
         let simulated = !result.runs.is_empty();
         assert_eq!(row.traces_file.is_some(), simulated, "{}", row.id);
+        // Every scored entry is compared with the example PID judged alike.
+        assert_eq!(result.versus_example_pid.is_some(), result.k_nom.is_some(), "{}", row.id);
+        if let (Some(k), Some(versus)) = (result.k_total, &result.versus_example_pid) {
+            let example = versus.example_k_total.unwrap();
+            assert!((k - example - versus.delta_k_total.unwrap()).abs() < 1e-9, "{}", row.id);
+        }
         if let Some(traces) = &row.traces_file {
             assert!(out.join(traces).is_file(), "{traces}");
         }

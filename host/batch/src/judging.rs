@@ -11,7 +11,7 @@ use super::manifest::{check_manifest, fragment, read_manifest_bytes};
 use super::store::{EntryFiles, remove_if_present, write_atomic};
 use super::EntryReport;
 use crate::submission::{ReadEntry, sha256_hex};
-use armbench_core::evaluation::{Judge, Verdict};
+use armbench_core::evaluation::{Evaluation, Judge, Verdict};
 use armbench_results::sanitise::{self, MAX_NAME_CHARS, MAX_REASON_CHARS};
 use armbench_results::{EntryDoc, EntryManifest, ModuleDoc, OptionsDoc, ResultDoc, ResultInputs, ScenarioDoc, TracesDoc};
 use armbench_sandbox::WasmEngine;
@@ -23,6 +23,8 @@ pub(crate) struct Context<'a> {
     pub out_dir: &'a Path,
     pub engine: &'a WasmEngine,
     pub judge: &'a Judge,
+    /// The example PID judged alike, once per batch, for every result's `versus_example_pid`.
+    pub example: &'a Evaluation,
 }
 
 impl Context<'_> {
@@ -269,5 +271,5 @@ fn judge_entry(ctx: &Context<'_>, folder: &EntryFolder, files: &EntryFiles) -> O
         return internal_error(ctx, folder, &host.to_string());
     }
     let traces = ctx.keep_traces().then(|| Box::new(TracesDoc::new(&evaluation, inputs)));
-    Outcome::Fresh { result: ResultDoc::new(entry, &evaluation), traces }
+    Outcome::Fresh { result: ResultDoc::new(entry, &evaluation).versus(&evaluation, ctx.example), traces }
 }
