@@ -97,8 +97,13 @@ fn a_secret_batch_with_seeds_and_the_audit_marks_ties_and_flags_on_the_leaderboa
     armbench_leaderboard::render_site(&out).unwrap();
     let index = std::fs::read_to_string(out.join("site").join("index.html")).unwrap();
     assert!(index.contains(&secret.commitment_sha256()), "the site names the commitment");
-    assert!(index.contains("tied"), "the site marks ties");
-    assert!(index.contains("flagged"), "the site marks flags");
+    // Row marks, not the legend (which names both on every page with seeds and an audit).
+    let flags = index.matches("data-audit=\"flagged\"").count();
+    assert_eq!(flags, 8, "the site flags the two rule-breakers' four copies each");
+    let ties = index.matches("⇅ tied with").count();
+    let tied_rows = board.entries.iter().filter(|r| r.tie_with_next.as_ref().is_some_and(|t| t.tied)).count();
+    assert_eq!(ties, tied_rows, "the site marks every tie of the leaderboard");
+    assert!(ties >= 9);
     assert!(!index.contains(SECRET));
     std::fs::remove_dir_all(&root).unwrap();
 }
