@@ -64,7 +64,7 @@ fn batch_figure(n: usize, wasm: Option<&PathBuf>) -> Result<()> {
 
 /// The sandbox's own cost: `try_step` on a module whose `step` returns its input, so nearly
 /// all the time is the host-to-wasm call, the fuel refill and the bookkeeping.
-fn sandbox_overhead_figure() -> Result<()> {
+fn sandbox_overhead_figure() -> Result<f64> {
     use armbench::controller::FallibleController;
     let engine = armbench::sandbox::WasmEngine::new().context("starting the WebAssembly engine")?;
     let wat = r#"(module
@@ -91,18 +91,19 @@ fn sandbox_overhead_figure() -> Result<()> {
     for _ in 0..instances {
         std::hint::black_box(module.instantiate_controller().map_err(|e| anyhow::anyhow!("{e}"))?);
     }
+    let per_step_ns = per_step.as_secs_f64() * 1e9 / n as f64;
     println!(
-        "sandbox: {:.1} ns per step of an identity module (best of 5 x {n}), {:.1} us per fresh instance",
-        per_step.as_secs_f64() * 1e9 / n as f64,
+        "sandbox: {per_step_ns:.1} ns per step of an identity module (best of 5 x {n}): the call floor; {:.1} us per fresh instance",
         t.elapsed().as_secs_f64() * 1e6 / instances as f64
     );
-    Ok(())
+    Ok(per_step_ns)
 }
 
 /// The cost of the audit and of a 20-seed noise spread per entry, against one full evaluation
 /// (`full`, timed above) of the same entry.
 fn integrity_figure(entries: &[Entry<'_>], full: &[Duration], repeat: usize) {
     let options = JudgeOptions::default();
+    let with_audit = Judge::new(JudgeOptions { audit: true, ..options });
     let key = armbench::secret::ScenarioKey::public();
     let schedule = armbench::schedule::Schedule::standard();
     let names = ["native PID", "wasm PID"];
@@ -116,15 +117,34 @@ fn integrity_figure(entries: &[Entry<'_>], full: &[Duration], repeat: usize) {
                 })
                 .collect(),
         );
-        let t = Instant::now();
-        std::hint::black_box(armbench::noise_spread::NoiseSpread::judge(options, &schedule, &key, 20, *entry));
-        let seeds = t.elapsed();
+        let evaluation_with_audit = median(
+            (0..repeat.max(1))
+                .map(|_| {
+                    let t = Instant::now();
+                    std::hint::black_box(with_audit.evaluate(*entry));
+                    t.elapsed()
+                })
+                .collect(),
+        );
+        let seeds = median(
+            (0..repeat.max(1))
+                .map(|_| {
+                    let t = Instant::now();
+                    std::hint::black_box(armbench::noise_spread::NoiseSpread::judge(options, &schedule, &key, 20, *entry));
+                    t.elapsed()
+                })
+                .collect(),
+        );
         println!(
-            "{name}: audit {:.0} ms ({:.1}x a full evaluation; 13 cost-only evaluations), 20 noise seeds {:.0} ms ({:.1}x)",
+            "{name}: audit alone {:.0} ms ({:.1}x a full evaluation; 13 cost-only evaluations, 8 of them as 2 passes of {} seeds); full evaluation with the audit {:.0} ms (the standard costs taken from the evaluation); 20 noise seeds {:.0} ms ({:.1}x; {} passes of {} seeds per run)",
             audit.as_secs_f64() * 1e3,
             audit.as_secs_f64() / full.as_secs_f64(),
+            armbench::evaluation::SEED_LANES,
+            evaluation_with_audit.as_secs_f64() * 1e3,
             seeds.as_secs_f64() * 1e3,
-            seeds.as_secs_f64() / full.as_secs_f64()
+            seeds.as_secs_f64() / full.as_secs_f64(),
+            20usize.div_ceil(armbench::evaluation::SEED_LANES),
+            armbench::evaluation::SEED_LANES,
         );
     }
 }
@@ -298,7 +318,7 @@ fn replay(
 /// run replayed through the exact step, for each compiled copy of it), and the whole loop per
 /// simulated sample (plant, controller, measurement, traces) for a noise-free run alone and for
 /// a run with its noise-free companion, best of `repeat` rounds.
-fn plant_and_loop_figure(repeat: usize) -> Result<()> {
+fn plant_and_loop_figure(repeat: usize, wasm: Option<&WasmModule>) -> Result<LoopFigures> {
     use armbench::closed_loop::{Integration, Kernel, LoopSetup, simulate};
     use armbench::evaluation::{PlannedRun, Roles};
     let one_thread = rayon::ThreadPoolBuilder::new().num_threads(1).build().context("making a one-thread pool")?;
@@ -349,8 +369,50 @@ fn plant_and_loop_figure(repeat: usize) -> Result<()> {
         "one thread, native PID on M_nom, the whole loop and its scoring: {alone:.1} ns per sample noise-free (one lane), {paired:.1} ns per sample with the noise and its companion (two lanes, {:.1} ns per lane)",
         paired / 2.0
     );
-    Ok(())
+    // Runs of one model stepped together (the noise seeds of the audit and the spread): per
+    // lane and sample, the noise on in every lane.
+    let noise = armbench::noise::benchmark_noise();
+    fn lanes<const N: usize>(parameters: &armbench::model::PlantParameters, table: &armbench_core::scenario::HeldDisturbanceTable, noise: &[f64]) {
+        let mut pids: [armbench_sdk::ExamplePid; N] = std::array::from_fn(|_| armbench_sdk::ExamplePid::new());
+        let mut it = pids.iter_mut();
+        let lanes: [armbench::closed_loop::Lane<'_, '_>; N] = std::array::from_fn(|_| armbench::closed_loop::Lane {
+            controller: it.next().expect("one PID per lane"),
+            noise_rad: Some(noise),
+        });
+        for record in armbench::closed_loop::simulate_lanes(parameters, lanes, Integration::Exact(table)) {
+            std::hint::black_box(&record);
+            record.trace.recycle();
+        }
+    }
+    let per_lane = [
+        (1, best(&|| lanes::<1>(&parameters, &table, &noise))),
+        (2, best(&|| lanes::<2>(&parameters, &table, &noise)) / 2.0),
+        (3, best(&|| lanes::<3>(&parameters, &table, &noise)) / 3.0),
+        (4, best(&|| lanes::<4>(&parameters, &table, &noise)) / 4.0),
+    ];
+    let shown: Vec<String> = per_lane.iter().map(|(n, ns)| format!("{n} lane(s) {ns:.1} ns")).collect();
+    println!("one thread, native PID on M_nom with noise, the loop without scoring, per lane and sample: {}", shown.join(", "));
+    let wasm_alone = wasm.map(|module| {
+        one_thread.install(|| {
+            best(&|| {
+                std::hint::black_box(noise_off.run(module, run));
+            })
+        })
+    });
+    if let Some(w) = wasm_alone {
+        println!("one thread, wasm PID on M_nom, the whole loop and its scoring: {w:.1} ns per sample noise-free (one lane)");
+    }
+    Ok(LoopFigures { native_ns: alone, wasm_ns: wasm_alone })
 }
+
+/// The whole loop per simulated sample, one thread, noise-free on M_nom.
+struct LoopFigures {
+    native_ns: f64,
+    wasm_ns: Option<f64>,
+}
+
+/// The issue's target for the whole loop of the native example PID, ns per simulated sample.
+pub const LOOP_TARGET_NS: f64 = 15.0;
 
 /// What WebAssembly may add to a step of the example PID, on one thread, over the same PID
 /// run natively: the guard of the sandbox's speed (README, "Speed").
@@ -396,7 +458,7 @@ pub fn run(args: BenchArgs) -> Result<i32> {
     );
     new_checks_figure(&entries, args.repeat);
     integrity_figure(&entries, &times, args.repeat.min(3));
-    plant_and_loop_figure(args.repeat)?;
+    let figures = plant_and_loop_figure(args.repeat, module.as_ref())?;
     if let (Some(path), Some(wasm)) = (&args.wasm, times.get(1)) {
         println!(
             "wasm PID ({}): full evaluation {:.1} ms, {:.1} ns per simulated sample",
@@ -431,7 +493,21 @@ pub fn run(args: BenchArgs) -> Result<i32> {
             p.pairs
         );
     }
-    sandbox_overhead_figure()?;
+    let floor_ns = sandbox_overhead_figure()?;
+    let verdict = |met: bool| if met { "met" } else { "NOT MET" };
+    println!(
+        "target: native PID whole loop {:.1} ns per simulated sample (<= {LOOP_TARGET_NS} ns: {})",
+        figures.native_ns,
+        verdict(figures.native_ns <= LOOP_TARGET_NS)
+    );
+    if let Some(w) = figures.wasm_ns {
+        println!(
+            "target: wasm PID whole loop {w:.1} ns per simulated sample (<= the call floor {floor_ns:.1} + {LOOP_TARGET_NS} = {:.1} ns: {}); the wasm call is {:.0} % of its loop",
+            floor_ns + LOOP_TARGET_NS,
+            verdict(w <= floor_ns + LOOP_TARGET_NS),
+            100.0 * (w - figures.native_ns) / w
+        );
+    }
     if args.batch > 0 {
         batch_figure(args.batch, args.wasm.as_ref())?;
     }

@@ -30,6 +30,8 @@
 
 use std::fmt::Write;
 
+use rayon::prelude::*;
+
 use crate::criteria::{Criteria, Criterion};
 use crate::evaluation::{Costs, Entry, Judge, JudgeOptions};
 use crate::noise::BENCHMARK_SEED;
@@ -79,34 +81,44 @@ pub struct Audit {
 /// Audits `entry` with schedules and seeds drawn from `key`. `None` when the entry has no
 /// K_total on the standard scenario (it is not ranked anyway).
 pub fn audit(options: JudgeOptions, key: &ScenarioKey, entry: Entry<'_>) -> Option<Audit> {
-    let options = JudgeOptions { noise: true, keep_traces: false, ..options };
-    let standard = Judge::new(JudgeOptions { noise_seed: BENCHMARK_SEED, ..options }).costs(entry);
-    let k_standard = standard.k_total?;
+    audit_given(options, key, entry, None)
+}
 
-    let scheduled: Vec<Costs> = (0..AUDIT_SCHEDULES as u64)
-        .map(|i| {
-            let scenario =
-                Scenario {
-                kind: ScenarioKind::Standard,
-                schedule: key.schedule(SCHEDULE_PURPOSE, i),
-                noise_seed: BENCHMARK_SEED,
-                key: *key,
-            };
-            Judge::on(options, scenario).costs(entry)
-        })
-        .collect();
-    let seeded: Vec<Costs> = (0..AUDIT_SEEDS as u64)
-        .map(|i| {
-            let scenario =
-                Scenario {
-                kind: ScenarioKind::Standard,
-                schedule: Schedule::standard(),
-                noise_seed: key.seed(NOISE_PURPOSE, i),
-                key: *key,
-            };
-            Judge::on(options, scenario).costs(entry)
-        })
-        .collect();
+/// [`audit`], given the entry's costs on the standard scenario when they are already judged
+/// (they must be what [`Judge::costs`] gives there with `options`, as
+/// [`crate::evaluation::Evaluation::costs`] of that scenario's evaluation is).
+pub fn audit_given(options: JudgeOptions, key: &ScenarioKey, entry: Entry<'_>, standard: Option<Costs>) -> Option<Audit> {
+    let options = JudgeOptions { noise: true, keep_traces: false, ..options };
+    let standard_judge = || Judge::new(JudgeOptions { noise_seed: BENCHMARK_SEED, ..options });
+    // Every experiment at once: the cores stay busy to the end of the last one.
+    let (standard, (scheduled, seeded)) = rayon::join(
+        || standard.unwrap_or_else(|| standard_judge().costs(entry)),
+        || {
+            rayon::join(
+                || -> Vec<Costs> {
+                    (0..AUDIT_SCHEDULES as u64)
+                        .into_par_iter()
+                        .map(|i| {
+                            let scenario = Scenario {
+                                kind: ScenarioKind::Standard,
+                                schedule: key.schedule(SCHEDULE_PURPOSE, i),
+                                noise_seed: BENCHMARK_SEED,
+                                key: *key,
+                            };
+                            Judge::on(options, scenario).costs(entry)
+                        })
+                        .collect()
+                },
+                || {
+                    let seeds: Vec<u64> = (0..AUDIT_SEEDS as u64).map(|i| key.seed(NOISE_PURPOSE, i)).collect();
+                    let scenario =
+                        Scenario { kind: ScenarioKind::Standard, schedule: Schedule::standard(), noise_seed: seeds[0], key: *key };
+                    Judge::on(options, scenario).costs_over_seeds(entry, &seeds)
+                },
+            )
+        },
+    );
+    let k_standard = standard.k_total?;
     let tests = vec![schedule_test(&standard, k_standard, &scheduled), noise_test(k_standard, &seeded)];
     Some(Audit { flagged: tests.iter().any(|t| !t.passed), tests })
 }

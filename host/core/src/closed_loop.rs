@@ -82,14 +82,50 @@ pub struct Trace {
     pub gear_deflection_rad: Vec<f64>,
 }
 
+thread_local! {
+    /// Signal buffers of traces that were scored and given back ([`Trace::recycle`]), for the
+    /// next runs on this thread: a fresh 110 001-sample buffer costs its page faults (some 10 %
+    /// of a run) every time.
+    static SPARE_BUFFERS: std::cell::RefCell<Vec<Vec<f64>>> = const { std::cell::RefCell::new(Vec::new()) };
+}
+
+/// Buffers a thread keeps for reuse: the four signals of a run and its companion, twice.
+const SPARE_BUFFERS_KEPT: usize = 16;
+
+/// An empty buffer for `n` samples: a spare one when this thread has one.
+fn signal_buffer(n: usize) -> Vec<f64> {
+    match SPARE_BUFFERS.with_borrow_mut(Vec::pop) {
+        Some(mut buffer) => {
+            buffer.clear();
+            buffer.reserve(n);
+            buffer
+        }
+        None => Vec::with_capacity(n),
+    }
+}
+
 impl Trace {
     fn with_capacity(n: usize) -> Self {
         Trace {
-            tool_position_mm: Vec::with_capacity(n),
-            motor_torque_nm: Vec::with_capacity(n),
-            motor_angle_rad: Vec::with_capacity(n),
-            gear_deflection_rad: Vec::with_capacity(n),
+            tool_position_mm: signal_buffer(n),
+            motor_torque_nm: signal_buffer(n),
+            motor_angle_rad: signal_buffer(n),
+            gear_deflection_rad: signal_buffer(n),
         }
+    }
+
+    /// Gives the signals' memory back for the next runs on this thread (a trace that is not
+    /// kept, once scored). Nothing else changes: a run's figures do not depend on where its
+    /// buffers came from.
+    pub fn recycle(self) {
+        let signals = [self.tool_position_mm, self.motor_torque_nm, self.motor_angle_rad, self.gear_deflection_rad];
+        SPARE_BUFFERS.with_borrow_mut(|spare| {
+            for buffer in signals {
+                if buffer.capacity() > 0 && spare.len() < SPARE_BUFFERS_KEPT {
+                    spare.push(buffer);
+                }
+            }
+        });
     }
 
     /// Samples logged (all 110 001 for a run that ended normally).

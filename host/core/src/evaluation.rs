@@ -1,7 +1,9 @@
 //! A full evaluation of one entry (SPEC §3, §6): every run, in parallel, then the costs and the
 //! requirements with their measured figures.
 
+use std::borrow::Cow;
 use std::fmt;
+use std::sync::Arc;
 
 use rayon::prelude::*;
 
@@ -185,9 +187,10 @@ impl Default for JudgeOptions {
     }
 }
 
-/// The disturbances tabulated for the chosen integrator.
+/// The disturbances tabulated for the chosen integrator (the standard schedule's exact table
+/// is the process's shared one).
 enum Tables {
-    Exact(HeldDisturbanceTable),
+    Exact(Cow<'static, HeldDisturbanceTable>),
     Rk4(DisturbanceTable),
 }
 
@@ -196,7 +199,7 @@ pub struct Judge {
     options: JudgeOptions,
     scenario: Scenario,
     tables: Tables,
-    noise_rad: Vec<f64>,
+    noise_rad: Arc<[f64]>,
 }
 
 /// One scored run.
@@ -469,6 +472,19 @@ impl Evaluation {
     pub fn failed_requirements(&self) -> impl Iterator<Item = &Requirement> {
         self.requirements.iter().filter(|r| !r.passed)
     }
+
+    /// Its costs as [`Judge::costs`] gives them on the same scenario, when they are the same:
+    /// no controller failed (a run's criteria are then those of its judged lane alone, which is
+    /// what `costs` simulates) and the noise was on. `None` otherwise.
+    pub fn costs(&self) -> Option<Costs> {
+        (self.options.noise && self.disqualification.is_none()).then(|| Costs {
+            k_nom: self.k_nom(),
+            k1: self.k1(),
+            k2: self.k2(),
+            k_total: self.k_total(),
+            criteria: [self.nominal.worst, self.m1.worst, self.m2.worst],
+        })
+    }
 }
 
 /// An entry's costs on one scenario ([`Judge::costs`]); `None` where a run did not complete.
@@ -480,6 +496,46 @@ pub struct Costs {
     pub k_total: Option<f64>,
     /// The worst criteria of M_nom (R1), M1 and M2 (R2), the costs' ingredients.
     pub criteria: [Option<Criteria>; 3],
+}
+
+impl Costs {
+    /// The costs from the criteria of `runs` (`None` where a run did not complete).
+    fn of(runs: &[PlannedRun], criteria: &[Option<Criteria>]) -> Costs {
+        let worst = |set: ModelSet, role: ControllerRole| -> Option<Criteria> {
+            let members: Option<Vec<Criteria>> = runs
+                .iter()
+                .zip(criteria)
+                .filter(|(p, _)| p.model.set() == set && p.roles.includes(role))
+                .map(|(_, c)| *c)
+                .collect();
+            Criteria::worst_of(&members?)
+        };
+        let criteria = [
+            worst(ModelSet::Nominal, ControllerRole::R1),
+            worst(ModelSet::M1, ControllerRole::R2),
+            worst(ModelSet::M2, ControllerRole::R2),
+        ];
+        let [k_nom, k1, k2] = criteria.map(|c| c.map(|c| c.cost()));
+        let (a, b, c) = K_TOTAL_WEIGHTS;
+        let k_total = match (k_nom, k1, k2) {
+            (Some(n), Some(m1), Some(m2)) => Some(a * n + b * m1 + c * m2),
+            _ => None,
+        };
+        Costs { k_nom, k1, k2, k_total, criteria }
+    }
+}
+
+/// Noise seeds whose runs on one model [`Judge::costs_over_seeds`] steps together.
+pub const SEED_LANES: usize = 4;
+
+/// The measurement noise of a run on `schedule` with `seed` (the standard schedule's shared).
+fn noise_of(schedule: &crate::schedule::Schedule, seed: u64) -> Arc<[f64]> {
+    if schedule.is_standard() { crate::noise::shared_sequence(seed) } else { schedule.noise_rad(seed).into() }
+}
+
+/// The controller that judges a run of `roles`.
+fn factory_of<'a>(entry: Entry<'a>, roles: Roles) -> &'a dyn ControllerFactory {
+    if roles.includes(ControllerRole::R1) { entry.r1 } else { entry.r2 }
 }
 
 /// One run the judge plans to do.
@@ -500,10 +556,11 @@ impl Judge {
         let options = JudgeOptions { noise_seed: scenario.noise_seed, ..options };
         let schedule = &scenario.schedule;
         let tables = match options.integrator {
-            Integrator::Exact => Tables::Exact(HeldDisturbanceTable::for_schedule(schedule)),
+            Integrator::Exact if schedule.is_standard() => Tables::Exact(Cow::Borrowed(HeldDisturbanceTable::standard())),
+            Integrator::Exact => Tables::Exact(Cow::Owned(HeldDisturbanceTable::for_schedule(schedule))),
             Integrator::Rk4 => Tables::Rk4(DisturbanceTable::for_schedule(options.substeps, schedule)),
         };
-        let noise_rad = schedule.noise_rad(scenario.noise_seed);
+        let noise_rad = noise_of(schedule, scenario.noise_seed);
         Judge { options, scenario, tables, noise_rad }
     }
 
@@ -515,7 +572,7 @@ impl Judge {
     /// The integration every run of this judge uses.
     pub fn integration(&self) -> Integration<'_> {
         match &self.tables {
-            Tables::Exact(t) => Integration::Exact(t),
+            Tables::Exact(t) => Integration::Exact(t.as_ref()),
             Tables::Rk4(t) => Integration::Rk4(t),
         }
     }
@@ -594,15 +651,16 @@ impl Judge {
             (Some(a), Some(b)) => Some(a.merge(b)),
             (a, b) => a.or(b),
         };
-        RunResult {
-            model: planned.model,
-            roles: planned.roles,
-            end,
-            stability,
-            criteria,
-            step_cost,
-            trace: self.options.keep_traces.then_some(record.trace),
+        if let Some(companion) = companion {
+            companion.trace.recycle();
         }
+        let trace = if self.options.keep_traces {
+            Some(record.trace)
+        } else {
+            record.trace.recycle();
+            None
+        };
+        RunResult { model: planned.model, roles: planned.roles, end, stability, criteria, step_cost, trace }
     }
 
     /// Judges an entry: every run in parallel (rayon), then costs and requirements. The result
@@ -628,57 +686,119 @@ impl Judge {
         evaluation.scenario = self.scenario.kind.clone();
         evaluation.analysis = analysis;
         let key = &self.scenario.key;
-        if self.options.audit {
-            evaluation.audit = crate::audit::audit(self.options, key, entry);
-        }
-        if self.options.seeds >= 2 {
-            let spread = NoiseSpread::judge(self.options, &self.scenario.schedule, key, self.options.seeds, entry);
-            evaluation.noise_spread = Some(spread);
-        }
+        // The audit's standard scenario is this one when it is the standard schedule with the
+        // benchmark's noise: its costs are already judged.
+        let standard = (self.scenario.schedule.is_standard() && self.scenario.noise_seed == crate::noise::BENCHMARK_SEED)
+            .then(|| evaluation.costs())
+            .flatten();
+        let (audit, spread) = rayon::join(
+            || self.options.audit.then(|| crate::audit::audit_given(self.options, key, entry, standard)).flatten(),
+            || {
+                (self.options.seeds >= 2)
+                    .then(|| NoiseSpread::judge(self.options, &self.scenario.schedule, key, self.options.seeds, entry))
+            },
+        );
+        evaluation.audit = audit;
+        evaluation.noise_spread = spread;
         evaluation
+    }
+
+    /// The runs the costs are made of: R1 on M_nom, R2 on M1 and M2 (the margin runs and R2's
+    /// own nominal run are requirements, not costs), in the order of [`Judge::planned_runs`].
+    fn cost_runs(same_controller: bool) -> Vec<PlannedRun> {
+        Self::planned_runs(same_controller)
+            .into_iter()
+            .filter(|p| match p.model {
+                ModelId::Nominal => p.roles.includes(ControllerRole::R1),
+                model => model.set() != ModelSet::Nominal,
+            })
+            .collect()
+    }
+
+    /// The criteria of a run that completed (its trace given back once scored).
+    fn criteria_of(&self, record: RunRecord, model: ModelId) -> Option<Criteria> {
+        let criteria = (record.end == RunEnd::Completed)
+            .then(|| Criteria::of_run_on(&record.trace, model.set(), &self.scenario.schedule));
+        record.trace.recycle();
+        criteria
     }
 
     /// The costs alone: every run of [`Judge::planned_runs`] without its noise-free companion,
     /// without the linear analysis, and without requirements. What the audit and the noise
     /// spread compare; the same figures as [`Judge::evaluate`]'s (the companion changes none).
     pub fn costs(&self, entry: Entry<'_>) -> Costs {
-        let sets: Vec<(ModelId, Roles, Option<Criteria>)> = Self::planned_runs(entry.same_controller)
+        let runs = Self::cost_runs(entry.same_controller);
+        let criteria: Vec<Option<Criteria>> = runs
             .par_iter()
-            // The margin runs and R2's own nominal run are requirements, not costs.
-            .filter(|p| match p.model {
-                ModelId::Nominal => p.roles.includes(ControllerRole::R1),
-                model => model.set() != ModelSet::Nominal,
-            })
             .map(|p| {
-                let factory = if p.roles.includes(ControllerRole::R1) { entry.r1 } else { entry.r2 };
-                let criteria = factory.instantiate().ok().and_then(|mut controller| {
+                factory_of(entry, p.roles).instantiate().ok().and_then(|mut controller| {
                     let record = closed_loop::simulate(&p.model.parameters(), controller.as_mut(), self.setup());
-                    (record.end == RunEnd::Completed)
-                        .then(|| Criteria::of_run_on(&record.trace, p.model.set(), &self.scenario.schedule))
-                });
-                (p.model, p.roles, criteria)
+                    self.criteria_of(record, p.model)
+                })
             })
             .collect();
-        let worst = |set: ModelSet, role: ControllerRole| -> Option<Criteria> {
-            let members: Option<Vec<Criteria>> = sets
+        Costs::of(&runs, &criteria)
+    }
+
+    /// [`Judge::costs`] on this judge's schedule with each of `seeds` as the noise seed: seed by
+    /// seed, the same figures as a judge of that scenario gives (bit for bit). The runs of up to
+    /// [`SEED_LANES`] seeds on one model share one pass through the loop
+    /// ([`closed_loop::simulate_lanes`]); each keeps its own controller instance and noise.
+    pub fn costs_over_seeds(&self, entry: Entry<'_>, seeds: &[u64]) -> Vec<Costs> {
+        let schedule = &self.scenario.schedule;
+        let noises: Vec<Arc<[f64]>> = seeds.par_iter().map(|&seed| noise_of(schedule, seed)).collect();
+        let runs = Self::cost_runs(entry.same_controller);
+        let chunks: Vec<&[Arc<[f64]>]> = noises.chunks(SEED_LANES).collect();
+        let tasks: Vec<(PlannedRun, &[Arc<[f64]>])> =
+            runs.iter().flat_map(|&p| chunks.iter().map(move |&c| (p, c))).collect();
+        let criteria: Vec<Vec<Option<Criteria>>> =
+            tasks.par_iter().map(|&(p, noises)| self.criteria_on_noises(factory_of(entry, p.roles), p.model, noises)).collect();
+        (0..seeds.len())
+            .map(|i| {
+                let of_seed: Vec<Option<Criteria>> =
+                    (0..runs.len()).map(|r| criteria[r * chunks.len() + i / SEED_LANES][i % SEED_LANES]).collect();
+                Costs::of(&runs, &of_seed)
+            })
+            .collect()
+    }
+
+    /// One cost run of `model` with each of `noises`, the lanes in one pass where every
+    /// instance could be made.
+    fn criteria_on_noises(&self, factory: &dyn ControllerFactory, model: ModelId, noises: &[Arc<[f64]>]) -> Vec<Option<Criteria>> {
+        let parameters = model.parameters();
+        let controllers: Vec<_> = noises.iter().map(|_| factory.instantiate().ok()).collect();
+        let Some(mut controllers) = controllers.into_iter().collect::<Option<Vec<_>>>() else {
+            // An instance failed: the others run alone (their figures are the same).
+            return noises
                 .iter()
-                .filter(|(m, r, _)| m.set() == set && r.includes(role))
-                .map(|(_, _, c)| *c)
+                .map(|noise| {
+                    let mut controller = factory.instantiate().ok()?;
+                    let setup = LoopSetup { integration: self.integration(), noise_rad: Some(noise) };
+                    self.criteria_of(closed_loop::simulate(&parameters, controller.as_mut(), setup), model)
+                })
                 .collect();
-            Criteria::worst_of(&members?)
         };
-        let criteria = [
-            worst(ModelSet::Nominal, ControllerRole::R1),
-            worst(ModelSet::M1, ControllerRole::R2),
-            worst(ModelSet::M2, ControllerRole::R2),
-        ];
-        let [k_nom, k1, k2] = criteria.map(|c| c.map(|c| c.cost()));
-        let (a, b, c) = K_TOTAL_WEIGHTS;
-        let k_total = match (k_nom, k1, k2) {
-            (Some(n), Some(m1), Some(m2)) => Some(a * n + b * m1 + c * m2),
-            _ => None,
+        fn lanes<const N: usize>(
+            judge: &Judge,
+            parameters: &crate::model::PlantParameters,
+            controllers: &mut [Box<dyn crate::controller::FallibleController + '_>],
+            noises: &[Arc<[f64]>],
+        ) -> Vec<RunRecord> {
+            let mut pairs = controllers.iter_mut().zip(noises);
+            let lanes: [Lane<'_, '_>; N] = std::array::from_fn(|_| {
+                let (controller, noise) = pairs.next().expect("one controller per noise");
+                Lane { controller: controller.as_mut(), noise_rad: Some(&noise[..]) }
+            });
+            closed_loop::simulate_lanes(parameters, lanes, judge.integration()).into()
+        }
+        let records = match noises.len() {
+            1 => lanes::<1>(self, &parameters, &mut controllers, noises),
+            2 => lanes::<2>(self, &parameters, &mut controllers, noises),
+            3 => lanes::<3>(self, &parameters, &mut controllers, noises),
+            4 => lanes::<4>(self, &parameters, &mut controllers, noises),
+            n => unreachable!("{n} lanes: chunks hold at most {SEED_LANES}"),
         };
-        Costs { k_nom, k1, k2, k_total, criteria }
+        records.into_iter().map(|record| self.criteria_of(record, model)).collect()
     }
 
     /// The linear analysis of an entry's controllers on the models each is judged on.

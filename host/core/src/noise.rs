@@ -44,6 +44,28 @@ pub fn gaussian_sequence(seed: u64, n: usize, std: f64) -> Vec<f64> {
     out
 }
 
+/// [`gaussian_sequence`]`(seed, SAMPLES, NOISE_STD_RAD)`, the noise of a run on the standard
+/// schedule, shared: the last few seeds asked for are kept, so that the judges of one process
+/// that use the same seed (an entry's and the example PID's) draw it once.
+pub fn shared_sequence(seed: u64) -> std::sync::Arc<[f64]> {
+    use std::sync::{Arc, Mutex};
+    const KEPT: usize = 4;
+    static RECENT: Mutex<Vec<(u64, Arc<[f64]>)>> = Mutex::new(Vec::new());
+    let find = |recent: &Vec<(u64, Arc<[f64]>)>| recent.iter().find(|(s, _)| *s == seed).map(|(_, n)| Arc::clone(n));
+    if let Some(noise) = find(&RECENT.lock().unwrap_or_else(|e| e.into_inner())) {
+        return noise;
+    }
+    let noise: Arc<[f64]> = gaussian_sequence(seed, crate::scenario::SAMPLES, NOISE_STD_RAD).into();
+    let mut recent = RECENT.lock().unwrap_or_else(|e| e.into_inner());
+    if find(&recent).is_none() {
+        if recent.len() == KEPT {
+            recent.remove(0);
+        }
+        recent.push((seed, Arc::clone(&noise)));
+    }
+    noise
+}
+
 /// The benchmark's noise: one value per sample instant.
 pub fn benchmark_noise() -> Vec<f64> {
     gaussian_sequence(BENCHMARK_SEED, crate::scenario::SAMPLES, NOISE_STD_RAD)
@@ -71,6 +93,14 @@ mod tests {
         for lag in 1..5 {
             let c: f64 = n.iter().zip(&n[lag..]).map(|(a, b)| a * b).sum();
             assert!((c / var).abs() < 0.01, "lag {lag}: {}", c / var);
+        }
+    }
+
+    #[test]
+    fn the_shared_sequence_is_the_sequence() {
+        for seed in [BENCHMARK_SEED, 7, BENCHMARK_SEED] {
+            let shared = shared_sequence(seed);
+            assert_eq!(&shared[..], &gaussian_sequence(seed, crate::scenario::SAMPLES, NOISE_STD_RAD)[..]);
         }
     }
 

@@ -105,13 +105,14 @@ impl NoiseSpread {
     /// Judges `entry`'s costs on `schedule` with the first `n` seeds of `key`.
     pub fn judge(options: JudgeOptions, schedule: &Schedule, key: &ScenarioKey, n: usize, entry: Entry<'_>) -> NoiseSpread {
         let seeds: Vec<u64> = (0..n as u64).map(|i| key.seed(SPREAD_PURPOSE, i)).collect();
-        let costs: Vec<Costs> = seeds
-            .iter()
-            .map(|&noise_seed| {
+        let costs: Vec<Costs> = match seeds.first() {
+            Some(&noise_seed) => {
                 let scenario = Scenario { kind: ScenarioKind::Standard, schedule: schedule.clone(), noise_seed, key: *key };
-                Judge::on(JudgeOptions { noise: true, ..options }, scenario).costs(entry)
-            })
-            .collect();
+                let options = JudgeOptions { noise: true, keep_traces: false, ..options };
+                Judge::on(options, scenario).costs_over_seeds(entry, &seeds)
+            }
+            None => Vec::new(),
+        };
         let spread = |figure: fn(&Costs) -> Option<f64>| {
             costs.iter().map(figure).collect::<Option<Vec<f64>>>().and_then(|v| Spread::of(&v))
         };

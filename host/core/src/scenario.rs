@@ -290,17 +290,11 @@ impl HeldDisturbanceTable {
 
     /// The table of a run on `schedule` (see [`DisturbanceTable::for_schedule`]).
     pub fn for_schedule(schedule: &Schedule) -> Self {
-        let (w, v) = (motor_disturbance(), tool_disturbance());
-        let benchmark: Vec<HeldDisturbance> = (0..SAMPLES - 1)
-            .map(|k| {
-                let (motor_nm, motor_ramp_nm) = w.held_over_sample(k);
-                let (tool_nm, tool_ramp_nm) = v.held_over_sample(k);
-                HeldDisturbance { motor_nm, motor_ramp_nm, tool_nm, tool_ramp_nm }
-            })
-            .collect();
+        let benchmark = Self::standard();
         if schedule.is_standard() {
-            return HeldDisturbanceTable { samples: benchmark };
+            return HeldDisturbanceTable::clone(benchmark);
         }
+        let benchmark = &benchmark.samples;
         let samples = schedule
             .interval_sources()
             .map(|source| match source {
@@ -309,6 +303,23 @@ impl HeldDisturbanceTable {
             })
             .collect();
         HeldDisturbanceTable { samples }
+    }
+
+    /// The table of the standard schedule, computed once per process and shared (the chirps'
+    /// moments take a few milliseconds; every judge of the standard schedule uses this one).
+    pub fn standard() -> &'static HeldDisturbanceTable {
+        static STANDARD: std::sync::OnceLock<HeldDisturbanceTable> = std::sync::OnceLock::new();
+        STANDARD.get_or_init(|| {
+            let (w, v) = (motor_disturbance(), tool_disturbance());
+            let samples = (0..SAMPLES - 1)
+                .map(|k| {
+                    let (motor_nm, motor_ramp_nm) = w.held_over_sample(k);
+                    let (tool_nm, tool_ramp_nm) = v.held_over_sample(k);
+                    HeldDisturbance { motor_nm, motor_ramp_nm, tool_nm, tool_ramp_nm }
+                })
+                .collect();
+            HeldDisturbanceTable { samples }
+        })
     }
 
     /// Samples of the run the table drives (one more than its intervals).

@@ -6,7 +6,9 @@ use anyhow::{Context, Result, bail};
 use clap::Args;
 
 use armbench::batch::submission::{Builtin, ControllerSource, ReadEntry};
-use armbench::evaluation::{ControllerRole, DEFAULT_SUBSTEPS, Entry, Integrator, Judge, JudgeOptions, PlannedRun};
+use armbench::evaluation::{
+    ControllerRole, DEFAULT_SUBSTEPS, Entry, Evaluation, Integrator, Judge, JudgeOptions, PlannedRun, RunResult,
+};
 use armbench::model::ModelId;
 use armbench_core::full_trace::{self, TraceRow};
 use armbench::secret::{Scenario, Secret};
@@ -240,12 +242,22 @@ pub fn run(args: JudgeArgs) -> Result<i32> {
         bail!("{host}");
     }
     // The example PID judged alike, for the differences the report and the document show (its
-    // own audit and spread are not needed; a tenth of the entry's time).
-    let example = Judge::on(
-        JudgeOptions { audit: false, seeds: 0, keep_traces: false, ..options },
-        judge.scenario().clone(),
-    )
-    .evaluate(Entry::single(&armbench_sdk::ExamplePid::new));
+    // own audit and spread are not needed; a tenth of the entry's time). When the entry is the
+    // example PID (`--builtin pid`), that is its own evaluation: the same controller, options
+    // and scenario give the same bits.
+    let example_options = JudgeOptions { audit: false, seeds: 0, keep_traces: false, ..options };
+    let is_example = [&r1_source, &r2_source].iter().all(|s| matches!(s, ControllerSource::Builtin(Builtin::Pid)));
+    let example = if is_example {
+        Evaluation {
+            options: JudgeOptions { audit: false, seeds: 0, keep_traces: false, ..evaluation.options },
+            runs: evaluation.runs.iter().map(|r| RunResult { trace: None, ..r.clone() }).collect(),
+            audit: None,
+            noise_spread: None,
+            ..evaluation.clone()
+        }
+    } else {
+        Judge::on(example_options, judge.scenario().clone()).evaluate(Entry::single(&armbench_sdk::ExamplePid::new))
+    };
 
     let (r1_doc, r2_doc) = read.docs();
     let description = if read.same_controller() {
