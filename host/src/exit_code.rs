@@ -13,6 +13,10 @@ pub const NOT_JUDGED: i32 = 2;
 /// Judged, but the output could not be written (a traces file, the batch's results or its
 /// leaderboard): the verdict exists, the files do not. Run again once the cause is fixed.
 pub const OUTPUT_NOT_WRITTEN: i32 = 3;
+/// `armbench merge` refused its shard folders: a shard missing, unfinished or given twice, an
+/// entry missing or judged twice, or shards of different batches (scoring revision, options,
+/// scenario, entries). Nothing was written; the message names what and where.
+pub const MERGE_REFUSED: i32 = 4;
 
 /// The exit code of `armbench judge` for a verdict.
 pub fn of_verdict(verdict: Verdict) -> i32 {
@@ -40,5 +44,12 @@ pub fn of_error(error: &anyhow::Error) -> i32 {
         cause.downcast_ref::<OutputNotWritten>().is_some()
             || matches!(cause.downcast_ref::<armbench_batch::BatchError>(), Some(armbench_batch::BatchError::Write { .. }))
     });
-    if output_failed { OUTPUT_NOT_WRITTEN } else { NOT_JUDGED }
+    let merge = error.chain().find_map(|cause| cause.downcast_ref::<armbench_batch::MergeError>());
+    if output_failed || merge.is_some_and(|m| m.is_write_failure()) {
+        OUTPUT_NOT_WRITTEN
+    } else if merge.is_some() {
+        MERGE_REFUSED
+    } else {
+        NOT_JUDGED
+    }
 }

@@ -36,7 +36,17 @@ enum Command {
     /// modules) is reused, so a batch killed half-way and run again judges only what is missing.
     /// Exit code 0: the batch ran to the end, whatever the entries' verdicts; 2: bad arguments
     /// or an unusable folder; 3: a result or the leaderboard could not be written.
+    /// With --shard K/N: only shard K's entries, and OUT_DIR/shard.json instead of the
+    /// leaderboard (see `merge`).
     Batch(commands::batch::BatchArgs),
+    /// Join the N shard folders of a sharded batch (`batch --shard K/N`) into OUT_DIR:
+    /// results/, traces/ and leaderboard.json, byte for byte those of the batch on one machine.
+    ///
+    /// Refuses, naming what and where, unless every shard 0..N-1 is there once and finished,
+    /// all with the same scoring revision, options, scenario and entries, and every entry was
+    /// judged exactly once. Exit code 0: merged; 4: refused (nothing written); 3: the merged
+    /// files could not all be written (run it again).
+    Merge(commands::merge::MergeArgs),
     /// Export the plant linearised at every gear-spring slope, for every model: continuous and
     /// 0.5 ms zero-order-hold matrices, the measurement delay's states, poles, frequency responses.
     ///
@@ -51,11 +61,28 @@ enum Command {
 }
 
 fn main() -> ExitCode {
+    // The compile worker: this program started by itself to compile one module in a process
+    // of its own, under CPU-time and address-space bounds (armbench_sandbox::isolate_compilation).
+    let args: Vec<std::ffi::OsString> = std::env::args_os().collect();
+    if args.get(1).is_some_and(|a| a == armbench::sandbox::WORKER_ARG) {
+        return ExitCode::from(armbench::sandbox::compile_worker_main(&args[2..]) as u8);
+    }
+    // Every module this process judges is compiled in such a worker.
+    match armbench::sandbox::CompileWorker::current_exe(armbench::sandbox::CompileBounds::ABI_V1) {
+        Ok(worker) => {
+            let _ = armbench::sandbox::isolate_compilation(worker);
+        }
+        Err(e) => {
+            eprintln!("armbench: cannot find this program's own path to compile modules in child processes: {e}");
+            return ExitCode::from(armbench::exit_code::NOT_JUDGED as u8);
+        }
+    }
     let result = match Cli::parse().command {
         Command::Judge(args) => commands::judge::run(args),
         Command::Inspect(args) => commands::inspect::run(args),
         Command::Bench(args) => bench::run(args),
         Command::Batch(args) => commands::batch::run(args),
+        Command::Merge(args) => commands::merge::run(args),
         Command::BuildController(args) => commands::build_controller::run(args),
         Command::Model(args) => commands::model::run(args),
     };

@@ -10,6 +10,10 @@
 //! OUT/leaderboard.json    LeaderboardDoc over every entry, written last
 //! ```
 //!
+//! A sharded batch (`shard: Some(K/N)`, [`shard`]) judges the entries of shard K alone and
+//! writes `OUT/shard.json` last instead of the leaderboard; [`merge`] checks N shard folders
+//! and writes the leaderboard of them all, byte for byte the unsharded batch's.
+//!
 //! Two entries, one good and one broken, judged twice (the second time nothing is judged):
 //!
 //! ```
@@ -26,7 +30,7 @@
 //! let options = BatchOptions { noise: false, keep_traces: false, ..BatchOptions::new(&entries, tmp.path().join("out")) };
 //! let summary = run_batch(&options, &|progress| eprintln!("{progress}"))?;
 //! assert_eq!((summary.count(Verdict::Valid), summary.count(Verdict::NotJudged)), (1, 1));
-//! assert!(summary.leaderboard.is_file());
+//! assert!(summary.leaderboard.as_ref().is_some_and(|l| l.is_file()));
 //! let again = run_batch(&options, &|_| {})?;
 //! assert_eq!((again.judged(), again.reused()), (0, 2));
 //! # Ok::<(), Box<dyn std::error::Error>>(())
@@ -54,6 +58,8 @@ mod entries;
 mod judging;
 pub mod submission;
 pub mod manifest;
+pub mod merge;
+pub mod shard;
 mod store;
 
 use std::fmt;
@@ -65,6 +71,8 @@ use std::time::{Duration, Instant};
 pub use console::ConsoleProgress;
 pub use entries::{EntryFolder, FolderProblem, check_inside, entry_id, list_entries};
 pub use manifest::{MANIFEST_FILE, Manifest, ManifestError, ManifestProblem, load_manifest};
+pub use merge::{MergeError, MergeOptions, MergeProgress, MergeSummary, run_merge};
+pub use shard::{SHARD_FILE, Shard, ShardError, shard_of};
 pub use store::{LOCK_FILE, TEMP_PREFIX, write_atomic};
 
 use armbench_core::evaluation::{DEFAULT_SUBSTEPS, Integrator, Judge, JudgeOptions, Verdict};
@@ -103,6 +111,8 @@ pub struct BatchOptions {
     pub seeds: usize,
     /// Entries judged at once; `None`: rayon's thread count.
     pub jobs: Option<usize>,
+    /// Judge only this shard's entries and write `shard.json` instead of the leaderboard.
+    pub shard: Option<Shard>,
 }
 
 impl BatchOptions {
@@ -120,6 +130,7 @@ impl BatchOptions {
             audit: false,
             seeds: 0,
             jobs: None,
+            shard: None,
         }
     }
 
@@ -273,7 +284,12 @@ pub struct BatchSummary {
     /// Every entry, in id order.
     pub reports: Vec<EntryReport>,
     pub elapsed: Duration,
-    pub leaderboard: PathBuf,
+    /// `leaderboard.json`; `None` for a shard, which writes its `shard.json` instead.
+    pub leaderboard: Option<PathBuf>,
+    /// The shard judged and its `shard.json`, for a sharded batch.
+    pub shard: Option<(Shard, PathBuf)>,
+    /// Entries in the entries folder (all shards').
+    pub batch_entries: usize,
 }
 
 impl BatchSummary {
@@ -300,11 +316,14 @@ impl BatchSummary {
 
 impl fmt::Display for BatchSummary {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match &self.shard {
+            Some((shard, _)) => write!(f, "batch shard {shard}: {} of {} entries", self.entries(), self.batch_entries)?,
+            None => write!(f, "batch: {} entries", self.entries())?,
+        }
         write!(
             f,
-            "batch: {} entries, {} judged, {} reused, in {:.1} s ({:.2} entries/s judged); \
-             {} valid, {} requirement missed, {} disqualified, {} not judged; leaderboard {}",
-            self.entries(),
+            ", {} judged, {} reused, in {:.1} s ({:.2} entries/s judged); \
+             {} valid, {} requirement missed, {} disqualified, {} not judged; ",
             self.judged(),
             self.reused(),
             self.elapsed.as_secs_f64(),
@@ -313,8 +332,17 @@ impl fmt::Display for BatchSummary {
             self.count(Verdict::RequirementMissed),
             self.count(Verdict::Disqualified),
             self.count(Verdict::NotJudged),
-            self.leaderboard.display()
-        )
+        )?;
+        match (&self.leaderboard, &self.shard) {
+            (Some(path), _) => write!(f, "leaderboard {}", path.display()),
+            (None, Some((shard, path))) => write!(
+                f,
+                "shard file {} (no leaderboard: `armbench merge` the {} shard folders)",
+                path.display(),
+                shard.count()
+            ),
+            (None, None) => write!(f, "no leaderboard"),
+        }
     }
 }
 
@@ -398,7 +426,21 @@ pub fn run_batch(
     for dir in [out.join("results"), out.join("traces"), out.clone()] {
         store::remove_stale_temps(&dir).map_err(|e| out_error(&dir, e))?;
     }
-    let folders = list_entries(&entries_dir, Some(&out_canonical)).map_err(entries_error)?;
+    // A shard's document vouches for a finished shard: gone until this one has finished. A
+    // shard writes no leaderboard, and leaves none of an earlier batch that would not be its.
+    let mut stale = vec![out.join(SHARD_FILE)];
+    if options.shard.is_some() {
+        stale.push(out.join(LEADERBOARD_FILE));
+    }
+    for path in stale {
+        store::remove_if_present(&path).map_err(|e| out_error(&path, e))?;
+    }
+    let listed = list_entries(&entries_dir, Some(&out_canonical)).map_err(entries_error)?;
+    let batch_entries: Vec<String> = listed.iter().map(|f| f.id.clone()).collect();
+    let folders: Vec<EntryFolder> = match options.shard {
+        Some(shard) => listed.into_iter().filter(|f| shard.holds(&f.id)).collect(),
+        None => listed,
+    };
     let total = folders.len();
 
     let engine = WasmEngine::new().map_err(BatchError::Engine)?;
@@ -454,13 +496,31 @@ pub fn run_batch(
     if let Some(first) = failures.first() {
         return Err(BatchError::Write { failed: failures.len(), total, first: first.clone() });
     }
-    let leaderboard = LeaderboardDoc::rank(&ranked);
-    let leaderboard_path = out.join(LEADERBOARD_FILE);
+    let batch_total = batch_entries.len();
+    let (leaderboard, shard) = match options.shard {
+        None => (Some(write_leaderboard(out, &ranked)?), None),
+        Some(shard) => {
+            let entries: Vec<(String, bool)> = ranked.iter().map(|(id, _, traces)| (id.clone(), *traces)).collect();
+            let path = out.join(SHARD_FILE);
+            let shard_error = |source| BatchError::Write { failed: 1, total, first: format!("{}: {source}", path.display()) };
+            let doc = shard::shard_doc(shard, out, options, batch_entries, &entries).map_err(shard_error)?;
+            shard::write_shard_doc(out, &doc).map_err(shard_error)?;
+            (None, Some((shard, path)))
+        }
+    };
+    Ok(BatchSummary { reports, elapsed: start.elapsed(), leaderboard, shard, batch_entries: batch_total })
+}
+
+/// Ranks `results` (`(id, result, has_traces)`, in the entries folder's order) and writes
+/// `out_dir/leaderboard.json` atomically: the one leaderboard writer of a batch and a merge.
+pub fn write_leaderboard(out_dir: &Path, results: &[(String, ResultDoc, bool)]) -> Result<PathBuf, BatchError> {
+    let leaderboard = LeaderboardDoc::rank(results);
+    let leaderboard_path = out_dir.join(LEADERBOARD_FILE);
     let leaderboard_error = |source| BatchError::Leaderboard { path: leaderboard_path.clone(), source };
     let mut bytes = serde_json::to_vec_pretty(&leaderboard).map_err(|e| leaderboard_error(e.into()))?;
     bytes.push(b'\n');
     write_atomic(&leaderboard_path, &bytes).map_err(leaderboard_error)?;
-    Ok(BatchSummary { reports, elapsed: start.elapsed(), leaderboard: leaderboard_path })
+    Ok(leaderboard_path)
 }
 
 #[cfg(test)]
@@ -490,7 +550,7 @@ mod tests {
             serde_json::from_slice(&std::fs::read(results.join("panics-0a1b.json")).unwrap()).unwrap();
         assert!(!stored.inputs().complete(), "an internal error records no hashes");
         let board: LeaderboardDoc =
-            serde_json::from_slice(&std::fs::read(&summary.leaderboard).unwrap()).unwrap();
+            serde_json::from_slice(&std::fs::read(summary.leaderboard.as_ref().unwrap()).unwrap()).unwrap();
         assert_eq!(board.entries.len(), 2);
 
         judging::PANIC_FOR.lock().unwrap().clear();

@@ -6,7 +6,7 @@ use std::path::PathBuf;
 use anyhow::Result;
 use clap::Args;
 
-use armbench::batch::{BatchOptions, ConsoleProgress, run_batch};
+use armbench::batch::{BatchOptions, ConsoleProgress, Shard, run_batch};
 use armbench::exit_code;
 
 #[derive(Args)]
@@ -33,6 +33,11 @@ pub struct BatchArgs {
     /// Entries judged at once (default: one per CPU thread).
     #[arg(long, value_parser = clap::value_parser!(u16).range(1..))]
     jobs: Option<u16>,
+    /// Judge only shard K of N (K from 0 to N-1): the entries whose id's SHA-256, its first 8
+    /// bytes as a number, is K modulo N. Writes OUT_DIR/shard.json instead of the leaderboard;
+    /// `armbench merge` joins the N shard folders. Run again to resume a killed shard.
+    #[arg(long, value_name = "K/N")]
+    shard: Option<Shard>,
 }
 
 pub fn run(args: BatchArgs) -> Result<i32> {
@@ -47,9 +52,19 @@ pub fn run(args: BatchArgs) -> Result<i32> {
         audit: args.integrity.audit(),
         seeds: args.integrity.seeds(),
         jobs: args.jobs.map(usize::from),
+        shard: args.shard,
         ..BatchOptions::new(args.entries_dir, args.out)
     };
-    let console = ConsoleProgress::new(std::io::stderr().is_terminal());
+    let interactive = std::io::stderr().is_terminal();
+    if let Some(shard) = options.shard {
+        // The first line of a scheduler's log: which shard, of what, to where.
+        eprintln!(
+            "armbench batch: shard {shard} of {} into {}",
+            options.entries_dir.display(),
+            options.out_dir.display()
+        );
+    }
+    let console = ConsoleProgress::new(interactive);
     let summary = run_batch(&options, &|p| console.report(p));
     console.finish();
     println!("{}", summary?);

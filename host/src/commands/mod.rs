@@ -3,4 +3,5 @@ pub mod batch;
 pub mod build_controller;
 pub mod inspect;
 pub mod judge;
+pub mod merge;
 pub mod model;

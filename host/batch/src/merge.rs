@@ -1,0 +1,729 @@
+//! `armbench merge OUT_0 … OUT_{N-1} --out OUT`: the shard folders of a sharded batch
+//! ([`crate::shard`]) checked and joined into one output folder with its leaderboard.
+//!
+//! The merge refuses, with one line naming what and where, unless the folders are exactly the
+//! N shards of one batch: every folder holds a finished shard (`shard.json`, written last by
+//! the shard), all shards have the same N, scoring revision (this judge's), options, scenario,
+//! traces setting and list of the batch's entries; every shard 0..N-1 is given once; every
+//! entry of the batch was judged by exactly one shard; every result is the file its shard
+//! wrote (SHA-256 as `shard.json` records it) and records the shard's options and scenario.
+//! Nothing is written before all of that is checked.
+//!
+//! Then the results and traces are placed in `OUT/results` and `OUT/traces` (hard links when
+//! the folders share a file system, copies otherwise; each placed atomically) and
+//! `OUT/leaderboard.json` is written by the batch's own writer over the entries in the batch's
+//! order, so that it is byte for byte the leaderboard of the same batch on one machine.
+//! Entries that could not be judged count as judged: they are on the leaderboard with their
+//! reason, as in an unsharded batch. A merge can be run again; it gives the same files.
+
+use std::collections::{BTreeMap, HashMap};
+use std::fmt;
+use std::path::{Path, PathBuf};
+use std::time::{Duration, Instant};
+
+use armbench_core::evaluation::Verdict;
+use armbench_results::{
+    OptionsDoc, ResultDoc, SCORING_REVISION, SHARD_ASSIGNMENT, SHARD_SCHEMA, ScenarioDoc, ShardDoc,
+    ShardEntryDoc,
+};
+
+use crate::shard::{SHARD_FILE, Shard};
+use crate::store::{self, EntryFiles, OutputLock, TEMP_PREFIX};
+use crate::submission::sha256_hex;
+use crate::{BatchError, LEADERBOARD_FILE, write_leaderboard};
+
+/// Entries named in one message at most; the rest are counted.
+const NAMED: usize = 10;
+
+/// What to merge, and where to.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct MergeOptions {
+    /// The shard folders (`armbench batch … --out DIR --shard K/N`), in any order.
+    pub shard_dirs: Vec<PathBuf>,
+    /// Created if missing; must not be one of the shard folders.
+    pub out_dir: PathBuf,
+}
+
+/// Why a merge wrote nothing (or, for [`MergeError::Write`], did not finish writing).
+#[derive(Debug, thiserror::Error)]
+pub enum MergeError {
+    #[error(
+        "no shard folders given: merge the N folders of `armbench batch ENTRIES --out DIR --shard K/N`"
+    )]
+    NoShards,
+    /// A folder that is not a finished shard.
+    #[error("{}: {problem}", .dir.display())]
+    ShardDir { dir: PathBuf, problem: String },
+    /// Two shards that are not of one batch.
+    #[error(
+        "shards of different batches: {} (shard {shard}) has {what} {value}, but {} (shard {first_shard}) has {first_value}; merge the shards of one batch",
+        .dir.display(), .first_dir.display()
+    )]
+    Mixed {
+        what: &'static str,
+        first_dir: PathBuf,
+        first_shard: Shard,
+        first_value: String,
+        dir: PathBuf,
+        shard: Shard,
+        value: String,
+    },
+    #[error("shard {shard} is given twice: {} and {}", .first.display(), .second.display())]
+    DuplicateShard {
+        shard: Shard,
+        first: PathBuf,
+        second: PathBuf,
+    },
+    #[error("{}", missing_shards(.shards, .entries))]
+    MissingShards {
+        shards: Vec<Shard>,
+        entries: Vec<String>,
+    },
+    #[error(
+        "entry {id} was judged twice: by shard {first_shard} ({}) and shard {second_shard} ({})",
+        .first_dir.display(), .second_dir.display()
+    )]
+    DuplicateEntry {
+        id: String,
+        first_shard: Shard,
+        first_dir: PathBuf,
+        second_shard: Shard,
+        second_dir: PathBuf,
+    },
+    #[error("{} of the batch judged by no shard: {}", counted(.ids.len(), "entry", "entries"), list(.ids, NAMED))]
+    MissingEntries { ids: Vec<String> },
+    #[error("{} (shard {shard}) judged {}, which {} not in the batch's entries", .dir.display(), list(.ids, NAMED), if .ids.len() == 1 { "is" } else { "are" })]
+    UnknownEntries {
+        dir: PathBuf,
+        shard: Shard,
+        ids: Vec<String>,
+    },
+    /// A result or traces file of a shard that is not as its shard left it.
+    #[error("{}: {problem}", .path.display())]
+    Entry { path: PathBuf, problem: String },
+    #[error("output folder {}: {problem}", .path.display())]
+    OutDir { path: PathBuf, problem: String },
+    /// The checks passed, but the merged files could not all be written: run the merge again.
+    #[error("{} could not be written: {source}; run the merge again", .path.display())]
+    Write {
+        path: PathBuf,
+        #[source]
+        source: std::io::Error,
+    },
+}
+
+impl MergeError {
+    /// The shards were fine; writing the merged folder failed.
+    pub fn is_write_failure(&self) -> bool {
+        matches!(self, MergeError::Write { .. })
+    }
+}
+
+/// `1 entry`, `2 entries`.
+fn counted(n: usize, one: &str, many: &str) -> String {
+    format!("{n} {}", if n == 1 { one } else { many })
+}
+
+/// `shard 2/4 is missing (no folder given holds it): its 5 entries were not judged (a, b, …);
+/// run `armbench batch ENTRIES --out DIR --shard 2/4` and merge again`.
+fn missing_shards(shards: &[Shard], entries: &[String]) -> String {
+    let one = shards.len() == 1;
+    let named = if entries.is_empty() {
+        String::new()
+    } else {
+        format!(" ({})", list(entries, NAMED))
+    };
+    format!(
+        "{} {} missing (no folder given holds {}): {} {} not judged{named}; run `armbench batch ENTRIES --out DIR --shard {}` {}and merge again",
+        if one { "shard" } else { "shards" },
+        list(shards, usize::MAX),
+        if one { "it" } else { "them" },
+        if one { "its" } else { "their" },
+        counted(entries.len(), "entry was", "entries were"),
+        if one {
+            shards[0].to_string()
+        } else {
+            "K/N".into()
+        },
+        if one { "" } else { "for each " },
+    )
+}
+
+/// At most `named` items, then `and N more`.
+fn list<T: fmt::Display>(items: &[T], named: usize) -> String {
+    let mut text: Vec<String> = items.iter().take(named).map(|i| i.to_string()).collect();
+    if items.len() > named {
+        text.push(format!("and {} more", items.len() - named));
+    }
+    text.join(", ")
+}
+
+/// One shard folder read and checked.
+#[derive(Debug, Clone, Copy)]
+pub enum MergeProgress<'a> {
+    /// `[2/4] shard 1/4 (DIR): 5 entries`
+    Shard {
+        done: usize,
+        total: usize,
+        dir: &'a Path,
+        shard: Shard,
+        entries: usize,
+    },
+}
+
+impl fmt::Display for MergeProgress<'_> {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            MergeProgress::Shard {
+                done,
+                total,
+                dir,
+                shard,
+                entries,
+            } => {
+                write!(
+                    f,
+                    "[{done}/{total}] shard {shard} ({}): {entries} entries",
+                    dir.display()
+                )
+            }
+        }
+    }
+}
+
+/// A merge that ran to the end.
+#[derive(Debug, Clone)]
+pub struct MergeSummary {
+    pub shards: usize,
+    pub entries: usize,
+    /// Entries per verdict, in [`Verdict`] order: valid, requirement missed, disqualified, not judged.
+    pub verdicts: [usize; 4],
+    pub elapsed: Duration,
+    pub leaderboard: PathBuf,
+}
+
+impl MergeSummary {
+    /// Entries merged per second of the whole merge.
+    pub fn entries_per_second(&self) -> f64 {
+        self.entries as f64 / self.elapsed.as_secs_f64().max(1e-9)
+    }
+}
+
+impl fmt::Display for MergeSummary {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        let [valid, missed, disqualified, not_judged] = self.verdicts;
+        write!(
+            f,
+            "merge: {} entries from {} shards in {:.2} s ({:.1} entries/s); {valid} valid, {missed} requirement missed, \
+             {disqualified} disqualified, {not_judged} not judged; leaderboard {}",
+            self.entries,
+            self.shards,
+            self.elapsed.as_secs_f64(),
+            self.entries_per_second(),
+            self.leaderboard.display()
+        )
+    }
+}
+
+fn verdict_slot(v: Verdict) -> usize {
+    match v {
+        Verdict::Valid => 0,
+        Verdict::RequirementMissed => 1,
+        Verdict::Disqualified => 2,
+        Verdict::NotJudged => 3,
+    }
+}
+
+struct ShardIn {
+    dir: PathBuf,
+    shard: Shard,
+    doc: ShardDoc,
+    /// Held while merging: a batch cannot rewrite the shard meanwhile.
+    _lock: Option<OutputLock>,
+}
+
+fn shard_problem(dir: &Path, problem: impl Into<String>) -> MergeError {
+    MergeError::ShardDir {
+        dir: dir.to_path_buf(),
+        problem: problem.into(),
+    }
+}
+
+fn read_shard(dir: &Path) -> Result<ShardIn, MergeError> {
+    if !dir.is_dir() {
+        return Err(shard_problem(
+            dir,
+            if dir.exists() {
+                "not a folder"
+            } else {
+                "no such folder (has its shard run?)"
+            },
+        ));
+    }
+    let path = dir.join(SHARD_FILE);
+    let bytes = match std::fs::read(&path) {
+        Ok(b) => b,
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => {
+            return Err(shard_problem(
+                dir,
+                format!(
+                    "has no {SHARD_FILE}: its shard has not finished (run the same `armbench batch … --shard K/N` again: it resumes), or it is not a shard's folder"
+                ),
+            ));
+        }
+        Err(e) => {
+            return Err(shard_problem(
+                dir,
+                format!("{SHARD_FILE} cannot be read: {e}"),
+            ));
+        }
+    };
+    #[derive(serde::Deserialize)]
+    struct Schema {
+        schema: String,
+    }
+    match serde_json::from_slice::<Schema>(&bytes) {
+        Ok(s) if s.schema == SHARD_SCHEMA => {}
+        Ok(s) => {
+            return Err(shard_problem(
+                dir,
+                format!(
+                    "{SHARD_FILE} is {:?}, this judge reads {SHARD_SCHEMA}",
+                    s.schema
+                ),
+            ));
+        }
+        Err(e) => {
+            return Err(shard_problem(
+                dir,
+                format!("{SHARD_FILE} is not a shard document: {e}"),
+            ));
+        }
+    }
+    let doc: ShardDoc = serde_json::from_slice(&bytes)
+        .map_err(|e| shard_problem(dir, format!("{SHARD_FILE} is not a shard document: {e}")))?;
+    if doc.assignment != SHARD_ASSIGNMENT {
+        return Err(shard_problem(
+            dir,
+            format!(
+                "{SHARD_FILE} assigns entries by {:?}, this judge by {SHARD_ASSIGNMENT:?}",
+                doc.assignment
+            ),
+        ));
+    }
+    let shard = Shard::new(doc.shard_index, doc.shard_count).map_err(|e| {
+        shard_problem(
+            dir,
+            format!(
+                "{SHARD_FILE}: shard {}/{}: {e}",
+                doc.shard_index, doc.shard_count
+            ),
+        )
+    })?;
+    Ok(ShardIn {
+        dir: dir.to_path_buf(),
+        shard,
+        doc,
+        _lock: None,
+    })
+}
+
+fn options_text(o: &OptionsDoc) -> String {
+    serde_json::to_string(o).unwrap_or_else(|_| format!("{o:?}"))
+}
+
+fn scenario_text(s: &ScenarioDoc) -> String {
+    match &s.commitment_sha256 {
+        Some(c) => format!("{} (commitment {c})", s.kind),
+        None => s.kind.clone(),
+    }
+}
+
+/// The first way `b`'s list of the batch's entries differs from `a`'s.
+fn entries_text(this: &[String], other: &[String]) -> String {
+    let missing = other.iter().find(|id| !this.contains(id));
+    let extra = this.iter().find(|id| !other.contains(id));
+    match (extra, missing) {
+        (Some(id), _) => format!("{} entries, among them {id}", this.len()),
+        (None, Some(id)) => format!("{} entries, without {id}", this.len()),
+        (None, None) => format!("{} entries in another order", this.len()),
+    }
+}
+
+/// Refuses `b` unless it is of the same batch as `a`.
+fn check_same_batch(a: &ShardIn, b: &ShardIn) -> Result<(), MergeError> {
+    let mixed = |what, first_value: String, value: String| MergeError::Mixed {
+        what,
+        first_dir: a.dir.clone(),
+        first_shard: a.shard,
+        first_value,
+        dir: b.dir.clone(),
+        shard: b.shard,
+        value,
+    };
+    let (x, y) = (&a.doc, &b.doc);
+    if x.shard_count != y.shard_count {
+        return Err(mixed(
+            "shard count",
+            x.shard_count.to_string(),
+            y.shard_count.to_string(),
+        ));
+    }
+    if x.scoring_revision != y.scoring_revision {
+        return Err(mixed(
+            "scoring revision",
+            x.scoring_revision.to_string(),
+            y.scoring_revision.to_string(),
+        ));
+    }
+    if x.options != y.options {
+        return Err(mixed(
+            "options",
+            options_text(&x.options),
+            options_text(&y.options),
+        ));
+    }
+    if x.scenario != y.scenario {
+        return Err(mixed(
+            "scenario",
+            scenario_text(&x.scenario),
+            scenario_text(&y.scenario),
+        ));
+    }
+    if x.traces != y.traces {
+        let t = |on: bool| {
+            if on {
+                "traces kept"
+            } else {
+                "no traces (--no-traces)"
+            }
+            .to_string()
+        };
+        return Err(mixed("traces", t(x.traces), t(y.traces)));
+    }
+    if x.batch_entries != y.batch_entries {
+        return Err(mixed(
+            "entries folder",
+            entries_text(&x.batch_entries, &y.batch_entries),
+            entries_text(&y.batch_entries, &x.batch_entries),
+        ));
+    }
+    Ok(())
+}
+
+/// `path` made absolute and canonical where it exists (for comparing folders).
+fn canonical(path: &Path) -> PathBuf {
+    path.canonicalize()
+        .or_else(|_| std::path::absolute(path))
+        .unwrap_or_else(|_| path.to_path_buf())
+}
+
+/// One entry, checked: where its files are and its result as read.
+struct Checked<'a> {
+    entry: &'a ShardEntryDoc,
+    dir: &'a Path,
+    result: ResultDoc,
+}
+
+/// Reads and checks the result of `entry` in `shard`'s folder.
+fn check_entry<'a>(
+    shard: &'a ShardIn,
+    entry: &'a ShardEntryDoc,
+) -> Result<Checked<'a>, MergeError> {
+    let files = EntryFiles::new(&shard.dir, &entry.id);
+    let problem = |path: &Path, problem: String| MergeError::Entry {
+        path: path.to_path_buf(),
+        problem,
+    };
+    let bytes = std::fs::read(&files.result).map_err(|e| {
+        problem(
+            &files.result,
+            format!("cannot be read ({e}); run shard {} again", shard.shard),
+        )
+    })?;
+    if sha256_hex(&bytes) != entry.result_sha256 {
+        return Err(problem(
+            &files.result,
+            format!(
+                "changed since shard {} finished (its SHA-256 is not the one {SHARD_FILE} records); run the shard again",
+                shard.shard
+            ),
+        ));
+    }
+    let result: ResultDoc = serde_json::from_slice(&bytes)
+        .map_err(|e| problem(&files.result, format!("not a result document: {e}")))?;
+    let doc = &shard.doc;
+    let differs = if result.scoring_revision != doc.scoring_revision {
+        Some(format!(
+            "scoring revision {}, its shard {}",
+            result.scoring_revision, doc.scoring_revision
+        ))
+    } else if result.options != doc.options {
+        Some(format!(
+            "options {}, its shard {}",
+            options_text(&result.options),
+            options_text(&doc.options)
+        ))
+    } else if result.scenario != doc.scenario {
+        Some(format!(
+            "scenario {}, its shard {}",
+            scenario_text(&result.scenario),
+            scenario_text(&doc.scenario)
+        ))
+    } else {
+        None
+    };
+    if let Some(d) = differs {
+        return Err(problem(&files.result, format!("records {d}")));
+    }
+    if entry.traces && !files.traces.is_file() {
+        return Err(problem(
+            &files.traces,
+            format!(
+                "missing (shard {} recorded it); run the shard again",
+                shard.shard
+            ),
+        ));
+    }
+    Ok(Checked {
+        entry,
+        dir: &shard.dir,
+        result,
+    })
+}
+
+/// Places `src` at `dest` atomically: a hard link (no copy, the same bytes) when both are on one
+/// file system, a copy otherwise. Nothing to do when `dest` is `src` already.
+fn place(src: &Path, dest: &Path) -> std::io::Result<()> {
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::MetadataExt;
+        if let (Ok(a), Ok(b)) = (std::fs::metadata(src), std::fs::metadata(dest))
+            && (a.dev(), a.ino()) == (b.dev(), b.ino())
+        {
+            return Ok(());
+        }
+    }
+    let dir = dest.parent().unwrap_or(Path::new("."));
+    let name = dest
+        .file_name()
+        .map(|n| n.to_string_lossy().into_owned())
+        .unwrap_or_default();
+    let tmp = dir.join(format!("{TEMP_PREFIX}merge-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_file(&tmp);
+    if std::fs::hard_link(src, &tmp).is_err() {
+        std::fs::copy(src, &tmp)?;
+        std::fs::File::open(&tmp)?.sync_all()?;
+    }
+    std::fs::rename(&tmp, dest).inspect_err(|_| {
+        let _ = std::fs::remove_file(&tmp);
+    })
+}
+
+/// Merges the shard folders of `options` into its output folder (see the module docs), calling
+/// `progress` after each shard is checked.
+pub fn run_merge(
+    options: &MergeOptions,
+    progress: &dyn Fn(MergeProgress<'_>),
+) -> Result<MergeSummary, MergeError> {
+    let start = Instant::now();
+    if options.shard_dirs.is_empty() {
+        return Err(MergeError::NoShards);
+    }
+    let out = &options.out_dir;
+    let out_canonical = canonical(out);
+    for dir in &options.shard_dirs {
+        if canonical(dir) == out_canonical {
+            return Err(MergeError::OutDir {
+                path: out.clone(),
+                problem: format!("is the shard folder {}; give another one", dir.display()),
+            });
+        }
+    }
+
+    // Every shard document, and that they are one batch.
+    let mut shards: Vec<ShardIn> = Vec::with_capacity(options.shard_dirs.len());
+    for dir in &options.shard_dirs {
+        let shard = read_shard(dir)?;
+        if let Some(first) = shards.first() {
+            check_same_batch(first, &shard)?;
+        }
+        if let Some(twin) = shards.iter().find(|s| s.shard == shard.shard) {
+            return Err(MergeError::DuplicateShard {
+                shard: shard.shard,
+                first: twin.dir.clone(),
+                second: shard.dir,
+            });
+        }
+        shards.push(shard);
+    }
+    let count = shards[0].shard.count();
+    if shards[0].doc.scoring_revision != SCORING_REVISION {
+        return Err(shard_problem(
+            &shards[0].dir,
+            format!(
+                "judged with scoring revision {}, this judge's is {SCORING_REVISION}: judge the shards again with this judge",
+                shards[0].doc.scoring_revision
+            ),
+        ));
+    }
+    let batch_entries = shards[0].doc.batch_entries.clone();
+
+    // Every entry judged exactly once.
+    let mut by_id: HashMap<&str, (usize, &ShardEntryDoc)> = HashMap::new();
+    for (i, shard) in shards.iter().enumerate() {
+        for entry in &shard.doc.entries {
+            if let Some((j, _)) = by_id.insert(&entry.id, (i, entry)) {
+                return Err(MergeError::DuplicateEntry {
+                    id: entry.id.clone(),
+                    first_shard: shards[j].shard,
+                    first_dir: shards[j].dir.clone(),
+                    second_shard: shard.shard,
+                    second_dir: shard.dir.clone(),
+                });
+            }
+        }
+    }
+    let present: std::collections::HashSet<u32> = shards.iter().map(|s| s.shard.index()).collect();
+    let missing: Vec<Shard> = (0..count)
+        .filter(|k| !present.contains(k))
+        .map(|k| Shard::new(k, count).expect("k < count"))
+        .collect();
+    if !missing.is_empty() {
+        let entries: Vec<String> = batch_entries
+            .iter()
+            .filter(|id| missing.iter().any(|s| s.holds(id)) && !by_id.contains_key(id.as_str()))
+            .cloned()
+            .collect();
+        return Err(MergeError::MissingShards {
+            shards: missing,
+            entries,
+        });
+    }
+    let in_batch: std::collections::HashSet<&str> =
+        batch_entries.iter().map(String::as_str).collect();
+    for shard in &shards {
+        let unknown: Vec<String> = shard
+            .doc
+            .entries
+            .iter()
+            .filter(|e| !in_batch.contains(e.id.as_str()))
+            .map(|e| e.id.clone())
+            .collect();
+        if !unknown.is_empty() {
+            return Err(MergeError::UnknownEntries {
+                dir: shard.dir.clone(),
+                shard: shard.shard,
+                ids: unknown,
+            });
+        }
+    }
+    let unjudged: Vec<String> = batch_entries
+        .iter()
+        .filter(|id| !by_id.contains_key(id.as_str()))
+        .cloned()
+        .collect();
+    if !unjudged.is_empty() {
+        return Err(MergeError::MissingEntries { ids: unjudged });
+    }
+
+    // No batch may rewrite a shard while it is merged. Best effort: a shard folder on a
+    // read-only volume cannot be locked, and needs no lock.
+    for shard in &mut shards {
+        match OutputLock::acquire(&shard.dir) {
+            Ok(Some(lock)) => shard._lock = Some(lock),
+            Ok(None) => {
+                return Err(shard_problem(
+                    &shard.dir,
+                    "a batch is writing to it; merge once it has finished",
+                ));
+            }
+            Err(_) => {}
+        }
+    }
+
+    // Every result as its shard wrote it.
+    let mut checked: BTreeMap<&str, Checked<'_>> = BTreeMap::new();
+    let total = shards.len();
+    // In shard order, for the progress lines.
+    let mut order: Vec<usize> = (0..shards.len()).collect();
+    order.sort_by_key(|&i| shards[i].shard.index());
+    for (done, &i) in order.iter().enumerate() {
+        let shard = &shards[i];
+        for entry in &shard.doc.entries {
+            checked.insert(&entry.id, check_entry(shard, entry)?);
+        }
+        progress(MergeProgress::Shard {
+            done: done + 1,
+            total,
+            dir: &shard.dir,
+            shard: shard.shard,
+            entries: shard.doc.entries.len(),
+        });
+    }
+
+    // Only now is anything written.
+    let out_error = |problem: String| MergeError::OutDir {
+        path: out.clone(),
+        problem,
+    };
+    let write_error = |path: &Path, source| MergeError::Write {
+        path: path.to_path_buf(),
+        source,
+    };
+    for dir in [out.clone(), out.join("results"), out.join("traces")] {
+        std::fs::create_dir_all(&dir).map_err(|e| write_error(&dir, e))?;
+    }
+    let _lock = OutputLock::acquire(out)
+        .map_err(|e| out_error(format!("cannot lock: {e}")))?
+        .ok_or_else(|| out_error("a batch or merge is writing to it".into()))?;
+    for dir in [out.join("results"), out.join("traces"), out.clone()] {
+        store::remove_stale_temps(&dir).map_err(|e| write_error(&dir, e))?;
+    }
+    // A merged folder is never taken for a shard.
+    let shard_file = out.join(SHARD_FILE);
+    store::remove_if_present(&shard_file).map_err(|e| write_error(&shard_file, e))?;
+    let mut ranked = Vec::with_capacity(batch_entries.len());
+    let mut verdicts = [0usize; 4];
+    for id in &batch_entries {
+        let c = checked
+            .remove(id.as_str())
+            .expect("every entry was checked");
+        let (from, to) = (EntryFiles::new(c.dir, id), EntryFiles::new(out, id));
+        if c.entry.traces {
+            place(&from.traces, &to.traces).map_err(|e| write_error(&to.traces, e))?;
+        } else {
+            store::remove_if_present(&to.traces).map_err(|e| write_error(&to.traces, e))?;
+        }
+        place(&from.result, &to.result).map_err(|e| write_error(&to.result, e))?;
+        verdicts[verdict_slot(c.result.verdict)] += 1;
+        ranked.push((id.clone(), c.result, c.entry.traces));
+    }
+    for dir in [out.join("traces"), out.join("results")] {
+        sync_dir(&dir).map_err(|e| write_error(&dir, e))?;
+    }
+    let leaderboard = write_leaderboard(out, &ranked).map_err(|e| match e {
+        BatchError::Leaderboard { path, source } => MergeError::Write { path, source },
+        other => MergeError::Write {
+            path: out.join(LEADERBOARD_FILE),
+            source: std::io::Error::other(other.to_string()),
+        },
+    })?;
+    Ok(MergeSummary {
+        shards: total,
+        entries: batch_entries.len(),
+        verdicts,
+        elapsed: start.elapsed(),
+        leaderboard,
+    })
+}
+
+#[cfg(unix)]
+fn sync_dir(dir: &Path) -> std::io::Result<()> {
+    std::fs::File::open(dir)?.sync_all()
+}
+
+#[cfg(not(unix))]
+fn sync_dir(_dir: &Path) -> std::io::Result<()> {
+    Ok(())
+}
