@@ -39,8 +39,18 @@ pub mod limits {
     pub const STEP_FUEL: u64 = 100_000;
     /// Fuel for instantiation (the start function) plus the optional init export, together.
     pub const SETUP_FUEL: u64 = 100_000_000;
-    /// Wall-clock backstop for one whole run (110 001 steps), seconds.
-    pub const RUN_WALL_CLOCK_S: u64 = 120;
+    /// Fuel for all the steps of one run together: 20 000 units a step on average, so a step
+    /// may use up to [`STEP_FUEL`] but a run cannot use it at every step. With the setup fuel it
+    /// bounds a run's judging time on every machine (README §5).
+    pub const RUN_FUEL: u64 = 20_000 * super::SAMPLES_PER_RUN as u64;
+    /// Wall-clock backstop for one whole run (110 001 steps), seconds: only a judge bug can
+    /// reach it, since fuel bounds every legal run far below it (README §5).
+    pub const RUN_WALL_CLOCK_S: u64 = 900;
+    /// CPU time for turning a module's text into its binary, and again for compiling the
+    /// binary (each in a process of its own), seconds.
+    pub const COMPILE_CPU_TIME_S: u64 = 30;
+    /// Address space of each of those processes, bytes.
+    pub const COMPILE_ADDRESS_SPACE_BYTES: u64 = 2 << 30;
 }
 
 #[cfg(test)]
@@ -68,7 +78,10 @@ mod tests {
             "512 KiB",
             "| 100 000 |",
             "| 100 000 000 |",
-            "120 s",
+            "| 2 200 020 000 |",
+            "900 s",
+            "30 s of CPU time",
+            "2 GiB of address space",
             "±20 Nm",
             "**0.5 ms**",
             "**110 001**",
@@ -82,7 +95,10 @@ mod tests {
         assert_eq!(limits::MAX_WASM_STACK_BYTES, 512 << 10);
         assert_eq!(limits::STEP_FUEL, 100_000);
         assert_eq!(limits::SETUP_FUEL, 100_000_000);
-        assert_eq!(limits::RUN_WALL_CLOCK_S, 120);
+        assert_eq!(limits::RUN_FUEL, 2_200_020_000);
+        assert_eq!(limits::RUN_WALL_CLOCK_S, 900);
+        assert_eq!(limits::COMPILE_CPU_TIME_S, 30);
+        assert_eq!(limits::COMPILE_ADDRESS_SPACE_BYTES, 2 << 30);
         assert_eq!(TORQUE_LIMIT_NM, 20.0);
         assert_eq!(SAMPLE_TIME_S, 0.5e-3);
         assert_eq!(f64::from(SAMPLES_PER_RUN - 1) * SAMPLE_TIME_S, 55.0);

@@ -64,4 +64,10 @@ pub use evaluation::{Entry, Evaluation, Judge, JudgeOptions, judge_native};
 ///   element entries, …; controller-abi §5) are refused before compiling, where some loaded
 ///   before; a failure of the judge's own (an allocation, a reservation) is no longer a verdict.
 ///   No figure of the samples changes.
-pub const SCORING_REVISION: u32 = 5;
+/// - 6: fuel means time (controller-abi §5): the operators that call into the runtime
+///   (`memory.grow`, `ref.func`, `table.*`, the bulk operations, ...) cost their price instead
+///   of one unit, every run has a total for its steps (`RUN_FUEL`), the code section and one
+///   function body have size limits, and compilation runs under CPU and address-space bounds.
+///   Fuel counts of modules that use those operators change; a module that spends the run's
+///   total is stopped. No figure of the samples changes.
+pub const SCORING_REVISION: u32 = 6;

@@ -16,6 +16,8 @@ use armbench_core::controller::{ControllerFault, FallibleController, StepCost};
 pub const PHASE_INSTANTIATION: &str = "instantiation";
 pub const PHASE_INIT: &str = "init";
 pub const PHASE_STEP: &str = "step";
+/// A step that ran out of the run's total ([`SandboxLimits::run_fuel`]) rather than its own.
+pub const PHASE_RUN: &str = "the run's steps together";
 /// The trial call of `armbench_abi_version` made when a module is loaded.
 pub const PHASE_ABI_VERSION: &str = "armbench_abi_version";
 
@@ -103,6 +105,8 @@ pub struct WasmController {
     store: Store<StoreState>,
     step: TypedFunc<f64, f64>,
     step_fuel: u64,
+    /// What is left of the run's total for the steps still to come.
+    run_fuel_left: u64,
     cost: StepCost,
     setup_fuel_used: u64,
     fault: Option<ControllerFault>,
@@ -150,6 +154,7 @@ impl WasmController {
             store,
             step,
             step_fuel: limits.step_fuel,
+            run_fuel_left: limits.run_fuel,
             cost: StepCost::default(),
             setup_fuel_used,
             fault: None,
@@ -170,17 +175,20 @@ impl WasmController {
 }
 
 impl FallibleController for WasmController {
-    /// One call of `step` under a fresh per-step fuel budget. The hot path is two stores to
-    /// the store's fuel counter, the typed call and a few adds: no allocation, no lookup.
+    /// One call of `step` under a fresh per-step fuel budget, or what is left of the run's
+    /// total when that is less. The hot path is two stores to the store's fuel counter, the
+    /// typed call and a few adds: no allocation, no lookup.
     #[inline]
     fn try_step(&mut self, y: f64) -> Result<f64, ControllerFault> {
         if let Some(fault) = &self.fault {
             return Err(fault.clone());
         }
-        set_fuel(&mut self.store, self.step_fuel);
+        let budget = self.step_fuel.min(self.run_fuel_left);
+        set_fuel(&mut self.store, budget);
         match self.step.call(&mut self.store, y) {
             Ok(u) => {
-                let used = self.step_fuel - self.store.get_fuel().unwrap_or(0);
+                let used = budget - self.store.get_fuel().unwrap_or(0);
+                self.run_fuel_left -= used;
                 self.cost.steps += 1;
                 self.cost.total_fuel += used;
                 self.cost.max_fuel = self.cost.max_fuel.max(used);
@@ -190,7 +198,14 @@ impl FallibleController for WasmController {
                 Ok(if u.is_nan() { f64::NAN } else { u })
             }
             Err(e) => {
-                let fault = match classify_error(&e, PHASE_STEP, self.step_fuel, &self.limits) {
+                // Out of fuel with less than a step's budget left of the run's: the run's total
+                // is what ran out.
+                let (phase, limit) = if budget < self.step_fuel {
+                    (PHASE_RUN, self.limits.run_fuel)
+                } else {
+                    (PHASE_STEP, self.step_fuel)
+                };
+                let fault = match classify_error(&e, phase, limit, &self.limits) {
                     InstanceError::Fault(fault) => fault,
                     InstanceError::Host(host) => {
                         self.host_failures.record(&host);
@@ -261,7 +276,7 @@ pub(crate) fn classify_error(
         // many tables, an initial table past the module's own maximum, ...).
         None => {
             let message = one_line(&format!("{error:#}"));
-            if phase == PHASE_STEP {
+            if phase == PHASE_STEP || phase == PHASE_RUN {
                 ControllerFault::Trap(message)
             } else {
                 ControllerFault::Instantiation(message)

@@ -2,8 +2,9 @@
 
 use std::time::Duration;
 
-use wasmtime::{Config, Engine, WasmBacktraceDetails};
+use wasmtime::{Config, Engine, OperatorCost, WasmBacktraceDetails};
 
+use super::isolation::{CompileWorker, registered_worker};
 use super::limits::SandboxLimits;
 
 /// How often the epoch ticker advances the engine's epoch. The wall-clock backstop is counted
@@ -25,6 +26,8 @@ pub const MEMORY_GUARD_BYTES: u64 = 64 * 1024;
 /// Why each setting:
 /// - **fuel**: the per-step compute budget must be the same on every machine, so it is counted
 ///   in instructions (fuel), not time; it also makes a step's cost a deterministic figure.
+///   The operators that call into the runtime are priced by what they cost ([`operator_prices`]),
+///   so that a unit of fuel costs about as much time whatever a module spends it on.
 /// - **epoch interruption**: fuel alone cannot stop a module that the host keeps calling
 ///   slowly, and a fuel bug must not hang the judge; a per-run deadline on a clock that ticks
 ///   in another thread costs one compare at loop heads and function entries, nothing per step
@@ -53,34 +56,59 @@ pub const MEMORY_GUARD_BYTES: u64 = 64 * 1024;
 pub struct WasmEngine {
     engine: Engine,
     limits: SandboxLimits,
+    /// Where modules are compiled: `None` in this process, or in a child process under bounds.
+    worker: Option<CompileWorker>,
 }
 
 impl std::fmt::Debug for WasmEngine {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         f.debug_struct("WasmEngine")
             .field("limits", &self.limits)
+            .field("worker", &self.worker)
             .finish_non_exhaustive()
     }
 }
 
 impl WasmEngine {
-    /// An engine enforcing the ABI v1 limits.
+    /// An engine enforcing the ABI v1 limits, compiling where this process compiles: in a child
+    /// process if one was registered with [`isolate_compilation`](super::isolate_compilation)
+    /// (the `armbench` command line does), in this process otherwise.
     pub fn new() -> anyhow::Result<Self> {
         Self::with_limits(SandboxLimits::ABI_V1)
     }
 
-    /// An engine enforcing other limits (tests; an experimental league).
+    /// An engine enforcing other limits (tests; an experimental league), compiling where this
+    /// process compiles (see [`WasmEngine::new`]).
     pub fn with_limits(limits: SandboxLimits) -> anyhow::Result<Self> {
-        let engine = Engine::new(&Self::config(&limits))?;
-        spawn_epoch_ticker(&engine)?;
-        Ok(WasmEngine { engine, limits })
+        Self::with_worker(limits, registered_worker().cloned())
     }
 
-    /// The one configuration every module is compiled with.
-    fn config(limits: &SandboxLimits) -> Config {
+    /// An engine that compiles in `worker`'s child processes (`None`: in this process).
+    pub fn with_worker(
+        limits: SandboxLimits,
+        worker: Option<CompileWorker>,
+    ) -> anyhow::Result<Self> {
+        let engine = Engine::new(&Self::config(&limits))?;
+        spawn_epoch_ticker(&engine)?;
+        Ok(WasmEngine {
+            engine,
+            limits,
+            worker,
+        })
+    }
+
+    /// Where this engine's modules are compiled (`None`: in this process).
+    pub fn worker(&self) -> Option<&CompileWorker> {
+        self.worker.as_ref()
+    }
+
+    /// The one configuration every module is compiled with (also by the compile worker, whose
+    /// compiled modules this engine must accept).
+    pub(crate) fn config(limits: &SandboxLimits) -> Config {
         let mut config = Config::new();
         config
             .consume_fuel(true)
+            .operator_cost(operator_prices())
             .epoch_interruption(true)
             .cranelift_nan_canonicalization(true)
             .relaxed_simd_deterministic(true)
@@ -117,6 +145,44 @@ impl WasmEngine {
             .unwrap_or(u64::MAX - 1)
             .saturating_add(1)
     }
+}
+
+/// The fuel price of each operator that does not cost what arithmetic costs: ABI version 1's
+/// table (`controller-abi/README.md` §5), calibrated by `examples/fuel_prices.rs`.
+///
+/// wasmtime charges 1 unit per operator (structural ones free) and, for the bulk operations, 1
+/// per byte or element on top. Measured on the judge's machine, a unit of arithmetic costs
+/// 0.2–3 ns, but a unit spent on an operator that calls into the runtime cost up to 80 ns
+/// (`ref.func`, which makes a function reference on first use, 160 ns a call), so a step within
+/// its budget could take 40 times as long as another. Each of these is priced at about its time
+/// in units of 1 ns, so a unit spent on it costs no more than a unit of arithmetic. Loads and
+/// stores stay at 1: every controller uses them, and what makes one slow (a cache or TLB miss)
+/// depends on the data, not the operator; the run's total budget bounds them instead
+/// (`controller-abi/README.md` §5 states the resulting bound).
+pub fn operator_prices() -> OperatorCost {
+    let mut cost = OperatorCost::new();
+    // Each of these is a call out of the compiled code into wasmtime's runtime.
+    cost.MemoryGrow = 32;
+    cost.TableGrow = 32;
+    cost.TableSet = 16;
+    cost.RefFunc = 255;
+    cost.ElemDrop = 16;
+    cost.DataDrop = 4;
+    cost.TableInit = 16;
+    cost.TableFill = 8;
+    cost.TableCopy = 8;
+    cost.MemoryFill = 8;
+    cost.MemoryInit = 8;
+    cost.MemoryCopy = 8;
+    // Growing commits address space a page at a time; the pages' first use is paid by the
+    // run's total (a fresh instance faults each 4 KiB page in once).
+    cost.variable.memory_grow_per_page = 16;
+    // Table elements are function references: writing one costs about two units.
+    cost.variable.table_fill_per_element = 2;
+    cost.variable.table_init_per_element = 2;
+    cost.variable.table_copy_per_element = 2;
+    cost.variable.table_grow_per_element = 2;
+    cost
 }
 
 /// Starts the thread that advances the epoch every [`EPOCH_TICK`]. It holds only a weak

@@ -104,15 +104,19 @@
 mod controller;
 mod engine;
 mod inspect;
+mod isolation;
 mod limits;
 mod module;
 mod structure;
 
 pub use controller::{
     HostError, HostFailures, InstanceError, PHASE_ABI_VERSION, PHASE_INIT, PHASE_INSTANTIATION,
-    PHASE_STEP, WasmController,
+    PHASE_RUN, PHASE_STEP, WasmController,
 };
-pub use engine::{EPOCH_TICK, MEMORY_GUARD_BYTES, WasmEngine};
+pub use engine::{EPOCH_TICK, MEMORY_GUARD_BYTES, WasmEngine, operator_prices};
+pub use isolation::{
+    CompileBounds, CompileWorker, WORKER_ARG, compile_worker_main, isolate_compilation,
+};
 pub use inspect::{ExportInfo, ImportInfo, Inspection, inspect, inspect_file};
 pub use limits::{LimitExceeded, SandboxLimits};
 pub use module::{ModuleError, PHASE_COMPILATION, WasmFormat, WasmModule, one_line, read_capped};

@@ -36,6 +36,8 @@ pub struct SandboxLimits {
     pub step_fuel: u64,
     /// Fuel for instantiation (the start function) plus `armbench_init`, together.
     pub setup_fuel: u64,
+    /// Fuel for all the calls of `step` of one run together.
+    pub run_fuel: u64,
     /// Wall-clock backstop for one whole run, from instantiation to the last step.
     pub run_wall_clock: Duration,
     /// The limits on the module's structure, checked before it is compiled.
@@ -55,6 +57,7 @@ impl SandboxLimits {
         max_wasm_stack_bytes: abi::MAX_WASM_STACK_BYTES,
         step_fuel: abi::STEP_FUEL,
         setup_fuel: abi::SETUP_FUEL,
+        run_fuel: abi::RUN_FUEL,
         run_wall_clock: Duration::from_secs(abi::RUN_WALL_CLOCK_S),
         structure: StructuralLimits::ABI_V1,
     };

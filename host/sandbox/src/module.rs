@@ -13,6 +13,7 @@ use super::controller::{
     classify_error, is_host_failure,
 };
 use super::engine::WasmEngine;
+use super::isolation::{Job, run_in_child};
 use super::structure::{ScanError, StructureError, scan};
 use armbench_core::controller::{ControllerFactory, ControllerFault, FallibleController};
 
@@ -57,6 +58,10 @@ pub enum ModuleError {
     /// start function, initial memory over the cap, ...
     #[error("instantiating the module failed: {0}")]
     Setup(ControllerFault),
+    /// Compiling went over one of the bounds of the compile worker (`CompileBounds`): a verdict,
+    /// like a structural limit, though one whose edge depends on the machine's speed.
+    #[error("compiling the module went over the judge's bound of {bound}")]
+    CompilationBound { bound: String },
     /// Not the module's fault: the judge's machine failed while compiling it or making its trial
     /// instance (see [`HostError`]). Never a verdict, never to be recorded or reused.
     #[error(transparent)]
@@ -308,23 +313,42 @@ pub(crate) fn compile(engine: &WasmEngine, bytes: &[u8]) -> Result<Module, Modul
         };
         return Err(ModuleError::NotWasm { reason });
     }
-    let binary = match format {
-        WasmFormat::Text => wat::parse_bytes(bytes).map_err(|e| text_error(&e))?,
+    let worker = engine.worker();
+    let binary = match (format, worker) {
+        (WasmFormat::Text, None) => wat::parse_bytes(bytes).map_err(|e| text_error(&e))?,
+        (WasmFormat::Text, Some(worker)) => std::borrow::Cow::Owned(run_in_child(
+            worker,
+            engine.limits(),
+            Job::TextToBinary,
+            bytes,
+        )?),
         _ => std::borrow::Cow::Borrowed(bytes),
     };
     check_structure(engine, &binary)?;
-    Module::from_binary(engine.engine(), &binary).map_err(|e| {
-        if is_host_failure(&e) {
-            ModuleError::Host(HostError {
-                phase: PHASE_COMPILATION,
-                message: one_line(&format!("{e:#}")),
-            })
-        } else {
-            ModuleError::Invalid {
-                reason: one_line(&format!("{e:#}")),
+    let host = |e: &wasmtime::Error| {
+        ModuleError::Host(HostError {
+            phase: PHASE_COMPILATION,
+            message: one_line(&format!("{e:#}")),
+        })
+    };
+    match worker {
+        None => Module::from_binary(engine.engine(), &binary).map_err(|e| {
+            if is_host_failure(&e) {
+                host(&e)
+            } else {
+                ModuleError::Invalid {
+                    reason: one_line(&format!("{e:#}")),
+                }
             }
+        }),
+        Some(worker) => {
+            let artifact = run_in_child(worker, engine.limits(), Job::Compile, &binary)?;
+            // SAFETY: the artifact is what wasmtime's own compiler made of this binary in our
+            // worker, this program with the same engine settings (see `isolation`); wasmtime
+            // checks its version, settings and target and refuses a mismatch.
+            unsafe { Module::deserialize(engine.engine(), &artifact) }.map_err(|e| host(&e))
         }
-    })
+    }
 }
 
 /// The structural limits, checked on a binary before it is compiled.
@@ -341,7 +365,7 @@ pub(crate) fn check_structure(engine: &WasmEngine, binary: &[u8]) -> Result<(), 
 /// A WebAssembly text that does not parse: its first line (the message) and where. The `wat`
 /// error prints `message\n --> <anon>:LINE:COLUMN` and the quoted line, or, for a column past
 /// 500, `message at <anon>:LINE:COLUMN`.
-fn text_error(error: &wat::Error) -> ModuleError {
+pub(crate) fn text_error(error: &wat::Error) -> ModuleError {
     let full = error.to_string();
     let first = full.lines().next().unwrap_or_default().trim();
     let (what, location) = match full

@@ -49,6 +49,10 @@ pub struct StructuralLimits {
     pub max_element_entries: u64,
     /// Data segments (their bytes are part of the module, so the module's size caps those).
     pub max_data_segments: u64,
+    /// Bytes of the code section: every function body together. The compiler's time grows
+    /// with the code it is given (8 MiB of plain calls took 30–49 s), so no per-function count
+    /// can bound it alone.
+    pub max_code_bytes: u64,
     /// Bytes of one function body (its locals declaration and its code).
     pub max_function_bytes: u64,
     /// Locals of one function, its parameters included.
@@ -84,7 +88,8 @@ impl StructuralLimits {
         max_element_segments: 10_000,
         max_element_entries: 100_000,
         max_data_segments: 10_000,
-        max_function_bytes: 1 << 20,
+        max_code_bytes: 1 << 20,
+        max_function_bytes: 256 << 10,
         max_function_locals: 5_000,
         max_function_blocks: 5_000,
         max_function_loops: 1_000,
@@ -107,6 +112,7 @@ impl StructuralLimits {
         max_element_segments: u64::MAX,
         max_element_entries: u64::MAX,
         max_data_segments: u64::MAX,
+        max_code_bytes: u64::MAX,
         max_function_bytes: u64::MAX,
         max_function_locals: u64::MAX,
         max_function_blocks: u64::MAX,
@@ -138,6 +144,8 @@ pub enum ModuleCount {
     ElementSegments,
     ElementEntries,
     DataSegments,
+    /// Bytes of the code section.
+    CodeBytes,
     /// `block`, `loop`, `if`, `try`, `try_table` over all functions.
     Blocks,
     /// `loop` over all functions.
@@ -159,6 +167,7 @@ impl ModuleCount {
             ModuleCount::ElementSegments => "element segments",
             ModuleCount::ElementEntries => "element-segment entries",
             ModuleCount::DataSegments => "data segments",
+            ModuleCount::CodeBytes => "bytes of code (all function bodies together)",
             ModuleCount::Blocks => "block, loop, if and try instructions",
             ModuleCount::Loops => "loops",
             ModuleCount::LocalsTimesLoops => "locals times loops (summed over the functions)",
@@ -242,6 +251,7 @@ pub struct ModuleShape {
     pub element_segments: u64,
     pub element_entries: u64,
     pub data_segments: u64,
+    pub code_bytes: u64,
     /// The largest value of each count over the module's functions.
     pub max_function_bytes: u64,
     pub max_function_locals: u64,
@@ -467,7 +477,14 @@ impl Scanner<'_> {
                     ModuleCount::DataSegments,
                 )?;
             }
-            Payload::CodeSectionStart { count, .. } => {
+            Payload::CodeSectionStart { count, size, .. } => {
+                // Checked before any body is read.
+                add(
+                    &mut s.code_bytes,
+                    u64::from(size),
+                    l.max_code_bytes,
+                    ModuleCount::CodeBytes,
+                )?;
                 // Normally equal to the function section's count; a module whose code section
                 // claims more is invalid, but it must not be read body by body first.
                 let defined = u64::from(count);

@@ -203,8 +203,8 @@ fn nested_loops_over_forty_thousand_locals_are_refused() {
 }
 
 /// 2.5 million nested loops (7.5 MB): compiling was killed at 600 s and 5.3 GiB. All in one
-/// function, so the body's size is over its limit first; the same nest cut to fit in one body
-/// is over the nesting depth.
+/// function, so the code section's size is over its limit first (read before the body); the
+/// same nest cut to fit in one body is over the nesting depth.
 #[test]
 fn millions_of_nested_loops_are_refused() {
     let nest = |depth: usize| {
@@ -222,16 +222,15 @@ fn millions_of_nested_loops_are_refused() {
     assert!(
         matches!(
             e,
-            StructureError::Function {
-                function: 1,
-                what: FunctionCount::Bytes,
+            StructureError::Module {
+                what: ModuleCount::CodeBytes,
                 limit: 1_048_576,
                 ..
             }
         ),
         "{e}"
     );
-    let e = structure_error("300 000 nested loops", &nest(300_000));
+    let e = structure_error("80 000 nested loops", &nest(80_000));
     assert_eq!(
         e,
         StructureError::Function {
@@ -312,11 +311,11 @@ fn long_runs_of_loops_and_ifs_in_one_function_are_refused() {
     );
 
     let mut code = Vec::new();
-    for _ in 0..100_000 {
+    for _ in 0..50_000 {
         code.extend_from_slice(&[0x41, 0x00, 0x04, 0x40, END]); // i32.const 0, if, end
     }
     f64_const(&mut code, 0.0);
-    let e = structure_error("100 000 ifs in a row", &Builder::step(0, code).build());
+    let e = structure_error("50 000 ifs in a row", &Builder::step(0, code).build());
     assert_eq!(
         e,
         StructureError::Function {
@@ -422,6 +421,7 @@ fn tiny_limits() -> StructuralLimits {
         max_element_segments: 2,
         max_element_entries: 5,
         max_data_segments: 2,
+        max_code_bytes: 400,
         max_function_bytes: 200,
         max_function_locals: 6,
         max_function_blocks: 6,
@@ -654,6 +654,40 @@ fn every_function_count_is_refused_exactly_past_its_limit() {
     ));
 }
 
+/// The code section as a whole (every body within its own limit): 8 MiB of plain calls over
+/// many functions compiled for 30–49 s, which no per-function count could stop.
+#[test]
+fn the_code_section_is_refused_past_its_size_before_any_body_is_read() {
+    // Two functions of `nops` besides the ABI's two (the tiny limit is four functions).
+    let section = |nops: u64| {
+        abi_module(
+            &repeat(&format!("(func {})", repeat("nop ", nops)), 2),
+            "(local.get 0)",
+        )
+    };
+    let fits = (1..200)
+        .rev()
+        .find(|&n| tiny_verdict(&section(n)).is_ok())
+        .unwrap();
+    let e = tiny_verdict(&section(fits + 1)).unwrap_err();
+    assert!(
+        matches!(
+            e,
+            ModuleError::Structure(StructureError::Module {
+                what: ModuleCount::CodeBytes,
+                limit: 400,
+                ..
+            })
+        ),
+        "{e}"
+    );
+    assert!(
+        e.to_string()
+            .contains("bytes of code (all function bodies together), over the limit of 400"),
+        "{e}"
+    );
+}
+
 #[test]
 fn the_module_totals_of_blocks_loops_and_their_product_are_refused_past_their_limits() {
     let l = tiny_limits();
@@ -800,6 +834,10 @@ fn the_abi_readme_states_every_structural_limit() {
             thousands(n)
         );
     }
-    assert_eq!(l.max_function_bytes, 1 << 20);
-    assert!(section.contains("| bytes of one function body | 1 MiB |"));
+    assert_eq!(l.max_function_bytes, 256 << 10);
+    assert!(section.contains("| bytes of one function body | 256 KiB |"));
+    assert_eq!(l.max_code_bytes, 1 << 20);
+    assert!(
+        section.contains("| bytes of all function bodies together (the code section) | 1 MiB |")
+    );
 }

@@ -1,0 +1,332 @@
+//! Compilation in a child process under CPU-time and address-space limits: the backstop behind
+//! the structural limits.
+//!
+//! The structural limits ([`super::StructuralLimits`]) are the first line: deterministic, read
+//! before compiling, refusing every bomb we know of in milliseconds. But the compiler's cost is
+//! not a sum of the counts they bound (8 MiB of plain `call`s compiled for 30–49 s in 1.5 GB),
+//! and the text parser has a quadratic case of its own. So a judge process registers a
+//! [`CompileWorker`] (the `armbench` command line registers itself): every module is then
+//! turned from text into a binary, and compiled, in a fresh child process under
+//! [`CompileBounds`], and comes back as wasmtime's serialised form of the compiled module.
+//!
+//! A child that goes over its CPU time or address space is the module's verdict,
+//! [`ModuleError::CompilationBound`] — recorded like any refusal, so a resumed batch does not
+//! compile it again. Anything else that goes wrong with the child (it cannot be started, it is
+//! killed from outside, it panics, it stalls past the wall-clock backstop) is the judge's
+//! [`HostError`]: never a verdict.
+//!
+//! Why the parent may trust the child's output: the child is this very program, with the same
+//! wasmtime, the same engine settings and the same processor (wasmtime's deserialisation checks
+//! the version, the settings and the target, and refuses a mismatch); it writes only the bytes
+//! wasmtime's own compiler produced. Compiling in the judge's process would trust that
+//! compiler to the same degree.
+
+use std::ffi::OsString;
+use std::io::{Read, Write};
+use std::path::PathBuf;
+use std::process::{Command, Stdio};
+use std::sync::OnceLock;
+use std::time::{Duration, Instant};
+
+use super::controller::HostError;
+use super::engine::WasmEngine;
+use super::limits::SandboxLimits;
+use super::module::{ModuleError, PHASE_COMPILATION, one_line};
+
+/// The first argument that makes a program that calls [`compile_worker_main`] act as the worker.
+pub const WORKER_ARG: &str = "__armbench-compile-worker";
+
+/// The bounds one compilation runs under (per child: text to binary, and binary to machine
+/// code, each get their own).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct CompileBounds {
+    /// CPU time of the child, whole seconds (`RLIMIT_CPU`).
+    pub cpu_time_s: u64,
+    /// Address space of the child (`RLIMIT_AS`): every allocation past it fails.
+    pub address_space_bytes: u64,
+}
+
+impl CompileBounds {
+    /// The bounds of ABI version 1 (`controller-abi/README.md` §5): far above what any module
+    /// within the structural limits has been measured to need (the slowest took 7 s and 420 MB).
+    pub const ABI_V1: CompileBounds = CompileBounds {
+        cpu_time_s: armbench_controller_abi::limits::COMPILE_CPU_TIME_S,
+        address_space_bytes: armbench_controller_abi::limits::COMPILE_ADDRESS_SPACE_BYTES,
+    };
+
+    /// The wall clock the parent allows before it gives up on a child: a child that uses
+    /// less CPU than its bound but takes far longer is stalled or starved, which is the
+    /// machine's problem.
+    fn wall_clock(&self) -> Duration {
+        Duration::from_secs(self.cpu_time_s * 4 + 30)
+    }
+}
+
+/// How to start a worker: a program that calls [`compile_worker_main`] when its first argument
+/// is [`WORKER_ARG`].
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct CompileWorker {
+    pub program: PathBuf,
+    pub bounds: CompileBounds,
+}
+
+impl CompileWorker {
+    /// This very program as the worker (its `main` must dispatch [`WORKER_ARG`]).
+    pub fn current_exe(bounds: CompileBounds) -> std::io::Result<Self> {
+        Ok(CompileWorker {
+            program: std::env::current_exe()?,
+            bounds,
+        })
+    }
+}
+
+static WORKER: OnceLock<CompileWorker> = OnceLock::new();
+
+/// Makes every [`WasmEngine`] of this process compile in a child process. Call it once, at the
+/// start of `main`, before the first engine is made; a second call is refused (the first
+/// stays). Without it, engines compile in the process itself (libraries, tests).
+pub fn isolate_compilation(worker: CompileWorker) -> Result<(), CompileWorker> {
+    WORKER.set(worker)
+}
+
+pub(crate) fn registered_worker() -> Option<&'static CompileWorker> {
+    WORKER.get()
+}
+
+/// What the parent asks of a child.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(crate) enum Job {
+    /// WebAssembly text to its binary.
+    TextToBinary,
+    /// A binary to wasmtime's serialised compiled module.
+    Compile,
+}
+
+impl Job {
+    fn arg(self) -> &'static str {
+        match self {
+            Job::TextToBinary => "text",
+            Job::Compile => "compile",
+        }
+    }
+}
+
+/// The child's answer, first byte of its output.
+const REPLY_OK: u8 = 0;
+const REPLY_NOT_WASM: u8 = 1;
+const REPLY_INVALID: u8 = 2;
+const REPLY_HOST: u8 = 3;
+/// The child ran into its address-space bound in a place that reports it as an error rather
+/// than aborting (an `mmap` of wasmtime's).
+const REPLY_ADDRESS_SPACE: u8 = 4;
+
+/// Runs `job` on `bytes` in a child. `Ok` holds the child's output bytes.
+pub(crate) fn run_in_child(
+    worker: &CompileWorker,
+    limits: &SandboxLimits,
+    job: Job,
+    bytes: &[u8],
+) -> Result<Vec<u8>, ModuleError> {
+    let host = |message: String| {
+        ModuleError::Host(HostError {
+            phase: PHASE_COMPILATION,
+            message: one_line(&message),
+        })
+    };
+    let bounds = worker.bounds;
+    let mut command = Command::new(&worker.program);
+    command
+        .arg(WORKER_ARG)
+        .arg(job.arg())
+        .arg(limits.max_wasm_stack_bytes.to_string())
+        .arg(limits.max_memory_bytes.to_string())
+        .stdin(Stdio::piped())
+        .stdout(Stdio::piped())
+        .stderr(Stdio::null())
+        .env_clear();
+    set_rlimits(&mut command, bounds);
+    let mut child = command.spawn().map_err(|e| {
+        host(format!(
+            "cannot start the compile worker {}: {e}",
+            worker.program.display()
+        ))
+    })?;
+    // Feed and drain on threads of their own, and watch the clock here: either pipe can fill
+    // while the other waits, and a stalled child must not hold the judge.
+    let mut stdin = child.stdin.take().expect("piped");
+    let mut stdout = child.stdout.take().expect("piped");
+    let deadline = Instant::now() + bounds.wall_clock();
+    let (status, output) = std::thread::scope(|scope| {
+        scope.spawn(move || {
+            // A write error only means the child stopped reading: its status says why.
+            let _ = stdin.write_all(bytes);
+        });
+        let reader = scope.spawn(move || {
+            let mut out = Vec::new();
+            stdout.read_to_end(&mut out).map(|_| out)
+        });
+        let status = loop {
+            match child.try_wait() {
+                Ok(Some(status)) => break Ok(status),
+                Ok(None) if Instant::now() < deadline => {
+                    std::thread::sleep(Duration::from_millis(2))
+                }
+                Ok(None) => {
+                    let _ = child.kill();
+                    let _ = child.wait();
+                    break Err(format!(
+                        "the compile worker stalled past {} s of wall clock",
+                        bounds.wall_clock().as_secs()
+                    ));
+                }
+                Err(e) => {
+                    let _ = child.kill();
+                    let _ = child.wait();
+                    break Err(format!("waiting for the compile worker: {e}"));
+                }
+            }
+        };
+        (
+            status,
+            reader
+                .join()
+                .unwrap_or_else(|_| Err(std::io::Error::other("reader panicked"))),
+        )
+    });
+    let status = status.map_err(host)?;
+    if let Some(bound) = bound_hit(&status, bounds) {
+        return Err(ModuleError::CompilationBound { bound });
+    }
+    let output = output.map_err(|e| host(format!("reading the compile worker's answer: {e}")))?;
+    if !status.success() {
+        return Err(host(format!("the compile worker failed ({status})")));
+    }
+    let Some((&tag, payload)) = output.split_first() else {
+        return Err(host("the compile worker answered nothing".into()));
+    };
+    let text = || String::from_utf8_lossy(payload).into_owned();
+    match tag {
+        REPLY_OK => Ok(payload.to_vec()),
+        REPLY_NOT_WASM => Err(ModuleError::NotWasm { reason: text() }),
+        REPLY_INVALID => Err(ModuleError::Invalid { reason: text() }),
+        REPLY_ADDRESS_SPACE => Err(ModuleError::CompilationBound {
+            bound: address_space_words(bounds),
+        }),
+        REPLY_HOST => Err(host(text())),
+        other => Err(host(format!(
+            "the compile worker answered with unknown tag {other}"
+        ))),
+    }
+}
+
+fn address_space_words(bounds: CompileBounds) -> String {
+    format!("{} MiB of address space", bounds.address_space_bytes >> 20)
+}
+
+/// Which bound, if any, ended the child: `SIGXCPU` is the CPU-time bound (the soft limit; the
+/// hard one a second later is `SIGKILL`, which we cannot tell from a kill from outside, so it
+/// is not a verdict), `SIGABRT` an allocation that failed at the address-space bound (Rust's
+/// allocation-failure handler aborts; the worker's own code has no other abort).
+#[cfg(unix)]
+fn bound_hit(status: &std::process::ExitStatus, bounds: CompileBounds) -> Option<String> {
+    use std::os::unix::process::ExitStatusExt;
+    match status.signal()? {
+        libc::SIGXCPU => Some(format!("{} s of CPU time", bounds.cpu_time_s)),
+        libc::SIGABRT => Some(address_space_words(bounds)),
+        _ => None,
+    }
+}
+
+#[cfg(not(unix))]
+fn bound_hit(_: &std::process::ExitStatus, _: CompileBounds) -> Option<String> {
+    None
+}
+
+#[cfg(unix)]
+fn set_rlimits(command: &mut Command, bounds: CompileBounds) {
+    use std::os::unix::process::CommandExt;
+    let cpu = bounds.cpu_time_s;
+    let address_space = bounds.address_space_bytes;
+    // SAFETY: the closure runs in the forked child before exec and only calls setrlimit, which
+    // is async-signal-safe; it allocates nothing and touches no lock.
+    unsafe {
+        command.pre_exec(move || {
+            let set = |resource, soft: u64, hard: u64| {
+                let limit = libc::rlimit {
+                    rlim_cur: soft as libc::rlim_t,
+                    rlim_max: hard as libc::rlim_t,
+                };
+                if libc::setrlimit(resource, &limit) == 0 {
+                    Ok(())
+                } else {
+                    Err(std::io::Error::last_os_error())
+                }
+            };
+            set(libc::RLIMIT_CPU, cpu, cpu + 1)?;
+            set(libc::RLIMIT_AS, address_space, address_space)?;
+            // A crash of the worker must not leave a core file of a contestant's module.
+            set(libc::RLIMIT_CORE, 0, 0)
+        });
+    }
+}
+
+#[cfg(not(unix))]
+fn set_rlimits(_: &mut Command, _: CompileBounds) {}
+
+/// The worker's `main`: call it when the first argument is [`WORKER_ARG`] and exit with what
+/// it returns. Reads the module from standard input and writes one reply to standard output.
+pub fn compile_worker_main(args: &[OsString]) -> i32 {
+    let reply = |tag: u8, payload: &[u8]| {
+        let mut out = std::io::stdout().lock();
+        let ok = out
+            .write_all(&[tag])
+            .and_then(|_| out.write_all(payload))
+            .and_then(|_| out.flush());
+        if ok.is_ok() { 0 } else { 1 }
+    };
+    let arg = |i: usize| args.get(i).and_then(|a| a.to_str());
+    let number = |i: usize| arg(i).and_then(|a| a.parse::<usize>().ok());
+    let (Some(job), Some(stack), Some(memory)) = (arg(0), number(1), number(2)) else {
+        return reply(
+            REPLY_HOST,
+            b"the compile worker was started with bad arguments",
+        );
+    };
+    let mut input = Vec::new();
+    if let Err(e) = std::io::stdin().lock().read_to_end(&mut input) {
+        return reply(
+            REPLY_HOST,
+            format!("the compile worker could not read its input: {e}").as_bytes(),
+        );
+    }
+    match job {
+        "text" => match wat::parse_bytes(&input) {
+            Ok(binary) => reply(REPLY_OK, &binary),
+            Err(e) => match super::module::text_error(&e) {
+                ModuleError::NotWasm { reason } => reply(REPLY_NOT_WASM, reason.as_bytes()),
+                other => reply(REPLY_INVALID, other.to_string().as_bytes()),
+            },
+        },
+        "compile" => {
+            let limits = SandboxLimits {
+                max_wasm_stack_bytes: stack,
+                max_memory_bytes: memory,
+                ..SandboxLimits::ABI_V1
+            };
+            let engine = match wasmtime::Engine::new(&WasmEngine::config(&limits)) {
+                Ok(engine) => engine,
+                Err(e) => return reply(REPLY_HOST, one_line(&format!("{e:#}")).as_bytes()),
+            };
+            match engine.precompile_module(&input) {
+                Ok(artifact) => reply(REPLY_OK, &artifact),
+                // Under RLIMIT_AS a reservation that fails is the bound, not the machine.
+                Err(e) if super::controller::is_host_failure(&e) => reply(REPLY_ADDRESS_SPACE, b""),
+                Err(e) => reply(REPLY_INVALID, one_line(&format!("{e:#}")).as_bytes()),
+            }
+        }
+        _ => reply(
+            REPLY_HOST,
+            b"the compile worker was asked for an unknown job",
+        ),
+    }
+}
