@@ -237,11 +237,61 @@ fn window(a_s: f64, b_s: f64) -> std::ops::RangeInclusive<usize> {
     Schedule::standard().window(a_s, b_s)
 }
 
-fn peak_to_peak(values: &[f64]) -> f64 {
+/// `max - min` of the values: the same bits as the plain fold from the first value to the last
+/// ([`peak_to_peak_in_order`]), taken over eight interleaved chains so that the processor does
+/// not wait for each comparison before the next (a sixth of a run's time otherwise).
+///
+/// Why the bits are the same: `min` and `max` return one of their arguments (a NaN only when
+/// both are), so any grouping finds the same extreme values; only the sign of a zero among
+/// several zeros may differ, and `hi - lo` does not depend on it unless both are zero. That
+/// case (a result of zero) is done again in order.
+pub(crate) fn peak_to_peak(values: &[f64]) -> f64 {
+    const CHAINS: usize = 8;
+    let mut lo = [f64::INFINITY; CHAINS];
+    let mut hi = [f64::NEG_INFINITY; CHAINS];
+    let chunks = values.chunks_exact(CHAINS);
+    let rest = chunks.remainder();
+    for chunk in chunks {
+        for j in 0..CHAINS {
+            lo[j] = lo[j].min(chunk[j]);
+            hi[j] = hi[j].max(chunk[j]);
+        }
+    }
+    for (j, &v) in rest.iter().enumerate() {
+        lo[j] = lo[j].min(v);
+        hi[j] = hi[j].max(v);
+    }
+    let lo = lo.into_iter().fold(f64::INFINITY, f64::min);
+    let hi = hi.into_iter().fold(f64::NEG_INFINITY, f64::max);
+    let range = hi - lo;
+    if range == 0.0 { peak_to_peak_in_order(values) } else { range }
+}
+
+/// `max - min` folded from the first value to the last: the definition.
+fn peak_to_peak_in_order(values: &[f64]) -> f64 {
     let (lo, hi) = values
         .iter()
         .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), &v| (lo.min(v), hi.max(v)));
     hi - lo
+}
+
+/// The largest `|v|` (0 for none): the same bits as the fold in order, in any grouping, since
+/// every candidate is `+0` or positive (`abs` clears the sign of a zero) and `max` returns one
+/// of its arguments.
+fn largest_magnitude(values: &[f64]) -> f64 {
+    const CHAINS: usize = 8;
+    let mut m = [0.0f64; CHAINS];
+    let chunks = values.chunks_exact(CHAINS);
+    let rest = chunks.remainder();
+    for chunk in chunks {
+        for j in 0..CHAINS {
+            m[j] = m[j].max(chunk[j].abs());
+        }
+    }
+    for (j, &v) in rest.iter().enumerate() {
+        m[j] = m[j].max(v.abs());
+    }
+    m.into_iter().fold(0.0, f64::max)
 }
 
 /// Time from the window's start to the first sample after the last one outside the band.
@@ -276,7 +326,7 @@ impl Measure {
                 .iter()
                 .map(|&(a, b)| peak_to_peak(&u[window(a, b)]))
                 .fold(0.0, f64::max),
-            Measure::TorquePeak => u.iter().fold(0.0, |m: f64, v| m.max(v.abs())),
+            Measure::TorquePeak => largest_magnitude(u),
             Measure::TorqueRms => {
                 // The torque is held over each sample interval, so the integral is an exact sum
                 // over the 110 000 intervals of [0, 55).
@@ -430,6 +480,37 @@ mod tests {
             1.1975, 1.173, 3e-05, 7.8392, 1.10134,
         ]);
         assert!((c.cost() - 80.0034).abs() < 1e-3, "{}", c.cost());
+    }
+
+    #[test]
+    fn the_interleaved_extremes_are_the_folds_in_order_bit_for_bit() {
+        let mut s = 0x2545_f491_4f6c_dd1du64;
+        let mut next = || {
+            s ^= s << 13;
+            s ^= s >> 7;
+            s ^= s << 17;
+            (s >> 11) as f64 / (1u64 << 53) as f64 - 0.5
+        };
+        let specials = [0.0, -0.0, f64::NAN, f64::INFINITY, f64::NEG_INFINITY, 1e-310, -1e-310];
+        for len in 0..40 {
+            for case in 0..60 {
+                let values: Vec<f64> = (0..len)
+                    .map(|i| {
+                        let r = next();
+                        match case % 6 {
+                            // Zeros of both signs only, or mixed with values and specials.
+                            0 => if r < 0.0 { -0.0 } else { 0.0 },
+                            1 => specials[(i + case) % specials.len()],
+                            2 if r.abs() < 0.2 => specials[i % 2],
+                            _ => r,
+                        }
+                    })
+                    .collect();
+                let fold = values.iter().fold(0.0, |m: f64, v| m.max(v.abs()));
+                assert_eq!(peak_to_peak(&values).to_bits(), peak_to_peak_in_order(&values).to_bits(), "{values:?}");
+                assert_eq!(largest_magnitude(&values).to_bits(), fold.to_bits(), "{values:?}");
+            }
+        }
     }
 
     #[test]

@@ -526,7 +526,7 @@ impl Costs {
 }
 
 /// Noise seeds whose runs on one model [`Judge::costs_over_seeds`] steps together.
-pub const SEED_LANES: usize = 4;
+pub const SEED_LANES: usize = 3;
 
 /// The measurement noise of a run on `schedule` with `seed` (the standard schedule's shared).
 fn noise_of(schedule: &crate::schedule::Schedule, seed: u64) -> Arc<[f64]> {
@@ -560,7 +560,8 @@ impl Judge {
             Integrator::Exact => Tables::Exact(Cow::Owned(HeldDisturbanceTable::for_schedule(schedule))),
             Integrator::Rk4 => Tables::Rk4(DisturbanceTable::for_schedule(options.substeps, schedule)),
         };
-        let noise_rad = noise_of(schedule, scenario.noise_seed);
+        // With the noise off no run reads it ([`Judge::noise_rad`] is `None`).
+        let noise_rad = if options.noise { noise_of(schedule, scenario.noise_seed) } else { Arc::from([]) };
         Judge { options, scenario, tables, noise_rad }
     }
 

@@ -310,8 +310,11 @@ impl HeldDisturbanceTable {
     pub fn standard() -> &'static HeldDisturbanceTable {
         static STANDARD: std::sync::OnceLock<HeldDisturbanceTable> = std::sync::OnceLock::new();
         STANDARD.get_or_init(|| {
+            use rayon::prelude::*;
             let (w, v) = (motor_disturbance(), tool_disturbance());
+            // Each interval on its own (collected in order): the same values on any thread count.
             let samples = (0..SAMPLES - 1)
+                .into_par_iter()
                 .map(|k| {
                     let (motor_nm, motor_ramp_nm) = w.held_over_sample(k);
                     let (tool_nm, tool_ramp_nm) = v.held_over_sample(k);

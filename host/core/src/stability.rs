@@ -55,7 +55,7 @@
 use std::fmt;
 
 use crate::closed_loop::{Divergence, RunEnd, RunRecord, Trace, UNBOUNDED_TOOL_POSITION_MM};
-use crate::criteria::{LIMIT_CYCLE_THRESHOLD_MM, TORQUE_NOISE_LIMIT_NM, sustained_oscillation_on};
+use crate::criteria::{LIMIT_CYCLE_THRESHOLD_MM, TORQUE_NOISE_LIMIT_NM, peak_to_peak, sustained_oscillation_on};
 use crate::schedule::Schedule;
 use crate::model::{PlantParameters, gear_deflection_scale_rad};
 use crate::scenario::{SAMPLE_TIME_S, TORQUE_LIMIT_NM, quiet_intervals_s, sample_index};
@@ -254,10 +254,6 @@ impl RestCheck {
     }
 }
 
-fn peak_to_peak(x: &[f64]) -> f64 {
-    let (lo, hi) = x.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), &v| (lo.min(v), hi.max(v)));
-    hi - lo
-}
 
 /// Half the number of crossings of the mean per second.
 fn crossing_frequency_hz(x: &[f64]) -> Option<f64> {
