@@ -28,4 +28,9 @@ start=$SECONDS
 cargo test --workspace --all-targets
 # Doctests (the crate docs' runnable examples) are not part of --all-targets.
 cargo test --workspace --doc
+# Sharded batches (deploy/): on a real single-node Slurm (installs slurm-wlm and munge), and the
+# Kubernetes manifests validated and their Indexed Job's commands run here; both compare the
+# merged leaderboard with the unsharded one byte for byte (they build the release judge once).
+scripts/test-slurm.sh
+scripts/test-kubernetes.sh
 echo "scripts/test.sh: the whole suite passed in $((SECONDS - start)) s"
