@@ -102,6 +102,35 @@ fn a_compilation_over_the_cpu_time_bound_is_the_module_s_verdict() {
     assert!(!e.is_host_failure());
 }
 
+/// The text parser's own quadratic case: `br` to an outer label from deep inside a nest of named
+/// blocks. 80 000 of each (1.8 MB of text) take the parser about 6 s before the binary's
+/// structure can be checked at all; 8 MiB of it would take minutes, and the ABI's 30 s stops it.
+#[test]
+fn text_whose_parsing_goes_over_the_cpu_time_bound_is_the_module_s_verdict() {
+    let mut wat = String::from(
+        "(module (func (export \"armbench_abi_version\") (result i32) (i32.const 1)) (func (export \"step\") (param f64) (result f64)",
+    );
+    for i in 0..80_000 {
+        wat.push_str(&format!("(block $b{i} "));
+    }
+    wat.push_str(&"br $b0\n".repeat(80_000));
+    wat.push_str(&")".repeat(80_000));
+    wat.push_str(" local.get 0))");
+    let bounds = CompileBounds {
+        cpu_time_s: 1,
+        ..CompileBounds::ABI_V1
+    };
+    let start = Instant::now();
+    let e = WasmModule::from_bytes(&isolated(bounds), wat.as_bytes()).unwrap_err();
+    eprintln!("refused after {:.1?}: {e}", start.elapsed());
+    assert_eq!(
+        e,
+        ModuleError::CompilationBound {
+            bound: "1 s of CPU time".into()
+        }
+    );
+}
+
 #[test]
 fn a_compilation_over_the_address_space_bound_is_the_module_s_verdict() {
     // Four functions of 120 000 calls need about 420 MB to compile; the PID compiles in under
