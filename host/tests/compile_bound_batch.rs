@@ -8,6 +8,12 @@ use armbench::batch::{BatchOptions, run_batch};
 use armbench::sandbox::{CompileBounds, CompileWorker, isolate_compilation};
 use armbench_core::evaluation::Verdict;
 
+#[allow(dead_code)]
+mod common {
+    pub mod compile_bombs;
+}
+use common::compile_bombs::label_search;
+
 #[test]
 fn a_compile_bound_that_fires_is_recorded_and_not_compiled_again_on_resume() {
     // One second of CPU for each compilation, so the text parser's quadratic case (80 000
@@ -36,16 +42,7 @@ fn a_compile_bound_that_fires_is_recorded_and_not_compiled_again_on_resume() {
         "pid",
         include_str!("../../sample-controllers/pid-wat/pid.wat"),
     );
-    let mut bomb = String::from(
-        "(module (func (export \"armbench_abi_version\") (result i32) (i32.const 1)) (func (export \"step\") (param f64) (result f64)",
-    );
-    for i in 0..80_000 {
-        bomb.push_str(&format!("(block $b{i} "));
-    }
-    bomb.push_str(&"br $b0\n".repeat(80_000));
-    bomb.push_str(&")".repeat(80_000));
-    bomb.push_str(" local.get 0))");
-    entry("labels", &bomb);
+    entry("labels", &label_search(80_000));
 
     let options = BatchOptions {
         noise: false,

@@ -14,6 +14,12 @@ use armbench::sandbox::{
 };
 use armbench_core::controller::FallibleController;
 
+#[allow(dead_code)]
+mod common {
+    pub mod compile_bombs;
+}
+use common::compile_bombs::{calls, label_search};
+
 const PID_WAT: &str = include_str!("../../sample-controllers/pid-wat/pid.wat");
 
 fn worker(bounds: CompileBounds) -> CompileWorker {
@@ -25,21 +31,6 @@ fn worker(bounds: CompileBounds) -> CompileWorker {
 
 fn isolated(bounds: CompileBounds) -> WasmEngine {
     WasmEngine::with_worker(SandboxLimits::ABI_V1, Some(worker(bounds))).unwrap()
-}
-
-/// `functions` functions of `calls` plain `call`s each: the slowest code to compile per byte
-/// that the structural limits let through.
-fn calls(functions: usize, calls: usize) -> String {
-    let mut wat = String::from(
-        "(module (func $f) (func (export \"armbench_abi_version\") (result i32) (i32.const 1))\n",
-    );
-    for _ in 0..functions {
-        wat.push_str("(func ");
-        wat.push_str(&"call $f ".repeat(calls));
-        wat.push_str(")\n");
-    }
-    wat.push_str("(func (export \"step\") (param f64) (result f64) (local.get 0)))");
-    wat
 }
 
 fn steps(module: &WasmModule) -> Vec<(u64, u64)> {
@@ -107,15 +98,7 @@ fn a_compilation_over_the_cpu_time_bound_is_the_module_s_verdict() {
 /// structure can be checked at all; 8 MiB of it would take minutes, and the ABI's 30 s stops it.
 #[test]
 fn text_whose_parsing_goes_over_the_cpu_time_bound_is_the_module_s_verdict() {
-    let mut wat = String::from(
-        "(module (func (export \"armbench_abi_version\") (result i32) (i32.const 1)) (func (export \"step\") (param f64) (result f64)",
-    );
-    for i in 0..80_000 {
-        wat.push_str(&format!("(block $b{i} "));
-    }
-    wat.push_str(&"br $b0\n".repeat(80_000));
-    wat.push_str(&")".repeat(80_000));
-    wat.push_str(" local.get 0))");
+    let wat = label_search(80_000);
     let bounds = CompileBounds {
         cpu_time_s: 1,
         ..CompileBounds::ABI_V1

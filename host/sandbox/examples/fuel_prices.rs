@@ -53,7 +53,11 @@ const KINDS: &[(&str, &str, &str, &str)] = &[
     ("br_table", "", "(block $a (block $b (br_table $a $b $a (i32.and (local.get $p) (i32.const 1)))))", ""),
 ];
 
+/// `$build_chase`: shared with the test that runs the chase under a CPU quota.
+const BUILD_CHASE: &str = include_str!("build_chase.wat");
+
 fn module(fields: &str, body: &str, init: &str) -> String {
+    let build_chase = BUILD_CHASE;
     format!(
         r#"(module
   (type $v (func))
@@ -64,24 +68,7 @@ fn module(fields: &str, body: &str, init: &str) -> String {
   (elem (table $t) (i32.const 0) func $nop)
   {fields}
   (func $nop)
-  ;; A random cycle through the 16 MiB in 64-byte lines (Sattolo's shuffle), so each load of
-  ;; the chase misses the caches and, mostly, the TLB.
-  (func $build_chase (local $i i32) (local $j i32) (local $r i32) (local $t i32)
-    (local.set $i (i32.const 0))
-    (loop $fill
-      (i32.store (i32.shl (local.get $i) (i32.const 6)) (i32.shl (local.get $i) (i32.const 6)))
-      (local.set $i (i32.add (local.get $i) (i32.const 1)))
-      (br_if $fill (i32.lt_u (local.get $i) (i32.const 262144))))
-    (local.set $i (i32.const 262143))
-    (local.set $r (i32.const 12345))
-    (loop $shuffle
-      (local.set $r (i32.add (i32.mul (local.get $r) (i32.const 1103515245)) (i32.const 12345)))
-      (local.set $j (i32.rem_u (i32.shr_u (local.get $r) (i32.const 4)) (local.get $i)))
-      (local.set $t (i32.load (i32.shl (local.get $i) (i32.const 6))))
-      (i32.store (i32.shl (local.get $i) (i32.const 6)) (i32.load (i32.shl (local.get $j) (i32.const 6))))
-      (i32.store (i32.shl (local.get $j) (i32.const 6)) (local.get $t))
-      (local.set $i (i32.sub (local.get $i) (i32.const 1)))
-      (br_if $shuffle (local.get $i))))
+  {build_chase}
   (func (export "armbench_abi_version") (result i32) (i32.const 1))
   (func (export "armbench_init") {init})
   (func (export "step") (param $y f64) (result f64) (local $x f64) (local $i i64) (local $p i32)

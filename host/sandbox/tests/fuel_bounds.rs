@@ -165,25 +165,14 @@ fn the_abi_s_run_total_leaves_room_for_a_step_of_twenty_thousand_units_at_every_
 
 /// The pointer chase of the issue: a random cycle through the whole 16 MiB memory, built in
 /// `armbench_init`; each step follows it for about 20 000 units.
-const CHASE: &str = r#"(module
+fn chase() -> String {
+    format!(
+        r#"(module
   (memory 256 256)
   (global $p (mut i32) (i32.const 0))
+  {}
   (func (export "armbench_abi_version") (result i32) (i32.const 1))
-  (func (export "armbench_init") (local $i i32) (local $j i32) (local $r i32) (local $t i32)
-    (loop $fill
-      (i32.store (i32.shl (local.get $i) (i32.const 6)) (i32.shl (local.get $i) (i32.const 6)))
-      (local.set $i (i32.add (local.get $i) (i32.const 1)))
-      (br_if $fill (i32.lt_u (local.get $i) (i32.const 262144))))
-    (local.set $i (i32.const 262143))
-    (local.set $r (i32.const 12345))
-    (loop $shuffle
-      (local.set $r (i32.add (i32.mul (local.get $r) (i32.const 1103515245)) (i32.const 12345)))
-      (local.set $j (i32.rem_u (i32.shr_u (local.get $r) (i32.const 4)) (local.get $i)))
-      (local.set $t (i32.load (i32.shl (local.get $i) (i32.const 6))))
-      (i32.store (i32.shl (local.get $i) (i32.const 6)) (i32.load (i32.shl (local.get $j) (i32.const 6))))
-      (i32.store (i32.shl (local.get $j) (i32.const 6)) (local.get $t))
-      (local.set $i (i32.sub (local.get $i) (i32.const 1)))
-      (br_if $shuffle (local.get $i))))
+  (func (export "armbench_init") (call $build_chase))
   (func (export "step") (param $y f64) (result f64) (local $p i32) (local $n i32)
     (local.set $p (global.get $p))
     (local.set $n (i32.const 2500))
@@ -191,7 +180,10 @@ const CHASE: &str = r#"(module
       (local.set $p (i32.load (local.get $p)))
       (br_if $l (local.tee $n (i32.sub (local.get $n) (i32.const 1)))))
     (global.set $p (local.get $p))
-    (local.get $y)))"#;
+    (local.get $y)))"#,
+        include_str!("../examples/build_chase.wat")
+    )
+}
 
 /// Runs the chase until the run's total (60 M units here, so it takes seconds, not minutes)
 /// is spent, and prints the sample and the fault: one line the parent compares.
@@ -200,7 +192,7 @@ fn chase_until_the_total_is_spent() -> String {
         run_fuel: 60_000_000,
         ..SandboxLimits::ABI_V1
     };
-    let mut c = controller(CHASE, limits);
+    let mut c = controller(&chase(), limits);
     let mut k = 0u32;
     loop {
         match c.try_step(f64::from(k)) {
