@@ -23,6 +23,10 @@ export ARMBENCH_REQUIRE_BROWSER=1
 # builds and judges each example, and fails rather than skips without them.
 scripts/install-language-toolchains.sh
 export ARMBENCH_REQUIRE_TOOLCHAINS=1
+# The sandbox's CPU-quota test (host/sandbox/tests/fuel_bounds.rs: the same verdict at the same
+# sample at a quarter of a CPU) makes a cgroup, which needs root; CI has it, so the test must
+# run rather than skip.
+export ARMBENCH_REQUIRE_CPU_QUOTA=1
 
 start=$SECONDS
 cargo test --workspace --all-targets
