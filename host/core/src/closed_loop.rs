@@ -401,6 +401,23 @@ fn sample_loop<const N: usize>(
     let delay = MeasurementDelay::new(parameters.measurement_delay_s);
 
     let mut traces: [Trace; N] = std::array::from_fn(|_| Trace::with_capacity(samples));
+    // A live lane logs sample k at index k of each signal: written through pointers into the
+    // reserved capacity, without a length to load and store every time; the lengths are set
+    // once the loop ends (`logged`: samples whose state was logged, `held`: torques).
+    let signals: [[*mut f64; 4]; N] = std::array::from_fn(|i| {
+        let t = &mut traces[i];
+        debug_assert!([&t.tool_position_mm, &t.motor_angle_rad, &t.gear_deflection_rad, &t.motor_torque_nm]
+            .iter()
+            .all(|v| v.is_empty() && v.capacity() >= samples));
+        [
+            t.tool_position_mm.as_mut_ptr(),
+            t.motor_angle_rad.as_mut_ptr(),
+            t.gear_deflection_rad.as_mut_ptr(),
+            t.motor_torque_nm.as_mut_ptr(),
+        ]
+    });
+    let mut logged = [0usize; N];
+    let mut held = [0usize; N];
     let mut measured: [RecentRecords; N] = std::array::from_fn(|_| RecentRecords::new(&delay));
     let mut states = [PlantState::zeros(); N];
     let mut ends: [Option<RunEnd>; N] = std::array::from_fn(|_| None);
@@ -423,10 +440,13 @@ fn sample_loop<const N: usize>(
                 ends[i] = Some(RunEnd::Diverged { sample: k, reason: Divergence::Unbounded });
                 continue;
             }
-            let trace = &mut traces[i];
-            trace.tool_position_mm.push(z);
-            trace.motor_angle_rad.push(qm);
-            trace.gear_deflection_rad.push(Plant::gear_deflection_rad(x));
+            // SAFETY: `k < samples`, and every buffer has room for `samples` values.
+            unsafe {
+                signals[i][0].add(k).write(z);
+                signals[i][1].add(k).write(qm);
+                signals[i][2].add(k).write(Plant::gear_deflection_rad(x));
+            }
+            logged[i] = k + 1;
 
             measured[i].push(k, qm + lanes[i].noise_rad.map_or(0.0, |n| n[k]));
             let y = measured[i].read(&delay, k);
@@ -443,7 +463,9 @@ fn sample_loop<const N: usize>(
                 }
             };
             let torque_nm = request_nm.clamp(-TORQUE_LIMIT_NM, TORQUE_LIMIT_NM);
-            trace.motor_torque_nm.push(torque_nm);
+            // SAFETY: as above.
+            unsafe { signals[i][3].add(k).write(torque_nm) };
+            held[i] = k + 1;
             torques_nm[i] = torque_nm;
         }
         if k + 1 == samples || ends.iter().all(Option::is_some) {
@@ -453,6 +475,16 @@ fn sample_loop<const N: usize>(
         advance.advance(k, &mut states, &held_nm, std::array::from_fn(|i| ends[i].is_none()));
     }
 
+    for (i, t) in traces.iter_mut().enumerate() {
+        // SAFETY: the first `logged[i]` (`held[i]`) values of each signal were written above,
+        // within its capacity.
+        unsafe {
+            t.tool_position_mm.set_len(logged[i]);
+            t.motor_angle_rad.set_len(logged[i]);
+            t.gear_deflection_rad.set_len(logged[i]);
+            t.motor_torque_nm.set_len(held[i]);
+        }
+    }
     let mut traces = traces.into_iter();
     let mut ends = ends.into_iter();
     std::array::from_fn(|i| RunRecord {
@@ -492,6 +524,48 @@ mod tests {
         assert_eq!(d.read(&y, 3), 0.0);
         assert_eq!(d.read(&y, 4), 1.0);
         assert_eq!(d.read(&y, 5), 2.0);
+    }
+
+    #[test]
+    fn a_run_that_ends_keeps_what_it_logged_before() {
+        /// The example PID for `ok` steps, then NaN; or 1 Nm open loop (the tool runs away).
+        struct Scripted {
+            pid: Option<armbench_sdk::ExamplePid>,
+            steps: usize,
+            ok: usize,
+        }
+        impl crate::controller::Controller for Scripted {
+            fn step(&mut self, y: f64) -> f64 {
+                self.steps += 1;
+                match &mut self.pid {
+                    _ if self.steps > self.ok => f64::NAN,
+                    Some(pid) => pid.step(y),
+                    None => 1.0,
+                }
+            }
+        }
+        let pid = |ok| Scripted { pid: Some(armbench_sdk::ExamplePid::new()), steps: 0, ok };
+        let table = HeldDisturbanceTable::new();
+        let setup = LoopSetup { integration: Integration::Exact(&table), noise_rad: None };
+        let lengths = |t: &Trace| [t.tool_position_mm.len(), t.motor_angle_rad.len(), t.gear_deflection_rad.len(), t.motor_torque_nm.len()];
+        for _ in 0..2 {
+            // The second time on buffers the first gave back, longer than the ended runs need.
+            let p = PlantParameters::nominal();
+            let failed = simulate(&p, &mut pid(500), setup);
+            assert!(matches!(failed.end, RunEnd::ControllerFailed { sample: Some(500), .. }), "{:?}", failed.end);
+            assert_eq!(lengths(&failed.trace), [501, 501, 501, 500]);
+            let complete = simulate(&p, &mut pid(usize::MAX), setup);
+            assert_eq!(complete.end, RunEnd::Completed);
+            assert_eq!(lengths(&complete.trace), [table.samples(); 4]);
+            assert_eq!(&complete.trace.motor_torque_nm[..500], &failed.trace.motor_torque_nm[..]);
+            assert_eq!(&complete.trace.tool_position_mm[..501], &failed.trace.tool_position_mm[..]);
+            let away = simulate(&p, &mut Scripted { pid: None, steps: 0, ok: usize::MAX }, setup);
+            let RunEnd::Diverged { sample, reason: Divergence::Unbounded } = away.end else { panic!("{:?}", away.end) };
+            assert_eq!(lengths(&away.trace), [sample; 4]);
+            for record in [failed, complete, away] {
+                record.trace.recycle();
+            }
+        }
     }
 
     #[test]
