@@ -32,7 +32,21 @@ fi
 
 # Daemons an earlier run left (killed before its trap ran), by the pids it recorded.
 stop_daemons() {
-    local f pid
+    local f pid jobs
+    # Jobs first, so that no job step outlives its slurmd (the test cluster's own jobs only:
+    # its own slurm.conf).
+    if [ -f "$work/slurm.conf" ] && [ -f "$work/run/slurmctld.pid" ] \
+        && kill -0 "$(cat "$work/run/slurmctld.pid" 2>/dev/null || echo 0)" 2>/dev/null; then
+        jobs="$(SLURM_CONF="$work/slurm.conf" squeue -h -o %A 2>/dev/null | xargs || true)"
+        if [ -n "$jobs" ]; then
+            # shellcheck disable=SC2086 # a list of job ids
+            SLURM_CONF="$work/slurm.conf" scancel $jobs 2>/dev/null || true
+            for _ in $(seq 150); do
+                [ -z "$(SLURM_CONF="$work/slurm.conf" squeue -h -o %A 2>/dev/null)" ] && break
+                sleep 0.1
+            done
+        fi
+    fi
     for f in "$work"/run/slurmd.pid "$work"/run/slurmctld.pid "$work"/run/munged.pid; do
         [ -f "$f" ] || continue
         pid="$(cat "$f" 2>/dev/null || true)"

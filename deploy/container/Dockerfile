@@ -1,3 +1,4 @@
+# syntax=docker/dockerfile:1
 # The armbench judge as a container image: armbench and armbench-leaderboard on a slim Debian.
 #
 #   docker build -f deploy/container/Dockerfile -t armbench:latest .     (from the repository root)
