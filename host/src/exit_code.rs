@@ -42,7 +42,14 @@ pub struct OutputNotWritten {
 pub fn of_error(error: &anyhow::Error) -> i32 {
     let output_failed = error.chain().any(|cause| {
         cause.downcast_ref::<OutputNotWritten>().is_some()
-            || matches!(cause.downcast_ref::<armbench_batch::BatchError>(), Some(armbench_batch::BatchError::Write { .. }))
+            || matches!(
+                cause.downcast_ref::<armbench_batch::BatchError>(),
+                Some(
+                    armbench_batch::BatchError::Write { .. }
+                        | armbench_batch::BatchError::Leaderboard { .. }
+                        | armbench_batch::BatchError::ShardFile { .. }
+                )
+            )
     });
     let merge = error.chain().find_map(|cause| cause.downcast_ref::<armbench_batch::MergeError>());
     if output_failed || merge.is_some_and(|m| m.is_write_failure()) {

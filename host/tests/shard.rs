@@ -557,6 +557,29 @@ fn the_merge_refuses_anything_but_every_shard_of_one_batch_once_in_one_line_nami
     );
     assert!(!shard_dir(1).join("leaderboard.json").exists());
 
+    // Checked, but the output cannot be written: exit code 3, run it again.
+    let blocked = tmp.path().join("blocked");
+    std::fs::create_dir_all(&blocked).unwrap();
+    std::fs::write(
+        blocked.join("results"),
+        "a file where the results folder goes",
+    )
+    .unwrap();
+    let output = run(&os(&[
+        &"merge",
+        &shard_dir(0),
+        &shard_dir(1),
+        &"--out",
+        &blocked,
+    ]));
+    let stderr = String::from_utf8_lossy(&output.stderr);
+    assert_eq!(
+        output.status.code(),
+        Some(armbench::exit_code::OUTPUT_NOT_WRITTEN),
+        "{stderr}"
+    );
+    has(&stderr, &["could not be written", "run the merge again"]);
+
     // And the unbroken shards merge.
     let out = tmp.path().join("merged");
     run_ok(&os(&[

@@ -180,6 +180,13 @@ pub enum BatchError {
         #[source]
         source: std::io::Error,
     },
+    /// A shard's entries were written, but not its `shard.json`: run the shard again to finish.
+    #[error("the shard file {} could not be written: {source}; run the shard again to finish it", .path.display())]
+    ShardFile {
+        path: PathBuf,
+        #[source]
+        source: std::io::Error,
+    },
 }
 
 /// One entry done.
@@ -502,7 +509,7 @@ pub fn run_batch(
         Some(shard) => {
             let entries: Vec<(String, bool)> = ranked.iter().map(|(id, _, traces)| (id.clone(), *traces)).collect();
             let path = out.join(SHARD_FILE);
-            let shard_error = |source| BatchError::Write { failed: 1, total, first: format!("{}: {source}", path.display()) };
+            let shard_error = |source| BatchError::ShardFile { path: path.clone(), source };
             let doc = shard::shard_doc(shard, out, options, batch_entries, &entries).map_err(shard_error)?;
             shard::write_shard_doc(out, &doc).map_err(shard_error)?;
             (None, Some((shard, path)))
