@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Wall time of `armbench judge` as a process, start to exit: the median of N runs of each case
+# Wall and CPU time of `armbench judge` as a process, start to exit: the medians of N runs of each case
 # (the native example PID noise-free and with noise, with the audit, with 20 noise seeds, and
 # the example PID as WebAssembly). Figures, never a pass/fail: the machine may be shared, so
 # the load average is printed with them and only ratios within one run compare.
@@ -18,13 +18,22 @@ bin="${2:-$root/target/release/armbench}"
 wasm="${3:-$root/target/sample-controllers/sample_pid.wasm}"
 [ -x "$bin" ] || { echo "no $bin: cargo build --release -p armbench" >&2; exit 2; }
 
-# Seconds of wall time of one run of the command, from bash's clock (nanoseconds).
-wall() {
-    local start end
-    start=$(date +%s%N)
-    "$@" >/dev/null
-    end=$(date +%s%N)
-    echo "$(( (end - start) / 1000 ))"
+# One run of the command: "wall_us cpu_us" (wall from bash's clock, CPU = user + system from
+# /usr/bin/time, or from bash's `times` where /usr/bin/time is missing).
+one_run() {
+    local start end cpu
+    if [ -x /usr/bin/time ]; then
+        start=$(date +%s%N)
+        /usr/bin/time -f "%U %S" -o "$tmp" "$@" >/dev/null
+        end=$(date +%s%N)
+        cpu=$(awk '{ printf "%d", ($1 + $2) * 1e6 }' "$tmp")
+    else
+        start=$(date +%s%N)
+        "$@" >/dev/null
+        end=$(date +%s%N)
+        cpu=0
+    fi
+    echo "$(( (end - start) / 1000 )) $cpu"
 }
 
 median_ms() {
@@ -35,18 +44,23 @@ case_figure() {
     local label="$1"
     shift
     "$@" >/dev/null # once unmeasured: the binary and the module in the page cache
-    local times=()
+    local walls=() cpus=() w c
     for _ in $(seq "$n"); do
-        times+=("$(wall "$@")")
+        read -r w c < <(one_run "$@")
+        walls+=("$w")
+        cpus+=("$c")
     done
     local min max
-    min=$(printf '%s\n' "${times[@]}" | sort -n | head -n 1)
-    max=$(printf '%s\n' "${times[@]}" | sort -n | tail -n 1)
-    printf '%-44s %6s ms  (min %s, max %s ms, %s runs)\n' "$label" \
-        "$(printf '%s\n' "${times[@]}" | median_ms)" "$((min / 1000))" "$((max / 1000))" "$n"
+    min=$(printf '%s\n' "${walls[@]}" | sort -n | head -n 1)
+    max=$(printf '%s\n' "${walls[@]}" | sort -n | tail -n 1)
+    printf '%-40s wall %6s ms (min %s, max %s), CPU %6s ms\n' "$label" \
+        "$(printf '%s\n' "${walls[@]}" | median_ms)" "$((min / 1000))" "$((max / 1000))" \
+        "$(printf '%s\n' "${cpus[@]}" | median_ms)"
 }
 
-echo "armbench judge as a process, wall time, median of $n; $(nproc) cores; load average before: $(cut -d' ' -f1-3 /proc/loadavg)"
+tmp="$(mktemp)"
+trap 'rm -f "$tmp"' EXIT
+echo "armbench judge as a process, wall and CPU time (user + system), medians of $n; $(nproc) cores; load average before: $(cut -d' ' -f1-3 /proc/loadavg)"
 case_figure "--builtin pid --no-noise" "$bin" judge --builtin pid --no-noise
 case_figure "--builtin pid" "$bin" judge --builtin pid
 case_figure "--builtin pid --audit" "$bin" judge --builtin pid --audit

@@ -136,9 +136,11 @@ fn integrity_figure(entries: &[Entry<'_>], full: &[Duration], repeat: usize) {
                 .collect(),
         );
         println!(
-            "{name}: audit alone {:.0} ms ({:.1}x a full evaluation; 13 cost-only evaluations, 8 of them as 2 passes of {} seeds); full evaluation with the audit {:.0} ms (the standard costs taken from the evaluation); 20 noise seeds {:.0} ms ({:.1}x; {} passes of {} seeds per run)",
+            "{name}: audit alone {:.0} ms ({:.1}x a full evaluation; 13 cost-only evaluations, the {} seeds' runs in {} passes of up to {} seeds); full evaluation with the audit {:.0} ms (the standard costs taken from the evaluation); 20 noise seeds {:.0} ms ({:.1}x; {} passes of up to {} seeds per run)",
             audit.as_secs_f64() * 1e3,
             audit.as_secs_f64() / full.as_secs_f64(),
+            armbench::audit::AUDIT_SEEDS,
+            armbench::audit::AUDIT_SEEDS.div_ceil(armbench::evaluation::SEED_LANES),
             armbench::evaluation::SEED_LANES,
             evaluation_with_audit.as_secs_f64() * 1e3,
             seeds.as_secs_f64() * 1e3,
