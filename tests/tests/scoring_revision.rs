@@ -22,14 +22,16 @@ use sha2::{Digest, Sha256};
 /// figure moves in its last digits (K_total by ~1e-9), the filtered PID's fuel by 0.001 %, no
 /// verdict, stability or requirement outcome of the samples changes. 5 refuses modules beyond the
 /// structural limits before compiling (none of the samples is near one). 6 prices the runtime
-/// operators and gives every run a total (the samples use neither).
+/// operators and gives every run a total (the samples use neither), and takes the chirps' and the
+/// noise's sin, cos and log from the `libm` crate, the same bits on every processor: every figure
+/// moves in its last digits.
 const FINGERPRINTS: &[(u32, &str)] = &[
     (1, "a97dc346969c5c1239975551b750ec26de95273f79edc91afa1e474d12dc5fe6"),
     (2, "a97dc346969c5c1239975551b750ec26de95273f79edc91afa1e474d12dc5fe6"),
     (3, "1bff74e1b53b0c562447f4c4a57677775d10b67a3bba9b9e2b5df810b830ed29"),
     (4, "56a87bcdda828857560e6d0dcecf3d66555953685f61370c8a0ef3f61ef706c9"),
     (5, "56a87bcdda828857560e6d0dcecf3d66555953685f61370c8a0ef3f61ef706c9"),
-    (6, "56a87bcdda828857560e6d0dcecf3d66555953685f61370c8a0ef3f61ef706c9"),
+    (6, "b2fe5dcebea8f9452c401acf783be20d7c7b244e3c9b7bb612ceef5d5b203b32"),
 ];
 
 /// Every figure of an evaluation, as exact bits, in a fixed order.

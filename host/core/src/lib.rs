@@ -69,5 +69,7 @@ pub use evaluation::{Entry, Evaluation, Judge, JudgeOptions, judge_native};
 ///   of one unit, every run has a total for its steps (`RUN_FUEL`), the code section and one
 ///   function body have size limits, and compilation runs under CPU and address-space bounds.
 ///   Fuel counts of modules that use those operators change; a module that spends the run's
-///   total is stopped. No figure of the samples changes.
+///   total is stopped. And the chirps and the noise take sin, cos and log from the `libm`
+///   crate instead of the platform's library, whose FMA variant (picked by CPU) could differ
+///   in the last bit: the samples' figures move in their last digits.
 pub const SCORING_REVISION: u32 = 6;

@@ -35,10 +35,11 @@ pub fn gaussian_sequence(seed: u64, n: usize, std: f64) -> Vec<f64> {
     let mut rng = SplitMix64(seed);
     let mut out = Vec::with_capacity(n + 1);
     while out.len() < n {
-        let r = (-2.0 * rng.next_open_unit().ln()).sqrt();
+        // libm's log, cos and sin, not the platform's: the same bits on every processor.
+        let r = (-2.0 * libm::log(rng.next_open_unit())).sqrt();
         let theta = 2.0 * std::f64::consts::PI * rng.next_open_unit();
-        out.push(std * r * theta.cos());
-        out.push(std * r * theta.sin());
+        out.push(std * r * libm::cos(theta));
+        out.push(std * r * libm::sin(theta));
     }
     out.truncate(n);
     out

@@ -66,7 +66,8 @@ impl Chirp {
             * (2.0 * std::f64::consts::PI * self.start_hz
                 + std::f64::consts::PI * (self.end_hz - self.start_hz) * tau
                     / (self.end_s - self.start_s));
-        self.amplitude_nm * phase.sin()
+        // libm's, not the platform's: the same bits on every processor (see Cargo.toml).
+        self.amplitude_nm * libm::sin(phase)
     }
 }
 
