@@ -61,11 +61,18 @@ say "a misspelt field (completionMod) is refused"
 
 # 2.-3. The Jobs' commands, here.
 shards_build_judge
-cargo build --release --quiet -p armbench-leaderboard
+# The site builder: ARMBENCH_LEADERBOARD if set (scripts/test.sh gives the one its tests built),
+# else a release build.
+if [ -n "${ARMBENCH_LEADERBOARD:-}" ]; then
+    leaderboard_bin="$ARMBENCH_LEADERBOARD"
+else
+    cargo build --release --quiet -p armbench-leaderboard
+    leaderboard_bin="$root/target/release/armbench-leaderboard"
+fi
 bin="$work/bin" # what the image's PATH holds
 mkdir -p "$bin"
 ln -sf "$armbench" "$bin/armbench"
-ln -sf "$root/target/release/armbench-leaderboard" "$bin/armbench-leaderboard"
+ln -sf "$leaderboard_bin" "$bin/armbench-leaderboard"
 data="$work/data" # the volume armbench-data
 shards_make_entries "$data/entries" 22
 "$venv/bin/python" - "$root/deploy/kubernetes" "$data" "$bin" <<'PY'

@@ -35,6 +35,9 @@ cargo test --workspace --doc
 # Sharded batches (deploy/): on a real single-node Slurm (installs slurm-wlm and munge), and the
 # Kubernetes manifests validated and their Indexed Job's commands run here; both compare the
 # merged leaderboard with the unsharded one byte for byte (they build the release judge once).
+# They use the judge and site builder the cargo tests just built (test profile, optimised) rather
+# than compiling a release build of their own, which took five of CI's minutes.
+export ARMBENCH="$root/target/debug/armbench" ARMBENCH_LEADERBOARD="$root/target/debug/armbench-leaderboard"
 scripts/test-slurm.sh
 scripts/test-kubernetes.sh
 echo "scripts/test.sh: the whole suite passed in $((SECONDS - start)) s"
