@@ -16,6 +16,12 @@ use armbench_batch::submission::ControllerSource;
 use armbench_core::evaluation::Verdict;
 use armbench_results::{LeaderboardDoc, ResultDoc};
 
+#[allow(dead_code)]
+mod common {
+    pub mod out_files;
+}
+use common::out_files::assert_same_files;
+
 const PID_WAT: &str = include_str!("../../sample-controllers/pid-wat/pid.wat");
 
 /// The example PID with other gains (the WAT spells the defaults `12`, `30` and `1.2`).
@@ -391,18 +397,6 @@ fn run_ok(args: &[&std::ffi::OsStr]) -> String {
     stdout
 }
 
-/// Every file under `dir` (relative path → bytes), temporary files included.
-fn files(dir: &Path) -> BTreeMap<PathBuf, Vec<u8>> {
-    let mut out = BTreeMap::new();
-    for sub in ["results", "traces"] {
-        for item in std::fs::read_dir(dir.join(sub)).unwrap() {
-            let path = item.unwrap().path();
-            out.insert(path.strip_prefix(dir).unwrap().to_path_buf(), std::fs::read(&path).unwrap());
-        }
-    }
-    out.insert("leaderboard.json".into(), std::fs::read(dir.join("leaderboard.json")).unwrap());
-    out
-}
 
 /// The results a later batch may reuse: written, and recording every input's hash.
 fn reusable_results(out: &Path) -> Vec<PathBuf> {
@@ -476,19 +470,8 @@ fn a_batch_killed_half_way_resumes_without_judging_twice_and_ends_with_the_same_
     for (result, old) in done_before.iter().zip(&before) {
         assert_eq!(&stamp(result), old, "{} was not rewritten", result.display());
     }
-    let (fa, fb) = (files(&a), files(&b));
-    assert_eq!(
-        fa.keys().collect::<Vec<_>>(),
-        fb.keys().collect::<Vec<_>>(),
-        "same files, no temporary ones left"
-    );
-    for (path, bytes) in &fa {
-        assert!(
-            bytes == &fb[path],
-            "{} differs between the uninterrupted and the resumed batch",
-            path.display()
-        );
-    }
+    // The uninterrupted and the resumed batch: the same files, no temporary ones left.
+    assert_same_files(&a, &b);
     assert_ranked(&read_leaderboard(&b), kds.len());
 
     // Nothing changed: nothing judged again but the keyless entries.

@@ -9,7 +9,6 @@
 //! noise to keep the test quick; the 22-entry runs are `scripts/test-slurm.sh` and
 //! `scripts/test-kubernetes.sh`.
 
-use std::collections::BTreeMap;
 use std::ffi::{OsStr, OsString};
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output, Stdio};
@@ -18,6 +17,12 @@ use std::time::{Duration, Instant};
 use armbench_batch::{SHARD_FILE, shard_of};
 use armbench_results::{ResultDoc, SCORING_REVISION, ShardDoc};
 use serde_json::Value;
+
+#[allow(dead_code)]
+mod common {
+    pub mod out_files;
+}
+use common::out_files::assert_same_files;
 
 const PID_WAT: &str = include_str!("../../sample-controllers/pid-wat/pid.wat");
 /// `armbench::exit_code::MERGE_REFUSED`.
@@ -100,40 +105,6 @@ fn os(parts: &[&dyn AsRef<OsStr>]) -> Vec<OsString> {
     parts.iter().map(|p| p.as_ref().to_os_string()).collect()
 }
 
-/// The leaderboard and every result and traces file of an output folder (relative path → bytes).
-fn files(dir: &Path) -> BTreeMap<PathBuf, Vec<u8>> {
-    let mut out = BTreeMap::new();
-    for sub in ["results", "traces"] {
-        for item in std::fs::read_dir(dir.join(sub)).unwrap() {
-            let path = item.unwrap().path();
-            out.insert(
-                path.strip_prefix(dir).unwrap().to_path_buf(),
-                std::fs::read(&path).unwrap(),
-            );
-        }
-    }
-    out.insert(
-        "leaderboard.json".into(),
-        std::fs::read(dir.join("leaderboard.json")).unwrap(),
-    );
-    out
-}
-
-fn assert_same_files(a: &Path, b: &Path) {
-    let (fa, fb) = (files(a), files(b));
-    assert_eq!(
-        fa.keys().collect::<Vec<_>>(),
-        fb.keys().collect::<Vec<_>>(),
-        "the same files in {a:?} and {b:?}"
-    );
-    for (path, bytes) in &fa {
-        assert!(
-            bytes == &fb[path],
-            "{} differs between {a:?} and {b:?}",
-            path.display()
-        );
-    }
-}
 
 fn shard_doc(dir: &Path) -> ShardDoc {
     serde_json::from_slice(&std::fs::read(dir.join(SHARD_FILE)).unwrap()).unwrap()
