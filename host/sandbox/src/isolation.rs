@@ -48,7 +48,8 @@ pub struct CompileBounds {
 
 impl CompileBounds {
     /// The bounds of ABI version 1 (`controller-abi/README.md` §5): far above what any module
-    /// within the structural limits has been measured to need (the slowest took 7 s and 420 MB).
+    /// within the structural limits has been measured to need (the slowest we could make, 960 kB
+    /// of plain calls over four functions, took 4.6–6.6 s and 420 MB).
     pub const ABI_V1: CompileBounds = CompileBounds {
         cpu_time_s: armbench_controller_abi::limits::COMPILE_CPU_TIME_S,
         address_space_bytes: armbench_controller_abi::limits::COMPILE_ADDRESS_SPACE_BYTES,
@@ -194,8 +195,16 @@ pub(crate) fn run_in_child(
         )
     });
     let status = status.map_err(host)?;
-    if let Some(bound) = bound_hit(&status, bounds) {
-        return Err(ModuleError::CompilationBound { bound });
+    match bound_hit(&status) {
+        Some(Bound::CpuTime) => {
+            return Err(ModuleError::CompilationBound {
+                bound: format!("{} s of CPU time", bounds.cpu_time_s),
+            });
+        }
+        Some(Bound::AddressSpace) => {
+            return Err(address_space_hit(bounds, available_memory_bytes()));
+        }
+        None => {}
     }
     let output = output.map_err(|e| host(format!("reading the compile worker's answer: {e}")))?;
     if !status.success() {
@@ -209,9 +218,7 @@ pub(crate) fn run_in_child(
         REPLY_OK => Ok(payload.to_vec()),
         REPLY_NOT_WASM => Err(ModuleError::NotWasm { reason: text() }),
         REPLY_INVALID => Err(ModuleError::Invalid { reason: text() }),
-        REPLY_ADDRESS_SPACE => Err(ModuleError::CompilationBound {
-            bound: address_space_words(bounds),
-        }),
+        REPLY_ADDRESS_SPACE => Err(address_space_hit(bounds, available_memory_bytes())),
         REPLY_HOST => Err(host(text())),
         other => Err(host(format!(
             "the compile worker answered with unknown tag {other}"
@@ -219,26 +226,57 @@ pub(crate) fn run_in_child(
     }
 }
 
-fn address_space_words(bounds: CompileBounds) -> String {
-    format!("{} MiB of address space", bounds.address_space_bytes >> 20)
+/// A child that failed to allocate: the module's verdict when the machine had room for the whole
+/// bound (so the bound is what refused it), the judge's failure when it did not (a machine short
+/// of memory fails allocations below the bound too, and that must never be cached as a verdict).
+fn address_space_hit(bounds: CompileBounds, available: Option<u64>) -> ModuleError {
+    match available {
+        Some(available) if available < bounds.address_space_bytes => ModuleError::Host(HostError {
+            phase: PHASE_COMPILATION,
+            message: format!(
+                "the compile worker ran out of memory with only {} MiB available on the machine, \
+                 less than its bound of {} MiB",
+                available >> 20,
+                bounds.address_space_bytes >> 20
+            ),
+        }),
+        _ => ModuleError::CompilationBound {
+            bound: format!("{} MiB of address space", bounds.address_space_bytes >> 20),
+        },
+    }
+}
+
+/// `MemAvailable` of `/proc/meminfo`, if the system says.
+fn available_memory_bytes() -> Option<u64> {
+    let meminfo = std::fs::read_to_string("/proc/meminfo").ok()?;
+    let line = meminfo.lines().find(|l| l.starts_with("MemAvailable:"))?;
+    let kib: u64 = line.split_whitespace().nth(1)?.parse().ok()?;
+    Some(kib * 1024)
+}
+
+/// A bound the child ran into.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Bound {
+    CpuTime,
+    AddressSpace,
 }
 
 /// Which bound, if any, ended the child: `SIGXCPU` is the CPU-time bound (the soft limit; the
 /// hard one a second later is `SIGKILL`, which we cannot tell from a kill from outside, so it
-/// is not a verdict), `SIGABRT` an allocation that failed at the address-space bound (Rust's
-/// allocation-failure handler aborts; the worker's own code has no other abort).
+/// is not a verdict), `SIGABRT` an allocation that failed (Rust's allocation-failure handler
+/// aborts; the worker's own code has no other abort).
 #[cfg(unix)]
-fn bound_hit(status: &std::process::ExitStatus, bounds: CompileBounds) -> Option<String> {
+fn bound_hit(status: &std::process::ExitStatus) -> Option<Bound> {
     use std::os::unix::process::ExitStatusExt;
     match status.signal()? {
-        libc::SIGXCPU => Some(format!("{} s of CPU time", bounds.cpu_time_s)),
-        libc::SIGABRT => Some(address_space_words(bounds)),
+        libc::SIGXCPU => Some(Bound::CpuTime),
+        libc::SIGABRT => Some(Bound::AddressSpace),
         _ => None,
     }
 }
 
 #[cfg(not(unix))]
-fn bound_hit(_: &std::process::ExitStatus, _: CompileBounds) -> Option<String> {
+fn bound_hit(_: &std::process::ExitStatus) -> Option<Bound> {
     None
 }
 
@@ -328,5 +366,29 @@ pub fn compile_worker_main(args: &[OsString]) -> i32 {
             REPLY_HOST,
             b"the compile worker was asked for an unknown job",
         ),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_failed_allocation_is_the_module_s_only_when_the_machine_had_room_for_the_bound() {
+        let bounds = CompileBounds {
+            address_space_bytes: 2 << 30,
+            ..CompileBounds::ABI_V1
+        };
+        let verdict = ModuleError::CompilationBound {
+            bound: "2048 MiB of address space".into(),
+        };
+        assert_eq!(address_space_hit(bounds, Some(8 << 30)), verdict);
+        assert_eq!(address_space_hit(bounds, None), verdict);
+        let short = address_space_hit(bounds, Some(1 << 30));
+        assert!(short.is_host_failure(), "{short}");
+        assert!(
+            short.to_string().contains("only 1024 MiB available"),
+            "{short}"
+        );
     }
 }
