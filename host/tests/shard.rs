@@ -136,7 +136,11 @@ fn a_sharded_batch_merges_into_the_unsharded_leaderboard_byte_for_byte_also_afte
 
     let n = 3u32;
     let shard_dir = |k: u32| tmp.path().join(format!("shards/{k}"));
-    // Shard 0 killed (SIGKILL) once it has written a result, then run again: it resumes.
+    // Shard 0 killed (SIGKILL) once it has written a result, then run again: it resumes. Its
+    // folder holds the shard.json of an earlier run, which the new run removes before it
+    // touches an entry: a killed shard must never look finished.
+    std::fs::create_dir_all(shard_dir(0)).unwrap();
+    std::fs::write(shard_dir(0).join(SHARD_FILE), "{\"left\": \"by an earlier run\"}\n").unwrap();
     let mut child = armbench(&os(&[
         &"batch",
         &entries,
@@ -165,7 +169,7 @@ fn a_sharded_batch_merges_into_the_unsharded_leaderboard_byte_for_byte_also_afte
     child.wait().unwrap();
     assert!(
         !shard_dir(0).join(SHARD_FILE).exists(),
-        "a killed shard has no shard.json"
+        "a killed shard has no shard.json, not even an earlier run's"
     );
     let killed_after = reusable_results(&shard_dir(0));
 

@@ -700,7 +700,7 @@ pub fn run_merge(
         ranked.push((id.clone(), c.result, c.entry.traces));
     }
     for dir in [out.join("traces"), out.join("results")] {
-        sync_dir(&dir).map_err(|e| write_error(&dir, e))?;
+        store::sync_dir(&dir).map_err(|e| write_error(&dir, e))?;
     }
     let leaderboard = write_leaderboard(out, &ranked).map_err(|e| match e {
         BatchError::Leaderboard { path, source } => MergeError::Write { path, source },
@@ -716,14 +716,4 @@ pub fn run_merge(
         elapsed: start.elapsed(),
         leaderboard,
     })
-}
-
-#[cfg(unix)]
-fn sync_dir(dir: &Path) -> std::io::Result<()> {
-    std::fs::File::open(dir)?.sync_all()
-}
-
-#[cfg(not(unix))]
-fn sync_dir(_dir: &Path) -> std::io::Result<()> {
-    Ok(())
 }
