@@ -28,6 +28,10 @@ validate_version=1.37.0 # the package; it ships the schemas of Kubernetes 1.25 t
 
 if ! "$venv/bin/python" -c "import kubernetes_validate, yaml" 2>/dev/null; then
     if ! python3 -c "import venv, ensurepip" 2>/dev/null; then
+        if [ "$(id -u)" -ne 0 ]; then
+            echo "test-kubernetes: python3's venv module is missing: install python3-venv, or run as root" >&2
+            exit 1
+        fi
         say "installing python3-venv"
         export DEBIAN_FRONTEND=noninteractive
         apt-get update -q && apt-get install -y -q --no-install-recommends python3-venv
