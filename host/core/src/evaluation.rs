@@ -796,7 +796,6 @@ impl Judge {
             1 => lanes::<1>(self, &parameters, &mut controllers, noises),
             2 => lanes::<2>(self, &parameters, &mut controllers, noises),
             3 => lanes::<3>(self, &parameters, &mut controllers, noises),
-            4 => lanes::<4>(self, &parameters, &mut controllers, noises),
             n => unreachable!("{n} lanes: chunks hold at most {SEED_LANES}"),
         };
         records.into_iter().map(|record| self.criteria_of(record, model)).collect()

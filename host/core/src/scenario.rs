@@ -310,7 +310,13 @@ impl HeldDisturbanceTable {
     /// moments take a few milliseconds; every judge of the standard schedule uses this one).
     pub fn standard() -> &'static HeldDisturbanceTable {
         static STANDARD: std::sync::OnceLock<HeldDisturbanceTable> = std::sync::OnceLock::new();
-        STANDARD.get_or_init(|| {
+        if let Some(table) = STANDARD.get() {
+            return table;
+        }
+        // Computed outside `get_or_init`: the rayon tasks below must never run inside the
+        // once-cell's initialiser, where a worker that steals a task calling `standard()` again
+        // would wait on itself. Two first callers at once both compute it; one table is kept.
+        let table = {
             use rayon::prelude::*;
             let (w, v) = (motor_disturbance(), tool_disturbance());
             // Each interval on its own (collected in order): the same values on any thread count.
@@ -323,7 +329,8 @@ impl HeldDisturbanceTable {
                 })
                 .collect();
             HeldDisturbanceTable { samples }
-        })
+        };
+        STANDARD.get_or_init(|| table)
     }
 
     /// Samples of the run the table drives (one more than its intervals).

@@ -25,31 +25,32 @@ const SCORING_SOURCES: &[(&str, &str)] = &[
     ("model.rs", include_str!("../src/model.rs")),
 ];
 
-/// Methods of `f64` that go to the platform's libm.
-const PLATFORM_CALLS: &[&str] = &[
-    ".sin()",
-    ".cos()",
-    ".tan()",
-    ".sin_cos()",
-    ".asin()",
-    ".acos()",
-    ".atan()",
-    ".atan2(",
-    ".sinh()",
-    ".cosh()",
-    ".tanh()",
-    ".ln()",
-    ".log(",
-    ".log2()",
-    ".log10()",
-    ".ln_1p()",
-    ".exp()",
-    ".exp2()",
-    ".exp_m1()",
-    ".powf(",
-    ".cbrt()",
-    ".hypot(",
+/// Methods of `f64` that go to the platform's libm, as methods (`.sin()`) and as paths
+/// (`f64::sin(x)`, `.map(f64::ln)`).
+const PLATFORM_FUNCTIONS: &[&str] = &[
+    "sin", "cos", "tan", "sin_cos", "asin", "acos", "atan", "atan2", "sinh", "cosh", "tanh", "ln",
+    "log", "log2", "log10", "ln_1p", "exp", "exp2", "exp_m1", "powf", "cbrt", "hypot",
 ];
+
+fn platform_call(line: &str) -> Option<String> {
+    PLATFORM_FUNCTIONS.iter().find_map(|f| {
+        let method = [format!(".{f}()"), format!(".{f}(")];
+        let path = [
+            format!("f64::{f}("),
+            format!("f64::{f})"),
+            format!("f64::{f},"),
+        ];
+        // `.log(` and `.powf(` take an argument; the rest are called with none.
+        let takes_argument = matches!(*f, "log" | "atan2" | "powf" | "hypot");
+        let as_method = if takes_argument {
+            &method[1]
+        } else {
+            &method[0]
+        };
+        (line.contains(as_method.as_str()) || path.iter().any(|p| line.contains(p.as_str())))
+            .then(|| f.to_string())
+    })
+}
 
 /// Calls that look like one but are not: nalgebra's matrix exponential (Padé, plain arithmetic).
 const ALLOWED: &[&str] = &["let e = m.exp();"];
@@ -65,10 +66,8 @@ fn the_sources_that_decide_results_use_no_transcendental_function_of_the_platfor
             if line.starts_with("//") || ALLOWED.contains(&line) {
                 continue;
             }
-            for call in PLATFORM_CALLS {
-                if line.contains(call) {
-                    found.push(format!("{file}:{}: {line}", i + 1));
-                }
+            if let Some(function) = platform_call(line) {
+                found.push(format!("{file}:{}: {line} (f64::{function})", i + 1));
             }
         }
     }
@@ -77,6 +76,25 @@ fn the_sources_that_decide_results_use_no_transcendental_function_of_the_platfor
         "calls into the platform's libm (use the libm crate):\n{}",
         found.join("\n")
     );
+}
+
+#[test]
+fn the_scan_sees_methods_and_paths() {
+    assert_eq!(
+        platform_call("let s = phase.sin();").as_deref(),
+        Some("sin")
+    );
+    assert_eq!(
+        platform_call("xs.iter().map(f64::ln).sum()").as_deref(),
+        Some("ln")
+    );
+    assert_eq!(
+        platform_call("let r = f64::exp(x);").as_deref(),
+        Some("exp")
+    );
+    assert_eq!(platform_call("let p = a.powf(b);").as_deref(), Some("powf"));
+    assert_eq!(platform_call("let s = libm::sin(phase);"), None);
+    assert_eq!(platform_call("let r = x.sqrt();"), None);
 }
 
 #[test]

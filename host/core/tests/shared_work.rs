@@ -24,10 +24,10 @@ fn costs_over_seeds_are_each_seeds_own_costs() {
     let pid = ExamplePid::new;
     let entry = Entry::single(&pid);
     let key = ScenarioKey::public();
-    // Five seeds: a chunk of four lanes and one alone. On the standard schedule and on one with
-    // pauses, with the exact integrator and with RK4 (two seeds: a pair).
+    // Seven seeds: two chunks of three lanes and one alone. On the standard schedule and on one
+    // with pauses, with the exact integrator and with RK4 (two seeds: a pair).
     let cases = [
-        (Integrator::Exact, Schedule::standard(), 5),
+        (Integrator::Exact, Schedule::standard(), 7),
         (Integrator::Exact, key.schedule("test schedule", 0), 2),
         (Integrator::Rk4, Schedule::standard(), 2),
     ];
