@@ -29,6 +29,7 @@ pub mod gear_spring;
 pub mod identification;
 pub mod linearisation;
 pub mod margins;
+pub mod modal_form;
 pub mod model;
 pub mod model_sets;
 pub mod noise;
