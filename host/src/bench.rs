@@ -292,20 +292,19 @@ fn replay(
         torques_nm: &[f64],
     ) -> f64 {
         // SAFETY: only called where the processor has AVX2.
-        body(torques_nm, |x, segment, k| unsafe { exact.step_avx2::<true>(x, segment, torques_nm[k], table.interval(k)) }, exact)
+        body(torques_nm, |s, k| unsafe { exact.step_avx2::<true>(s, torques_nm[k], table.interval(k)) }, exact)
     }
     #[inline(always)]
     fn body(
         torques_nm: &[f64],
-        step: impl Fn(&armbench::plant::PlantState, &mut armbench_core::discretisation::Segment, usize) -> armbench::plant::PlantState,
+        step: impl Fn(&mut armbench_core::discretisation::ModalState, usize),
         exact: &armbench_core::discretisation::ExactPlant,
     ) -> f64 {
-        let mut x = armbench::plant::PlantState::zeros();
-        let mut segment = exact.segment_of(&x);
+        let mut s = exact.at_rest();
         for k in 0..torques_nm.len() - 1 {
-            x = step(&x, &mut segment, k);
+            step(&mut s, k);
         }
-        x[0]
+        s.motor_angle_rad()
     }
     #[cfg(target_arch = "x86_64")]
     if avx2 {
@@ -313,7 +312,7 @@ fn replay(
         return unsafe { with_avx2(exact, table, torques_nm) };
     }
     let _ = avx2;
-    body(torques_nm, |x, segment, k| exact.step(x, segment, torques_nm[k], table.interval(k)), exact)
+    body(torques_nm, |s, k| exact.step(s, torques_nm[k], table.interval(k)), exact)
 }
 
 /// One thread: the plant alone (the recorded torques of the native PID's noise-free nominal

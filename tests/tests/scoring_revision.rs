@@ -24,7 +24,8 @@ use sha2::{Digest, Sha256};
 /// structural limits before compiling (none of the samples is near one). 6 prices the runtime
 /// operators and gives every run a total (the samples use neither), and takes the chirps' and the
 /// noise's sin, cos and log from the `libm` crate, the same bits on every processor: every figure
-/// moves in its last digits.
+/// moves in its last digits. 7 steps the plant in each segment's modal coordinates: every figure
+/// moves in its last digits again (~1e-13), no verdict, stability or requirement outcome changes.
 const FINGERPRINTS: &[(u32, &str)] = &[
     (1, "a97dc346969c5c1239975551b750ec26de95273f79edc91afa1e474d12dc5fe6"),
     (2, "a97dc346969c5c1239975551b750ec26de95273f79edc91afa1e474d12dc5fe6"),
@@ -32,6 +33,7 @@ const FINGERPRINTS: &[(u32, &str)] = &[
     (4, "56a87bcdda828857560e6d0dcecf3d66555953685f61370c8a0ef3f61ef706c9"),
     (5, "56a87bcdda828857560e6d0dcecf3d66555953685f61370c8a0ef3f61ef706c9"),
     (6, "b2fe5dcebea8f9452c401acf783be20d7c7b244e3c9b7bb612ceef5d5b203b32"),
+    (7, "99e741a1b49512e795411be1767bf99fef3d698f0dd1ce612800788bec241a29"),
 ];
 
 /// Every figure of an evaluation, as exact bits, in a fixed order.

@@ -2,7 +2,7 @@
 //! zero-order hold, loop gain, for 110 001 samples (more on a schedule with pauses).
 
 use crate::controller::{ControllerFault, FallibleController, StepCost};
-use crate::discretisation::{ExactPlant, Segment};
+use crate::discretisation::{ExactPlant, ModalState};
 use crate::model::PlantParameters;
 use crate::plant::{Plant, PlantInputs, PlantState};
 use crate::scenario::{DisturbanceTable, HeldDisturbanceTable, SAMPLE_TIME_S, TORQUE_LIMIT_NM};
@@ -172,8 +172,8 @@ pub struct MeasurementDelay {
     whole: usize,
     /// The fraction of a sample beyond `whole`.
     fraction: f64,
-    /// The delay in samples, for the "nothing arrived yet" test.
-    samples: f64,
+    /// The first sample at which a record has arrived (`t_k >= Td`, to rounding).
+    first_sample: usize,
 }
 
 impl MeasurementDelay {
@@ -187,13 +187,15 @@ impl MeasurementDelay {
         } else {
             (samples.floor() as usize, samples - samples.floor())
         };
-        MeasurementDelay { whole, fraction, samples }
+        // The smallest k with t_k >= Td up to rounding: k >= x for an integer k is k >= ceil(x).
+        let first_sample = (samples - 1e-9).max(0.0).ceil() as usize;
+        MeasurementDelay { whole, fraction, first_sample }
     }
 
     /// The delayed measurement at sample `k`, given the records `y[0..=k]`.
     #[inline(always)]
     pub fn read(&self, records: &[f64], k: usize) -> f64 {
-        if (k as f64) < self.samples - 1e-9 {
+        if k < self.first_sample {
             return 0.0;
         }
         let newer = records[k - self.whole];
@@ -228,7 +230,7 @@ impl RecentRecords {
     /// Exactly [`MeasurementDelay::read`] at `k`, given that `y[0..=k]` were pushed.
     #[inline(always)]
     fn read(&self, delay: &MeasurementDelay, k: usize) -> f64 {
-        if (k as f64) < delay.samples - 1e-9 {
+        if k < delay.first_sample {
             return 0.0;
         }
         let newer = self.ring[(k - delay.whole) & self.mask];
@@ -281,65 +283,81 @@ pub fn simulate_lanes_on<const N: usize>(
     match integration {
         Integration::Exact(table) => {
             let exact = ExactPlant::new(parameters);
-            let segments = [Segment::default(); N];
+            let states = [exact.at_rest(); N];
             match kernel {
                 #[cfg(target_arch = "x86_64")]
                 // SAFETY: `Kernel::Avx2` is only chosen where the processor has AVX2.
                 Kernel::Avx2 => unsafe {
-                    let advance = ExactLanes::<N, true> { plant: &exact, table, segments };
-                    sample_loop_avx2(exact.plant(), parameters, lanes, integration.samples(), advance)
+                    let advance = ExactLanes::<N, true> { plant: &exact, table, states };
+                    sample_loop_avx2(parameters, lanes, integration.samples(), advance)
                 },
                 _ => {
-                    let advance = ExactLanes::<N, false> { plant: &exact, table, segments };
-                    sample_loop(exact.plant(), parameters, lanes, integration.samples(), advance)
+                    let advance = ExactLanes::<N, false> { plant: &exact, table, states };
+                    sample_loop(parameters, lanes, integration.samples(), advance)
                 }
             }
         }
         Integration::Rk4(table) => {
             let plant = Plant::new(parameters);
-            let advance = Rk4Lanes { plant: &plant, table };
-            sample_loop(&plant, parameters, lanes, integration.samples(), advance)
+            let advance = Rk4Lanes { plant: &plant, table, states: [PlantState::zeros(); N] };
+            sample_loop(parameters, lanes, integration.samples(), advance)
         }
     }
 }
 
-/// Advances `N` lanes' plants over sample `k` with the held torques (after the loop gain);
-/// lanes that ended (`live` false) are left alone.
+/// `N` lanes' plants: what each shows at the current sample instant, and the step over sample
+/// `k` with the held torques (after the loop gain); lanes that ended (`live` false) are left
+/// alone.
 trait Advance<const N: usize> {
-    fn advance(&mut self, k: usize, states: &mut [PlantState; N], held_nm: &[f64; N], live: [bool; N]);
+    /// Lane `i`'s motor angle qm (rad), tool position z (mm) and gear deflection (rad).
+    fn observe(&self, i: usize) -> [f64; 3];
+    fn advance(&mut self, k: usize, held_nm: &[f64; N], live: [bool; N]);
 }
 
-/// The exact step, each lane carrying its spring segment; with `AVX2`, its AVX2 arithmetic
-/// (made only where the processor has it).
+/// The exact step, each lane's state in its segment's modal coordinates; with `AVX2`, its
+/// AVX2 arithmetic (made only where the processor has it).
 struct ExactLanes<'a, const N: usize, const AVX2: bool> {
     plant: &'a ExactPlant,
     table: &'a HeldDisturbanceTable,
-    segments: [Segment; N],
+    states: [ModalState; N],
 }
 
 impl<const N: usize, const AVX2: bool> Advance<N> for ExactLanes<'_, N, AVX2> {
     #[inline(always)]
-    fn advance(&mut self, k: usize, states: &mut [PlantState; N], held_nm: &[f64; N], live: [bool; N]) {
+    fn observe(&self, i: usize) -> [f64; 3] {
+        let s = &self.states[i];
+        [s.motor_angle_rad(), s.tool_position_mm(), s.gear_deflection_rad()]
+    }
+
+    #[inline(always)]
+    fn advance(&mut self, k: usize, held_nm: &[f64; N], live: [bool; N]) {
         let d = self.table.interval(k);
         for i in 0..N {
             if live[i] {
                 // SAFETY: `ExactLanes::<_, true>` is only made where the processor has AVX2.
-                states[i] = unsafe { self.plant.step_avx2::<AVX2>(&states[i], &mut self.segments[i], held_nm[i], d) };
+                unsafe { self.plant.step_avx2::<AVX2>(&mut self.states[i], held_nm[i], d) };
             }
         }
     }
 }
 
 /// RK4 on the table's sub-steps; two live lanes are stepped stage by stage together.
-struct Rk4Lanes<'a> {
+struct Rk4Lanes<'a, const N: usize> {
     plant: &'a Plant,
     table: &'a DisturbanceTable,
+    states: [PlantState; N],
 }
 
-impl<const N: usize> Advance<N> for Rk4Lanes<'_> {
+impl<const N: usize> Advance<N> for Rk4Lanes<'_, N> {
     #[inline(always)]
-    fn advance(&mut self, k: usize, states: &mut [PlantState; N], held_nm: &[f64; N], live: [bool; N]) {
-        let (plant, substeps) = (self.plant, self.table.substeps());
+    fn observe(&self, i: usize) -> [f64; 3] {
+        let x = &self.states[i];
+        [Plant::motor_angle_rad(x), self.plant.tool_position_mm(x), Plant::gear_deflection_rad(x)]
+    }
+
+    #[inline(always)]
+    fn advance(&mut self, k: usize, held_nm: &[f64; N], live: [bool; N]) {
+        let (plant, substeps, states) = (self.plant, self.table.substeps(), &mut self.states);
         let h_s = SAMPLE_TIME_S / substeps as f64;
         // Zero-order hold: the torque is constant over [t_k, t_k+1); the disturbances are not.
         let dist = self.table.interval(k);
@@ -378,13 +396,12 @@ impl<const N: usize> Advance<N> for Rk4Lanes<'_> {
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2")]
 unsafe fn sample_loop_avx2<const N: usize>(
-    plant: &Plant,
     parameters: &PlantParameters,
     lanes: [Lane<'_, '_>; N],
     samples: usize,
     advance: impl Advance<N>,
 ) -> [RunRecord; N] {
-    sample_loop(plant, parameters, lanes, samples, advance)
+    sample_loop(parameters, lanes, samples, advance)
 }
 
 /// The loop of SPEC §3 for `N` lanes: at each sample instant, log the state, record the noisy
@@ -392,7 +409,6 @@ unsafe fn sample_loop_avx2<const N: usize>(
 /// plants over the sample with the held torques after the loop gain (only the lanes still live).
 #[inline(always)]
 fn sample_loop<const N: usize>(
-    plant: &Plant,
     parameters: &PlantParameters,
     lanes: [Lane<'_, '_>; N],
     samples: usize,
@@ -419,7 +435,6 @@ fn sample_loop<const N: usize>(
     let mut logged = [0usize; N];
     let mut held = [0usize; N];
     let mut measured: [RecentRecords; N] = std::array::from_fn(|_| RecentRecords::new(&delay));
-    let mut states = [PlantState::zeros(); N];
     let mut ends: [Option<RunEnd>; N] = std::array::from_fn(|_| None);
     let mut torques_nm = [0.0; N];
 
@@ -428,9 +443,7 @@ fn sample_loop<const N: usize>(
             if ends[i].is_some() {
                 continue;
             }
-            let x = &states[i];
-            let qm = Plant::motor_angle_rad(x);
-            let z = plant.tool_position_mm(x);
+            let [qm, z, deflection_rad] = advance.observe(i);
             // Every state feeds qm or z within a step, so checking these two catches any NaN.
             if !(qm.is_finite() && z.is_finite()) {
                 ends[i] = Some(RunEnd::Diverged { sample: k, reason: Divergence::NonFinite });
@@ -444,7 +457,7 @@ fn sample_loop<const N: usize>(
             unsafe {
                 signals[i][0].add(k).write(z);
                 signals[i][1].add(k).write(qm);
-                signals[i][2].add(k).write(Plant::gear_deflection_rad(x));
+                signals[i][2].add(k).write(deflection_rad);
             }
             logged[i] = k + 1;
 
@@ -472,7 +485,7 @@ fn sample_loop<const N: usize>(
             break;
         }
         let held_nm = torques_nm.map(|t| t * parameters.loop_gain);
-        advance.advance(k, &mut states, &held_nm, std::array::from_fn(|i| ends[i].is_none()));
+        advance.advance(k, &held_nm, std::array::from_fn(|i| ends[i].is_none()));
     }
 
     for (i, t) in traces.iter_mut().enumerate() {

@@ -1,4 +1,5 @@
-//! The judge's default integrator: the plant's exact discretisation per gear-spring segment.
+//! The judge's default integrator: the plant's exact discretisation per gear-spring segment,
+//! stepped in the segment's modal coordinates.
 //!
 //! **Why it is exact.** The gear spring is piecewise linear (SPEC §1), so while the deflection
 //! `delta = qm - qa1` stays in one segment the plant is affine, `dx/dt = A x + b_u U + b_v V +
@@ -18,6 +19,13 @@
 //! `[[A Ts, B Ts, 0], [0, 0, I], [0, 0, 0]]` (nalgebra's Padé exponential, as
 //! [`LinearPlant::discretise`] does for the zero-order hold).
 //!
+//! **Modal coordinates.** The state is carried as `ξ = T⁻¹ x` in the segment's modal basis
+//! ([`crate::modal_form`]), where `Φ` is block diagonal with four 2×2 blocks: a step is then
+//! 16 products for the state and 32 for the inputs, instead of 64 and 40, and the three
+//! signals the loop reads every sample (qm, the deflection and z) are three dot products with
+//! the rows of `T`. Only when the segment changes does the state go back to physical
+//! coordinates (and into the next segment's basis).
+//!
 //! **Segment crossings.** When the step ends in another segment than it began (about 0.4 % of
 //! the steps of a typical run), that step is redone: the affine flow of the starting segment is
 //! expanded in a Taylor series about the step's start (its terms fall off like `(ρ Ts)^n / n!`
@@ -29,13 +37,15 @@
 //! the time it spends outside is a fraction of 0.5 ms, and RK4 does not see it either.
 //!
 //! **Arithmetic.** Every sum is written out in a fixed order with no fused multiply-add, so the
-//! result is the same bits whether the compiler uses scalar or vector instructions for the
-//! eight rows (the closed loop runs a copy compiled for AVX2 where the processor has it; a test
-//! checks the two copies agree to the bit).
+//! result is the same bits whether the compiler uses scalar or vector instructions (the closed
+//! loop runs a copy compiled for AVX2 where the processor has it, whose step is written with
+//! AVX2 intrinsics doing the same operations four coordinates at a time; a test checks the
+//! two copies agree to the bit).
 
 use nalgebra::SMatrix;
 
-use crate::linearisation::{LinearPlant, PlantColumn};
+use crate::linearisation::{LinearPlant, PlantColumn, PlantMatrix};
+use crate::modal_form::{ModalBasis, off_block_size};
 use crate::model::PlantParameters;
 use crate::plant::{Plant, PlantInputs, PlantState};
 use crate::scenario::{HeldDisturbance, SAMPLE_TIME_S};
@@ -49,24 +59,35 @@ pub const TAYLOR_TERMS: usize = 14;
 /// A step that crosses more boundaries than this finishes in the segment it reached.
 const MAX_CROSSINGS_PER_STEP: usize = 8;
 
-/// One segment's exact step over a sample, every vector by rows of the state.
+/// Eight numbers, aligned for two 4-wide loads.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+#[repr(C, align(32))]
+struct Octet([f64; 8]);
+
+/// One segment's exact step over a sample in its modal coordinates: every vector by modal
+/// coordinate, `i ^ 1` being `i`'s partner in its 2×2 block.
 #[derive(Debug, Clone, PartialEq)]
-struct SegmentStep {
-    /// `Φ = e^{A Ts}`, column by column.
-    phi_columns: [[f64; 8]; 8],
-    /// `Γ0 b_u`: per Nm of motor torque (and w) held over the sample.
-    held_motor: [f64; 8],
-    /// `Γ0 b_v`: per Nm of tool torque held over the sample.
-    held_tool: [f64; 8],
-    /// `Γ1 b_u`: per Nm that the motor torque rises by over the sample.
-    ramp_motor: [f64; 8],
-    /// `Γ1 b_v`.
-    ramp_tool: [f64; 8],
-    /// `Γ0 b_c`: per Nm of the spring's torque offset.
+struct ModalStep {
+    /// The diagonal of the blocks of `T⁻¹ Φ T`.
+    diagonal: Octet,
+    /// The other entry of each row of a block: row `i`'s coefficient of coordinate `i ^ 1`.
+    across: Octet,
+    /// `T⁻¹ Γ0 b_u`: per Nm of motor torque (and w) held over the sample.
+    held_motor: Octet,
+    /// `T⁻¹ Γ0 b_v`: per Nm of tool torque held over the sample.
+    held_tool: Octet,
+    /// `T⁻¹ Γ1 b_u`: per Nm that the motor torque rises by over the sample.
+    ramp_motor: Octet,
+    /// `T⁻¹ Γ1 b_v`.
+    ramp_tool: Octet,
+    /// The rows of `T` that give qm, the deflection `qm - qa1` and z (mm), and a zero row.
+    outputs: [Octet; 4],
+    basis: ModalBasis,
+    /// `T⁻¹ Γ0 b_c`: per Nm of the spring's torque offset, in these coordinates.
     held_offset: [f64; 8],
 }
 
-impl SegmentStep {
+impl ModalStep {
     fn new(p: &PlantParameters, slope_nm_per_rad: f64) -> Self {
         let lp = LinearPlant::new(p, slope_nm_per_rad);
         let h = SAMPLE_TIME_S;
@@ -82,66 +103,116 @@ impl SegmentStep {
             m[(8 + i, 11 + i)] = 1.0;
         }
         let e = m.exp();
-        let column = |j: usize| -> [f64; 8] { std::array::from_fn(|i| e[(i, j)]) };
-        SegmentStep {
-            phi_columns: std::array::from_fn(column),
-            held_motor: column(8),
-            held_tool: column(9),
+        let basis = ModalBasis::new(&lp.a, h).unwrap_or_else(|error| {
+            panic!("the plant at gear slope {slope_nm_per_rad} Nm/rad has no modal form: {error}")
+        });
+        let phi = basis.to_modal(&PlantMatrix::from_fn(|i, j| e[(i, j)]));
+        debug_assert!(off_block_size(&phi) < 1e-12, "Φ is block diagonal in the modal basis");
+        let column = |j: usize| -> [f64; 8] {
+            let physical = PlantColumn::from_fn(|i, _| e[(i, j)]);
+            (basis.from_physical * physical).into()
+        };
+        let row = |c: &[f64; 8]| -> Octet {
+            let r = nalgebra::RowSVector::<f64, 8>::from_row_slice(c) * basis.to_physical;
+            Octet(std::array::from_fn(|j| r[j]))
+        };
+        let mut tool = [0.0; 8];
+        for (i, l) in p.arm_lengths_mm.iter().enumerate() {
+            tool[1 + i] = l / p.gear_ratio;
+        }
+        let outputs = [
+            row(&[1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0]),
+            row(&[1.0, -1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0]),
+            row(&tool),
+            Octet::default(),
+        ];
+        // A non-finite coordinate must show in qm within a step (the loop checks qm and z only):
+        // each block reaches qm through a non-zero entry of the row, directly or across.
+        for i in 0..8 {
+            let reaches = outputs[0].0[i] != 0.0 || (outputs[0].0[i ^ 1] != 0.0 && phi[(i ^ 1, i)] != 0.0);
+            assert!(reaches, "modal coordinate {i} of the plant at gear slope {slope_nm_per_rad} does not reach qm");
+        }
+        ModalStep {
+            diagonal: Octet(std::array::from_fn(|i| phi[(i, i)])),
+            across: Octet(std::array::from_fn(|i| phi[(i, i ^ 1)])),
+            held_motor: Octet(column(8)),
+            held_tool: Octet(column(9)),
+            ramp_motor: Octet(column(11)),
+            ramp_tool: Octet(column(12)),
             held_offset: column(10),
-            ramp_motor: column(11),
-            ramp_tool: column(12),
+            outputs,
+            basis,
         }
     }
 
-    /// `Φ x + Γ0 (b_u u + b_v v) + Γ1 (b_u u_ramp + b_v v_ramp) + offset`, row by row in a
-    /// fixed order ([`apply_avx2`](Self::apply_avx2) does the same operations four rows at once).
+    /// `Φ ξ + Γ0 (b_u u + b_v v) + Γ1 (b_u u_ramp + b_v v_ramp) + offset` in modal
+    /// coordinates, each coordinate in a fixed order ([`apply_avx2`](Self::apply_avx2) does the
+    /// same operations four coordinates at once).
     #[inline(always)]
-    fn apply(&self, x: &[f64; 8], u: f64, v: f64, u_ramp: f64, v_ramp: f64, offset: &[f64; 8]) -> [f64; 8] {
-        let c = &self.phi_columns;
+    fn apply(&self, xi: &[f64; 8], u: f64, v: f64, u_ramp: f64, v_ramp: f64, offset: &[f64; 8]) -> [f64; 8] {
         let mut out = [0.0; 8];
         for i in 0..8 {
-            let positions = (c[0][i] * x[0] + c[1][i] * x[1]) + (c[2][i] * x[2] + c[3][i] * x[3]);
-            let rates = (c[4][i] * x[4] + c[5][i] * x[5]) + (c[6][i] * x[6] + c[7][i] * x[7]);
-            let held = self.held_motor[i] * u + self.held_tool[i] * v;
-            let ramps = self.ramp_motor[i] * u_ramp + self.ramp_tool[i] * v_ramp;
-            // The inputs' share does not depend on x: summed first, it is off the chain from
+            let homogeneous = self.diagonal.0[i] * xi[i] + self.across.0[i] * xi[i ^ 1];
+            let held = self.held_motor.0[i] * u + self.held_tool.0[i] * v;
+            let ramps = self.ramp_motor.0[i] * u_ramp + self.ramp_tool.0[i] * v_ramp;
+            // The inputs' share does not depend on ξ: summed first, it is off the chain from
             // one sample's state to the next.
-            out[i] = (positions + rates) + ((held + ramps) + offset[i]);
+            out[i] = homogeneous + ((held + ramps) + offset[i]);
         }
         out
     }
 
-    /// [`apply`](Self::apply) with AVX2, four rows per instruction: the same multiplications
-    /// and the same additions in the same grouping (IEEE operations are exact per lane and
-    /// commutative, so the bits are the same; no fused multiply-add).
+    /// qm, the deflection and z of `xi` (and a zero): each row's products summed as
+    /// `((p0 + p4) + (p1 + p5)) + ((p2 + p6) + (p3 + p7))`, the order of
+    /// [`observe_avx2`](Self::observe_avx2).
+    #[inline(always)]
+    fn observe(&self, xi: &[f64; 8]) -> [f64; 4] {
+        self.outputs.map(|row| {
+            let p: [f64; 8] = std::array::from_fn(|j| row.0[j] * xi[j]);
+            ((p[0] + p[4]) + (p[1] + p[5])) + ((p[2] + p[6]) + (p[3] + p[7]))
+        })
+    }
+
+    /// [`apply`](Self::apply) and [`observe`](Self::observe) with AVX2: the same
+    /// multiplications and the same additions in the same grouping (IEEE operations are exact
+    /// per lane and commutative, so the bits are the same; no fused multiply-add).
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx2")]
     #[inline]
-    fn apply_avx2(&self, x: &[f64; 8], u: f64, v: f64, u_ramp: f64, v_ramp: f64, offset: &[f64; 8]) -> [f64; 8] {
-        use std::arch::x86_64::{__m256d, _mm256_add_pd, _mm256_loadu_pd, _mm256_mul_pd, _mm256_set1_pd, _mm256_storeu_pd};
-        let rows = |half: usize| -> __m256d {
-            // SAFETY: every array has 8 elements; `4 * half + 4 <= 8`.
-            let load = |a: &[f64; 8]| unsafe { _mm256_loadu_pd(a.as_ptr().add(4 * half)) };
-            let term = |j: usize| _mm256_mul_pd(load(&self.phi_columns[j]), _mm256_set1_pd(x[j]));
-            let positions = _mm256_add_pd(_mm256_add_pd(term(0), term(1)), _mm256_add_pd(term(2), term(3)));
-            let rates = _mm256_add_pd(_mm256_add_pd(term(4), term(5)), _mm256_add_pd(term(6), term(7)));
-            let held = _mm256_add_pd(
-                _mm256_mul_pd(load(&self.held_motor), _mm256_set1_pd(u)),
-                _mm256_mul_pd(load(&self.held_tool), _mm256_set1_pd(v)),
+    fn apply_avx2(&self, xi: &[f64; 8], u: f64, v: f64, u_ramp: f64, v_ramp: f64, offset: &[f64; 8]) -> ([f64; 8], [f64; 4]) {
+        use std::arch::x86_64::*;
+        // SAFETY (every load and store): each array has 8 elements and `4 * half + 4 <= 8`.
+        let load = |a: &[f64; 8], half: usize| unsafe { _mm256_loadu_pd(a.as_ptr().add(4 * half)) };
+        let (u, v, u_ramp, v_ramp) = (_mm256_set1_pd(u), _mm256_set1_pd(v), _mm256_set1_pd(u_ramp), _mm256_set1_pd(v_ramp));
+        let next = |half: usize| -> __m256d {
+            let x = load(xi, half);
+            // Each coordinate's partner: (x1, x0, x3, x2).
+            let partner = _mm256_permute_pd::<0b0101>(x);
+            let homogeneous = _mm256_add_pd(
+                _mm256_mul_pd(load(&self.diagonal.0, half), x),
+                _mm256_mul_pd(load(&self.across.0, half), partner),
             );
-            let ramps = _mm256_add_pd(
-                _mm256_mul_pd(load(&self.ramp_motor), _mm256_set1_pd(u_ramp)),
-                _mm256_mul_pd(load(&self.ramp_tool), _mm256_set1_pd(v_ramp)),
-            );
-            _mm256_add_pd(_mm256_add_pd(positions, rates), _mm256_add_pd(_mm256_add_pd(held, ramps), load(offset)))
+            let held = _mm256_add_pd(_mm256_mul_pd(load(&self.held_motor.0, half), u), _mm256_mul_pd(load(&self.held_tool.0, half), v));
+            let ramps =
+                _mm256_add_pd(_mm256_mul_pd(load(&self.ramp_motor.0, half), u_ramp), _mm256_mul_pd(load(&self.ramp_tool.0, half), v_ramp));
+            _mm256_add_pd(homogeneous, _mm256_add_pd(_mm256_add_pd(held, ramps), load(offset, half)))
         };
-        let mut out = [0.0; 8];
-        // SAFETY: `out` has 8 elements.
+        let (low, high) = (next(0), next(1));
+        // Per row: (p0 + p4, p1 + p5, p2 + p6, p3 + p7).
+        let folded = |row: &Octet| _mm256_add_pd(_mm256_mul_pd(load(&row.0, 0), low), _mm256_mul_pd(load(&row.0, 1), high));
+        let [qm, deflection, tool, zero] = &self.outputs;
+        // (a0 + a1, b0 + b1, a2 + a3, b2 + b3) for rows a, b; then the two halves added.
+        let first = _mm256_hadd_pd(folded(qm), folded(deflection));
+        let second = _mm256_hadd_pd(folded(tool), folded(zero));
+        let outputs = _mm256_add_pd(_mm256_permute2f128_pd::<0x20>(first, second), _mm256_permute2f128_pd::<0x31>(first, second));
+        let (mut state, mut observed) = ([0.0; 8], [0.0; 4]);
+        // SAFETY: `state` has 8 elements, `observed` 4.
         unsafe {
-            _mm256_storeu_pd(out.as_mut_ptr(), rows(0));
-            _mm256_storeu_pd(out.as_mut_ptr().add(4), rows(1));
+            _mm256_storeu_pd(state.as_mut_ptr(), low);
+            _mm256_storeu_pd(state.as_mut_ptr().add(4), high);
+            _mm256_storeu_pd(observed.as_mut_ptr(), outputs);
         }
-        out
+        (state, observed)
     }
 }
 
@@ -155,19 +226,50 @@ pub struct ExactPlant {
     /// for positive delta), Nm/rad and Nm.
     slopes_nm_per_rad: [f64; SEGMENTS],
     offsets_nm: [f64; SEGMENTS],
-    segments: [SegmentStep; SEGMENTS],
-    /// Per signed segment `r` (index `r + 4`): `sign(r) c Γ0 b_c`, the offset's share of a step.
+    segments: [ModalStep; SEGMENTS],
+    /// Per signed segment `r` (index `r + 4`): `sign(r) c T⁻¹ Γ0 b_c`, the offset's share of a
+    /// step in that segment's modal coordinates.
     region_offsets: [[f64; 8]; REGIONS],
+    /// Per signed segment: the deflections strictly between which a step's end stays in it
+    /// (a state exactly on a boundary takes the crossing path, which decides by [`Self::region`]).
+    interiors_rad: [(f64, f64); REGIONS],
 }
 
 /// A signed segment, `-4 ..= 4`.
 type Region = i32;
 
-/// The signed spring segment a state's deflection is in, carried from one step to the next
-/// ([`ExactPlant::step`]): the next step's matrices are then known before its state is, so the
-/// processor need not wait for the state to find them.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
-pub struct Segment(Region);
+/// The plant's state as the exact step carries it: modal coordinates in the basis of its spring
+/// segment, that segment, and the signals the loop reads, computed with the step.
+///
+/// The segment is carried from one step to the next, so the next step's matrices are known
+/// before its state is and the processor need not wait for the state to find them.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct ModalState {
+    xi: Octet,
+    region: Region,
+    /// qm (rad), the deflection (rad), z (mm), 0.
+    observed: [f64; 4],
+}
+
+impl ModalState {
+    /// The motor angle qm, rad.
+    #[inline(always)]
+    pub fn motor_angle_rad(&self) -> f64 {
+        self.observed[0]
+    }
+
+    /// The gear's deflection `qm - qa1`, rad.
+    #[inline(always)]
+    pub fn gear_deflection_rad(&self) -> f64 {
+        self.observed[1]
+    }
+
+    /// The tool position z, mm.
+    #[inline(always)]
+    pub fn tool_position_mm(&self) -> f64 {
+        self.observed[2]
+    }
+}
 
 impl ExactPlant {
     pub fn new(p: &PlantParameters) -> Self {
@@ -179,12 +281,21 @@ impl ExactPlant {
             let start = i as f64 * spacing_rad;
             spring.torque_nm(start) - slopes_nm_per_rad[i] * start
         });
-        let segments: [SegmentStep; SEGMENTS] = std::array::from_fn(|i| SegmentStep::new(p, slopes_nm_per_rad[i]));
+        let segments: [ModalStep; SEGMENTS] = std::array::from_fn(|i| ModalStep::new(p, slopes_nm_per_rad[i]));
         let region_offsets = std::array::from_fn(|index| {
             let r = index as Region - (SEGMENTS as Region - 1);
             let segment = r.unsigned_abs() as usize;
             let c = if r < 0 { -offsets_nm[segment] } else { offsets_nm[segment] };
             segments[segment].held_offset.map(|g| g * c)
+        });
+        let interiors_rad = std::array::from_fn(|index| {
+            let r = index as Region - (SEGMENTS as Region - 1);
+            let edge = |n: Region| if n.unsigned_abs() as usize >= SEGMENTS { f64::INFINITY.copysign(n as f64) } else { n as f64 * spacing_rad };
+            match r {
+                0 => (-spacing_rad, spacing_rad),
+                r if r > 0 => (edge(r), edge(r + 1)),
+                r => (edge(r - 1), edge(r)),
+            }
         });
         ExactPlant {
             plant,
@@ -194,6 +305,7 @@ impl ExactPlant {
             offsets_nm,
             segments,
             region_offsets,
+            interiors_rad,
         }
     }
 
@@ -210,17 +322,39 @@ impl ExactPlant {
         if deflection_rad < 0.0 { -segment } else { segment }
     }
 
-    /// The segment of a state's deflection (at rest: segment 0).
-    pub fn segment_of(&self, x: &PlantState) -> Segment {
-        Segment(self.region(x[0] - x[1]))
+    /// The plant at rest (segment 0).
+    pub fn at_rest(&self) -> ModalState {
+        ModalState::default()
     }
 
-    /// One sample: the state at `t_k+1` from the state at `t_k` in `segment` (which must be
-    /// [`segment_of`](Self::segment_of) it, and becomes the new state's), the motor torque held
+    /// A physical state as the step carries it, in the basis of its deflection's segment.
+    pub fn modal_state(&self, x: &PlantState) -> ModalState {
+        self.enter(&x.data.0[0])
+    }
+
+    /// The physical state of `s`.
+    pub fn physical_state(&self, s: &ModalState) -> PlantState {
+        PlantState::from(self.physical(&s.xi.0, s.region))
+    }
+
+    fn physical(&self, xi: &[f64; 8], r: Region) -> [f64; 8] {
+        let basis = &self.segments[r.unsigned_abs() as usize].basis;
+        (basis.to_physical * PlantColumn::from(*xi)).into()
+    }
+
+    /// `x` in the modal coordinates of the segment its deflection is in.
+    fn enter(&self, x: &[f64; 8]) -> ModalState {
+        let region = self.region(x[0] - x[1]);
+        let step = &self.segments[region.unsigned_abs() as usize];
+        let xi: [f64; 8] = (step.basis.from_physical * PlantColumn::from(*x)).into();
+        ModalState { xi: Octet(xi), region, observed: step.observe(&xi) }
+    }
+
+    /// One sample: the state at `t_k+1` from the state at `t_k`, with the motor torque held
     /// over the sample (after the loop gain) and the disturbances over it.
     #[inline(always)]
-    pub fn step(&self, x: &PlantState, segment: &mut Segment, motor_torque_nm: f64, d: &HeldDisturbance) -> PlantState {
-        self.step_on::<false>(x, segment, motor_torque_nm, d)
+    pub fn step(&self, s: &mut ModalState, motor_torque_nm: f64, d: &HeldDisturbance) {
+        self.step_on::<false>(s, motor_torque_nm, d)
     }
 
     /// [`step`](Self::step) with the AVX2 arithmetic when `AVX2` (bit-identical results).
@@ -228,38 +362,43 @@ impl ExactPlant {
     /// # Safety
     /// With `AVX2` true, the processor must have AVX2.
     #[inline(always)]
-    pub unsafe fn step_avx2<const AVX2: bool>(
-        &self,
-        x: &PlantState,
-        segment: &mut Segment,
-        motor_torque_nm: f64,
-        d: &HeldDisturbance,
-    ) -> PlantState {
-        self.step_on::<AVX2>(x, segment, motor_torque_nm, d)
+    pub unsafe fn step_avx2<const AVX2: bool>(&self, s: &mut ModalState, motor_torque_nm: f64, d: &HeldDisturbance) {
+        self.step_on::<AVX2>(s, motor_torque_nm, d)
     }
 
     #[inline(always)]
-    fn step_on<const AVX2: bool>(&self, x: &PlantState, segment: &mut Segment, motor_torque_nm: f64, d: &HeldDisturbance) -> PlantState {
-        let x = &x.data.0[0];
-        let r = segment.0;
+    fn step_on<const AVX2: bool>(&self, s: &mut ModalState, motor_torque_nm: f64, d: &HeldDisturbance) {
+        let r = s.region;
         let step = &self.segments[r.unsigned_abs() as usize];
         let offset = &self.region_offsets[(r + SEGMENTS as Region - 1) as usize];
         let u = motor_torque_nm + d.motor_nm;
-        let next = match AVX2 {
+        let (next, observed) = match AVX2 {
             #[cfg(target_arch = "x86_64")]
             // SAFETY: the caller of `step_avx2::<true>` vouches for AVX2.
-            true => unsafe { step.apply_avx2(x, u, d.tool_nm, d.motor_ramp_nm, d.tool_ramp_nm, offset) },
-            _ => step.apply(x, u, d.tool_nm, d.motor_ramp_nm, d.tool_ramp_nm, offset),
+            true => unsafe { step.apply_avx2(&s.xi.0, u, d.tool_nm, d.motor_ramp_nm, d.tool_ramp_nm, offset) },
+            _ => {
+                let next = step.apply(&s.xi.0, u, d.tool_nm, d.motor_ramp_nm, d.tool_ramp_nm, offset);
+                (next, step.observe(&next))
+            }
         };
-        if self.region(next[0] - next[1]) == r {
-            PlantState::from(next)
+        let (below, above) = self.interiors_rad[(r + SEGMENTS as Region - 1) as usize];
+        if observed[1] > below && observed[1] < above {
+            *s = ModalState { xi: Octet(next), region: r, observed };
         } else {
-            let next = self.step_across(x, r, &next, motor_torque_nm, d);
-            segment.0 = self.region(next[0] - next[1]);
-            PlantState::from(next)
+            self.cross(s, &next, motor_torque_nm, d);
         }
     }
 
+    /// A sample whose fast step ended at `fast_end` in another segment than `s`'s: redone in
+    /// physical coordinates, and the result taken into the basis of the segment it ends in.
+    #[cold]
+    #[inline(never)]
+    fn cross(&self, s: &mut ModalState, fast_end: &[f64; 8], motor_torque_nm: f64, d: &HeldDisturbance) {
+        let start = self.physical(&s.xi.0, s.region);
+        let fast_end = self.physical(fast_end, s.region);
+        let end = self.step_across(&start, s.region, &fast_end, motor_torque_nm, d);
+        *s = self.enter(&end);
+    }
     /// A sample in which the deflection leaves its segment: piece by piece, each piece ending
     /// where the deflection reaches the next boundary.
     #[cold]
@@ -334,6 +473,7 @@ impl ExactPlant {
         Series { terms }
     }
 }
+
 
 /// `x(s + σ) = Σ terms[n] σ^n`.
 struct Series {
@@ -413,6 +553,23 @@ mod tests {
     }
 
     #[test]
+    fn a_deflection_strictly_inside_a_segments_interior_is_in_that_segment() {
+        let exact = ExactPlant::new(&PlantParameters::nominal());
+        let dx = exact.spacing_rad;
+        for (index, &(below, above)) in exact.interiors_rad.iter().enumerate() {
+            let r = index as Region - 4;
+            let inside = [below.max(-6.0 * dx), above.min(6.0 * dx)];
+            for t in [1e-9, 0.25, 0.5, 0.75, 1.0 - 1e-9] {
+                let d = inside[0] + t * (inside[1] - inside[0]);
+                assert_eq!(exact.region(d), r, "deflection {d} in {r}'s interior ({below}, {above})");
+            }
+            for outside in [below - 1e-9 * dx, above + 1e-9 * dx].into_iter().filter(|d| d.is_finite()) {
+                assert_ne!(exact.region(outside), r, "{outside}");
+            }
+        }
+    }
+
+    #[test]
     fn the_series_over_a_whole_sample_is_the_exact_step_in_every_segment_of_every_model() {
         let d = HeldDisturbance { motor_nm: 3.5, motor_ramp_nm: 0.02, tool_nm: -7.0, tool_ramp_nm: -0.01 };
         for model in ModelId::all() {
@@ -425,11 +582,20 @@ mod tests {
                 assert_eq!(exact.region(x[0] - x[1]), r);
                 let segment = &exact.segments[r.unsigned_abs() as usize];
                 let offset = &exact.region_offsets[(r + 4) as usize];
-                let fast = segment.apply(&x, 1.5 + d.motor_nm, d.tool_nm, d.motor_ramp_nm, d.tool_ramp_nm, offset);
+                let xi: [f64; 8] = (segment.basis.from_physical * PlantColumn::from(x)).into();
+                let next = segment.apply(&xi, 1.5 + d.motor_nm, d.tool_nm, d.motor_ramp_nm, d.tool_ramp_nm, offset);
+                let fast = exact.physical(&next, r);
+                let observed = segment.observe(&next);
+                assert!((observed[0] - fast[0]).abs() < 1e-14 && (observed[1] - (fast[0] - fast[1])).abs() < 1e-14);
+                assert!((observed[2] - exact.plant.tool_position_mm(&PlantState::from(fast))).abs() < 1e-12);
                 let series = exact.series(&x, r, 0.0, 1.5, &d).state_at(SAMPLE_TIME_S);
+                // Rounding is relative to the whole state with time in samples (rates in rad
+                // per sample): the modal coordinates mix positions and rates.
+                let per_sample = |i: usize| if i < 4 { 1.0 } else { SAMPLE_TIME_S };
+                let size = (0..8).fold(0.0f64, |m, i| m.max((series[i] * per_sample(i)).abs()));
                 for i in 0..8 {
-                    let scale = if i < 4 { 0.1 } else { 2.0 };
-                    assert!((fast[i] - series[i]).abs() < 1e-13 * scale, "{model} r {r} x{i}: {} vs {}", fast[i], series[i]);
+                    let error = (fast[i] - series[i]).abs() * per_sample(i);
+                    assert!(error < 1e-13 * size, "{model} r {r} x{i}: {} vs {}", fast[i], series[i]);
                 }
             }
         }
@@ -446,10 +612,11 @@ mod tests {
         x[0] = 2.0 * dx - 2e-4;
         x[4] = 1.0;
         let d = HeldDisturbance { motor_nm: 3.5, motor_ramp_nm: 0.05, tool_nm: 0.0, tool_ramp_nm: 0.0 };
-        let mut segment = exact.segment_of(&PlantState::from(x));
-        assert_eq!(segment, Segment(1));
-        let stepped = exact.step(&PlantState::from(x), &mut segment, 8.0, &d);
-        assert_eq!(segment, Segment(2));
+        let mut s = exact.modal_state(&PlantState::from(x));
+        assert_eq!(s.region, 1);
+        exact.step(&mut s, 8.0, &d);
+        assert_eq!(s.region, 2);
+        let stepped = exact.physical_state(&s);
         assert_eq!(exact.region(stepped[0] - stepped[1]), 2);
         // RK4's error at the kink falls slowly (the step that holds it is only second order).
         let n = 16_384;
@@ -467,6 +634,31 @@ mod tests {
         for i in 0..8 {
             let scale = if i < 4 { 0.1 } else { 2.0 };
             assert!((stepped[i] - y[i]).abs() < 1e-12 * scale, "x{i}: {} vs {}", stepped[i], y[i]);
+        }
+    }
+
+    #[cfg(target_arch = "x86_64")]
+    proptest::proptest! {
+        #[test]
+        fn the_avx2_step_is_the_portable_step_to_the_bit(
+            x in proptest::array::uniform8(-0.2f64..0.2),
+            inputs in proptest::array::uniform4(-25.0f64..25.0),
+            segment in 0usize..SEGMENTS,
+            model in 0usize..23,
+        ) {
+            if !std::arch::is_x86_feature_detected!("avx2") {
+                return Ok(());
+            }
+            let model = ModelId::all().nth(model).expect("23 models");
+            let exact = ExactPlant::new(&model.parameters());
+            let step = &exact.segments[segment];
+            let offset = &exact.region_offsets[segment + 4];
+            let [u, v, u_ramp, v_ramp] = inputs;
+            let portable = step.apply(&x, u, v, u_ramp, v_ramp, offset);
+            // SAFETY: the processor has AVX2 (checked above).
+            let (vector, observed) = unsafe { step.apply_avx2(&x, u, v, u_ramp, v_ramp, offset) };
+            proptest::prop_assert_eq!(portable.map(f64::to_bits), vector.map(f64::to_bits));
+            proptest::prop_assert_eq!(step.observe(&portable).map(f64::to_bits), observed.map(f64::to_bits));
         }
     }
 }

@@ -73,4 +73,8 @@ pub use evaluation::{Entry, Evaluation, Judge, JudgeOptions, judge_native};
 ///   total is stopped. And the chirps and the noise take sin, cos and log from the `libm`
 ///   crate instead of the platform's library, whose FMA variant (picked by CPU) could differ
 ///   in the last bit: the samples' figures move in their last digits.
-pub const SCORING_REVISION: u32 = 6;
+/// - 7: the exact per-segment step works in modal coordinates of each segment (`modal_form`):
+///   a step is a few multiply-adds on 2×2 blocks instead of a dense 8×8 product, so rounding
+///   differs; the samples' figures move in their last digits (~1e-13 relative; still within
+///   2.5e-8 of RK4 at 16 sub-steps), no verdict changes.
+pub const SCORING_REVISION: u32 = 7;
