@@ -377,10 +377,11 @@ fn plant_and_loop_figure(repeat: usize, wasm: Option<&WasmModule>) -> Result<Loo
         let mut pids: [armbench_sdk::ExamplePid; N] = std::array::from_fn(|_| armbench_sdk::ExamplePid::new());
         let mut it = pids.iter_mut();
         let lanes: [armbench::closed_loop::Lane<'_, '_>; N] = std::array::from_fn(|_| armbench::closed_loop::Lane {
+            parameters,
             controller: it.next().expect("one PID per lane"),
             noise_rad: Some(noise),
         });
-        for record in armbench::closed_loop::simulate_lanes(parameters, lanes, Integration::Exact(table)) {
+        for record in armbench::closed_loop::simulate_lanes(lanes, Integration::Exact(table)) {
             std::hint::black_box(&record);
             record.trace.recycle();
         }
@@ -393,6 +394,33 @@ fn plant_and_loop_figure(repeat: usize, wasm: Option<&WasmModule>) -> Result<Loo
     ];
     let shown: Vec<String> = per_lane.iter().map(|(n, ns)| format!("{n} lane(s) {ns:.1} ns")).collect();
     println!("one thread, native PID on M_nom with noise, the loop without scoring, per lane and sample: {}", shown.join(", "));
+    // Noise-free runs on different models stepped together (a noise-free evaluation, the costs
+    // of the audit's schedules): per lane and sample.
+    fn models<const N: usize>(table: &armbench_core::scenario::HeldDisturbanceTable) {
+        use armbench::model::ModelId;
+        let parameters = [ModelId::Nominal, ModelId::M1(1), ModelId::M1(2), ModelId::M2(1)].map(ModelId::parameters);
+        let mut pids: [armbench_sdk::ExamplePid; N] = std::array::from_fn(|_| armbench_sdk::ExamplePid::new());
+        let mut it = pids.iter_mut().zip(&parameters);
+        let lanes: [armbench::closed_loop::Lane<'_, '_>; N] = std::array::from_fn(|_| {
+            let (controller, parameters) = it.next().expect("one PID per lane");
+            armbench::closed_loop::Lane { parameters, controller, noise_rad: None }
+        });
+        for record in armbench::closed_loop::simulate_lanes(lanes, Integration::Exact(table)) {
+            std::hint::black_box(&record);
+            record.trace.recycle();
+        }
+    }
+    let per_model_lane = [
+        (1, best(&|| models::<1>(&table))),
+        (2, best(&|| models::<2>(&table)) / 2.0),
+        (3, best(&|| models::<3>(&table)) / 3.0),
+        (4, best(&|| models::<4>(&table)) / 4.0),
+    ];
+    let shown: Vec<String> = per_model_lane.iter().map(|(n, ns)| format!("{n} lane(s) {ns:.1} ns")).collect();
+    println!(
+        "one thread, native PID noise-free on 1-4 different models, the loop without scoring, per lane and sample: {}",
+        shown.join(", ")
+    );
     let wasm_alone = wasm.map(|module| {
         one_thread.install(|| {
             best(&|| {

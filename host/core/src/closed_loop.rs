@@ -243,9 +243,10 @@ impl RecentRecords {
     }
 }
 
-/// One closed loop that [`simulate_lanes`] drives: its controller and its measurement noise
-/// (`None`: noise-free).
+/// One closed loop that [`simulate_lanes`] drives: its model, its controller and its
+/// measurement noise (`None`: noise-free). Lanes of one pass may be on different models.
 pub struct Lane<'c, 'n> {
+    pub parameters: &'n PlantParameters,
     pub controller: &'c mut dyn FallibleController,
     pub noise_rad: Option<&'n [f64]>,
 }
@@ -256,53 +257,69 @@ pub fn simulate(
     controller: &mut dyn FallibleController,
     setup: LoopSetup<'_>,
 ) -> RunRecord {
-    let [record] = simulate_lanes(parameters, [Lane { controller, noise_rad: setup.noise_rad }], setup.integration);
+    let [record] = simulate_lanes([Lane { parameters, controller, noise_rad: setup.noise_rad }], setup.integration);
     record
 }
 
-/// Simulates `N` independent loops on the same model and disturbances, sample by sample in one
-/// pass. Each lane does exactly the arithmetic [`simulate`] does alone (the results are
-/// bit-identical); stepping them together only lets the processor overlap their integrators,
-/// whose steps are chains of dependent operations. That is what makes the noise-free companion
-/// of every judged run (the stability verdict's evidence) cost far less than a second run.
-pub fn simulate_lanes<const N: usize>(
-    parameters: &PlantParameters,
-    lanes: [Lane<'_, '_>; N],
-    integration: Integration<'_>,
-) -> [RunRecord; N] {
-    simulate_lanes_on(Kernel::detect(), parameters, lanes, integration)
+/// Simulates `N` independent loops on the same disturbances, sample by sample in one pass; each
+/// lane on its own model. Each lane does exactly the arithmetic [`simulate`] does alone (the
+/// results are bit-identical); stepping them together only lets the processor overlap their
+/// loops, each of which is one chain of dependent operations (measurement, controller, torque,
+/// step) that a lone run waits on. That is what makes the noise-free companion of every judged
+/// run (the stability verdict's evidence) cost far less than a second run, and two noise-free
+/// runs on two models less than two passes.
+pub fn simulate_lanes<const N: usize>(lanes: [Lane<'_, '_>; N], integration: Integration<'_>) -> [RunRecord; N] {
+    simulate_lanes_on(Kernel::detect(), lanes, integration)
 }
 
 /// [`simulate_lanes`] on a chosen compiled copy of the loop (the results do not depend on it).
 pub fn simulate_lanes_on<const N: usize>(
     kernel: Kernel,
-    parameters: &PlantParameters,
     lanes: [Lane<'_, '_>; N],
     integration: Integration<'_>,
 ) -> [RunRecord; N] {
     match integration {
         Integration::Exact(table) => {
-            let exact = ExactPlant::new(parameters);
-            let states = [exact.at_rest(); N];
+            let (built, which) = per_model(&lanes, ExactPlant::new);
+            let plants: [&ExactPlant; N] = which.map(|m| &built[m]);
+            let states = plants.map(ExactPlant::at_rest);
             match kernel {
                 #[cfg(target_arch = "x86_64")]
                 // SAFETY: `Kernel::Avx2` is only chosen where the processor has AVX2.
                 Kernel::Avx2 => unsafe {
-                    let advance = ExactLanes::<N, true> { plant: &exact, table, states };
-                    sample_loop_avx2(parameters, lanes, integration.samples(), advance)
+                    let advance = ExactLanes::<N, true> { plants, table, states };
+                    sample_loop_avx2(lanes, integration.samples(), advance)
                 },
                 _ => {
-                    let advance = ExactLanes::<N, false> { plant: &exact, table, states };
-                    sample_loop(parameters, lanes, integration.samples(), advance)
+                    let advance = ExactLanes::<N, false> { plants, table, states };
+                    sample_loop(lanes, integration.samples(), advance)
                 }
             }
         }
         Integration::Rk4(table) => {
-            let plant = Plant::new(parameters);
-            let advance = Rk4Lanes { plant: &plant, table, states: [PlantState::zeros(); N] };
-            sample_loop(parameters, lanes, integration.samples(), advance)
+            let (built, which) = per_model(&lanes, Plant::new);
+            let plants: [&Plant; N] = which.map(|m| &built[m]);
+            let advance = Rk4Lanes { plants, table, states: [PlantState::zeros(); N] };
+            sample_loop(lanes, integration.samples(), advance)
         }
     }
+}
+
+/// `build` once per distinct model among the lanes (a run and its companion, or one model's
+/// noise seeds, share one), and which of those each lane is on.
+fn per_model<T, const N: usize>(lanes: &[Lane<'_, '_>; N], build: impl Fn(&PlantParameters) -> T) -> (Vec<T>, [usize; N]) {
+    let mut built = Vec::with_capacity(N);
+    let mut which = [0; N];
+    for i in 0..N {
+        which[i] = match (0..i).find(|&j| lanes[j].parameters == lanes[i].parameters) {
+            Some(j) => which[j],
+            None => {
+                built.push(build(lanes[i].parameters));
+                built.len() - 1
+            }
+        };
+    }
+    (built, which)
 }
 
 /// `N` lanes' plants: what each shows at the current sample instant, and the step over sample
@@ -317,7 +334,7 @@ trait Advance<const N: usize> {
 /// The exact step, each lane's state in its segment's modal coordinates; with `AVX2`, its
 /// AVX2 arithmetic (made only where the processor has it).
 struct ExactLanes<'a, const N: usize, const AVX2: bool> {
-    plant: &'a ExactPlant,
+    plants: [&'a ExactPlant; N],
     table: &'a HeldDisturbanceTable,
     states: [ModalState; N],
 }
@@ -335,15 +352,15 @@ impl<const N: usize, const AVX2: bool> Advance<N> for ExactLanes<'_, N, AVX2> {
         for i in 0..N {
             if live[i] {
                 // SAFETY: `ExactLanes::<_, true>` is only made where the processor has AVX2.
-                unsafe { self.plant.step_avx2::<AVX2>(&mut self.states[i], held_nm[i], d) };
+                unsafe { self.plants[i].step_avx2::<AVX2>(&mut self.states[i], held_nm[i], d) };
             }
         }
     }
 }
 
-/// RK4 on the table's sub-steps; two live lanes are stepped stage by stage together.
+/// RK4 on the table's sub-steps; two live lanes on one model are stepped stage by stage together.
 struct Rk4Lanes<'a, const N: usize> {
-    plant: &'a Plant,
+    plants: [&'a Plant; N],
     table: &'a DisturbanceTable,
     states: [PlantState; N],
 }
@@ -352,12 +369,12 @@ impl<const N: usize> Advance<N> for Rk4Lanes<'_, N> {
     #[inline(always)]
     fn observe(&self, i: usize) -> [f64; 3] {
         let x = &self.states[i];
-        [Plant::motor_angle_rad(x), self.plant.tool_position_mm(x), Plant::gear_deflection_rad(x)]
+        [Plant::motor_angle_rad(x), self.plants[i].tool_position_mm(x), Plant::gear_deflection_rad(x)]
     }
 
     #[inline(always)]
     fn advance(&mut self, k: usize, held_nm: &[f64; N], live: [bool; N]) {
-        let (plant, substeps, states) = (self.plant, self.table.substeps(), &mut self.states);
+        let (plants, substeps, states) = (self.plants, self.table.substeps(), &mut self.states);
         let h_s = SAMPLE_TIME_S / substeps as f64;
         // Zero-order hold: the torque is constant over [t_k, t_k+1); the disturbances are not.
         let dist = self.table.interval(k);
@@ -368,9 +385,9 @@ impl<const N: usize> Advance<N> for Rk4Lanes<'_, N> {
         };
         for s in 0..substeps {
             let (j0, j1, j2) = (2 * s, 2 * s + 1, 2 * s + 2);
-            if N == 2 && live[0] && live[1] {
+            if N == 2 && live[0] && live[1] && std::ptr::eq(plants[0], plants[1]) {
                 let (u0, u1) = (held_nm[0], held_nm[1]);
-                let (a, b) = plant.rk4_step_pair(
+                let (a, b) = plants[0].rk4_step_pair(
                     &states[0],
                     &states[1],
                     h_s,
@@ -385,7 +402,7 @@ impl<const N: usize> Advance<N> for Rk4Lanes<'_, N> {
             for i in 0..N {
                 if live[i] {
                     let u = held_nm[i];
-                    states[i] = plant.rk4_step(&states[i], h_s, &inputs(j0, u), &inputs(j1, u), &inputs(j2, u));
+                    states[i] = plants[i].rk4_step(&states[i], h_s, &inputs(j0, u), &inputs(j1, u), &inputs(j2, u));
                 }
             }
         }
@@ -396,12 +413,11 @@ impl<const N: usize> Advance<N> for Rk4Lanes<'_, N> {
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2")]
 unsafe fn sample_loop_avx2<const N: usize>(
-    parameters: &PlantParameters,
     lanes: [Lane<'_, '_>; N],
     samples: usize,
     advance: impl Advance<N>,
 ) -> [RunRecord; N] {
-    sample_loop(parameters, lanes, samples, advance)
+    sample_loop(lanes, samples, advance)
 }
 
 /// The loop of SPEC §3 for `N` lanes: at each sample instant, log the state, record the noisy
@@ -409,12 +425,12 @@ unsafe fn sample_loop_avx2<const N: usize>(
 /// plants over the sample with the held torques after the loop gain (only the lanes still live).
 #[inline(always)]
 fn sample_loop<const N: usize>(
-    parameters: &PlantParameters,
     lanes: [Lane<'_, '_>; N],
     samples: usize,
     mut advance: impl Advance<N>,
 ) -> [RunRecord; N] {
-    let delay = MeasurementDelay::new(parameters.measurement_delay_s);
+    let delays: [MeasurementDelay; N] = std::array::from_fn(|i| MeasurementDelay::new(lanes[i].parameters.measurement_delay_s));
+    let loop_gains: [f64; N] = std::array::from_fn(|i| lanes[i].parameters.loop_gain);
 
     let mut traces: [Trace; N] = std::array::from_fn(|_| Trace::with_capacity(samples));
     // A live lane logs sample k at index k of each signal: written through pointers into the
@@ -434,7 +450,7 @@ fn sample_loop<const N: usize>(
     });
     let mut logged = [0usize; N];
     let mut held = [0usize; N];
-    let mut measured: [RecentRecords; N] = std::array::from_fn(|_| RecentRecords::new(&delay));
+    let mut measured: [RecentRecords; N] = std::array::from_fn(|i| RecentRecords::new(&delays[i]));
     let mut ends: [Option<RunEnd>; N] = std::array::from_fn(|_| None);
     let mut torques_nm = [0.0; N];
 
@@ -462,7 +478,7 @@ fn sample_loop<const N: usize>(
             logged[i] = k + 1;
 
             measured[i].push(k, qm + lanes[i].noise_rad.map_or(0.0, |n| n[k]));
-            let y = measured[i].read(&delay, k);
+            let y = measured[i].read(&delays[i], k);
             let request_nm = match lanes[i].controller.try_step(y) {
                 Ok(u) if u.is_finite() => u,
                 Ok(value) => {
@@ -484,7 +500,7 @@ fn sample_loop<const N: usize>(
         if k + 1 == samples || ends.iter().all(Option::is_some) {
             break;
         }
-        let held_nm = torques_nm.map(|t| t * parameters.loop_gain);
+        let held_nm: [f64; N] = std::array::from_fn(|i| torques_nm[i] * loop_gains[i]);
         advance.advance(k, &held_nm, std::array::from_fn(|i| ends[i].is_none()));
     }
 

@@ -7,7 +7,7 @@ use std::sync::Arc;
 
 use rayon::prelude::*;
 
-use crate::closed_loop::{self, Integration, Lane, LoopSetup, RunEnd, RunRecord, Trace};
+use crate::closed_loop::{self, Integration, Lane, RunEnd, RunRecord, Trace};
 use crate::controller::{ControllerFactory, ControllerFault, StepCost};
 use crate::criteria::{Criteria, Criterion, LIMIT_CYCLE_THRESHOLD_MM};
 pub use crate::criteria::TORQUE_NOISE_LIMIT_NM;
@@ -528,6 +528,58 @@ impl Costs {
 /// Noise seeds whose runs on one model [`Judge::costs_over_seeds`] steps together.
 pub const SEED_LANES: usize = 3;
 
+/// Runs on different models that share one pass of the sample loop where they have no
+/// companion (noise-free evaluations, [`Judge::costs`]). A lone loop waits on its own chain of
+/// measurement, controller and step; two overlap (`armbench bench` measures both).
+pub const RUN_LANES: usize = 2;
+
+/// The most loops [`simulate_pass`] steps together.
+const MAX_PASS_LANES: usize = 4;
+
+/// One loop of a pass: its model, its controller instance (or the fault that kept it from
+/// being made), its noise.
+struct PassLoop<'a> {
+    parameters: crate::model::PlantParameters,
+    controller: Result<Box<dyn crate::controller::FallibleController + 'a>, ControllerFault>,
+    noise_rad: Option<&'a [f64]>,
+}
+
+/// Simulates `loops` in one pass of the sample loop ([`closed_loop::simulate_lanes`]); a loop
+/// without a controller ends at once with its fault. Each record is what the loop gives alone.
+fn simulate_pass(integration: Integration<'_>, loops: &mut [PassLoop<'_>]) -> Vec<RunRecord> {
+    fn pass<const N: usize>(lanes: Vec<Lane<'_, '_>>, integration: Integration<'_>) -> Vec<RunRecord> {
+        let Ok(lanes) = <[Lane<'_, '_>; N]>::try_from(lanes) else { unreachable!("a pass of {N} lanes") };
+        closed_loop::simulate_lanes(lanes, integration).into()
+    }
+    let lanes: Vec<Lane<'_, '_>> = loops
+        .iter_mut()
+        .filter_map(|l| {
+            let controller = l.controller.as_mut().ok()?;
+            Some(Lane { parameters: &l.parameters, controller: controller.as_mut(), noise_rad: l.noise_rad })
+        })
+        .collect();
+    let mut records = match lanes.len() {
+        0 => Vec::new(),
+        1 => pass::<1>(lanes, integration),
+        2 => pass::<2>(lanes, integration),
+        3 => pass::<3>(lanes, integration),
+        4 => pass::<4>(lanes, integration),
+        n => unreachable!("{n} loops in one pass: at most {MAX_PASS_LANES}"),
+    }
+    .into_iter();
+    loops
+        .iter()
+        .map(|l| match &l.controller {
+            Ok(_) => records.next().expect("one record per lane"),
+            Err(fault) => RunRecord {
+                end: RunEnd::ControllerFailed { sample: None, fault: fault.clone() },
+                trace: Trace::default(),
+                step_cost: None,
+            },
+        })
+        .collect()
+}
+
 /// The measurement noise of a run on `schedule` with `seed` (the standard schedule's shared).
 fn noise_of(schedule: &crate::schedule::Schedule, seed: u64) -> Arc<[f64]> {
     if schedule.is_standard() { crate::noise::shared_sequence(seed) } else { schedule.noise_rad(seed).into() }
@@ -605,40 +657,58 @@ impl Judge {
         runs
     }
 
-    fn setup(&self) -> LoopSetup<'_> {
-        LoopSetup { integration: self.integration(), noise_rad: self.options.noise.then_some(&self.noise_rad[..]) }
-    }
-
     /// Simulates and scores one run with a fresh controller; with the noise on, also its
     /// noise-free companion (another fresh instance), the evidence of the stability verdict
     /// (see [`crate::stability`]).
     pub fn run(&self, factory: &dyn ControllerFactory, planned: PlannedRun) -> RunResult {
-        let parameters = planned.model.parameters();
-        let failed = |fault| RunRecord {
-            end: RunEnd::ControllerFailed { sample: None, fault },
-            trace: Trace::default(),
-            step_cost: None,
-        };
-        let (record, companion) = match (factory.instantiate(), self.options.noise) {
-            (Err(fault), _) => (failed(fault), None),
-            (Ok(mut controller), false) => {
-                (closed_loop::simulate(&parameters, controller.as_mut(), self.setup()), None)
-            }
-            (Ok(mut controller), true) => match factory.instantiate() {
-                Err(fault) => (failed(fault), None),
-                Ok(mut twin) => {
-                    let [judged, companion] = closed_loop::simulate_lanes(
-                        &parameters,
-                        [
-                            Lane { controller: controller.as_mut(), noise_rad: Some(&self.noise_rad) },
-                            Lane { controller: twin.as_mut(), noise_rad: None },
-                        ],
-                        self.integration(),
-                    );
-                    (judged, Some(companion))
+        self.runs(&[(factory, planned)]).pop().expect("one result per run")
+    }
+
+    /// [`Judge::run`] for each of a few runs, in one pass of the sample loop (the same results
+    /// as one by one: every lane does its own arithmetic).
+    fn runs(&self, group: &[(&dyn ControllerFactory, PlannedRun)]) -> Vec<RunResult> {
+        let noise = self.noise_rad();
+        let mut loops = Vec::with_capacity(2 * group.len());
+        let mut with_companion = Vec::with_capacity(group.len());
+        for &(factory, planned) in group {
+            let parameters = planned.model.parameters();
+            let judged = match factory.instantiate() {
+                Ok(judged) if self.options.noise => judged,
+                other => {
+                    loops.push(PassLoop { parameters, controller: other, noise_rad: noise });
+                    with_companion.push(false);
+                    continue;
                 }
-            },
-        };
+            };
+            // A controller that cannot be made for the companion fails the run: the judge needs
+            // both, so the judged instance is not run either.
+            match factory.instantiate() {
+                Ok(twin) => {
+                    loops.push(PassLoop { parameters, controller: Ok(judged), noise_rad: noise });
+                    loops.push(PassLoop { parameters, controller: Ok(twin), noise_rad: None });
+                    with_companion.push(true);
+                }
+                Err(fault) => {
+                    loops.push(PassLoop { parameters, controller: Err(fault), noise_rad: noise });
+                    with_companion.push(false);
+                }
+            }
+        }
+        let mut records = simulate_pass(self.integration(), &mut loops).into_iter();
+        group
+            .iter()
+            .zip(with_companion)
+            .map(|(&(_, planned), with_companion)| {
+                let record = records.next().expect("one record per loop");
+                let companion = with_companion.then(|| records.next().expect("one record per companion"));
+                self.finish(planned, record, companion)
+            })
+            .collect()
+    }
+
+    /// A run's result from its record and, with the noise on, its companion's.
+    fn finish(&self, planned: PlannedRun, record: RunRecord, companion: Option<RunRecord>) -> RunResult {
+        let parameters = planned.model.parameters();
         let schedule = &self.scenario.schedule;
         let stability = crate::stability::assess_on(&parameters, &record, companion.as_ref(), schedule);
         // A controller that fails in the companion fails the run: the judge needs both.
@@ -664,6 +734,12 @@ impl Judge {
         RunResult { model: planned.model, roles: planned.roles, end, stability, criteria, step_cost, trace }
     }
 
+    /// Runs [`Judge::runs`] steps in one pass: with the noise on a run and its companion fill
+    /// the pass; noise-free, [`RUN_LANES`] runs on different models share it.
+    fn runs_per_pass(&self) -> usize {
+        if self.options.noise { 1 } else { RUN_LANES }
+    }
+
     /// Judges an entry: every run in parallel (rayon), then costs and requirements. The result
     /// does not depend on the number of threads: runs are independent and collected in order.
     ///
@@ -673,13 +749,11 @@ impl Judge {
         let planned = Self::planned_runs(entry.same_controller);
         let (runs, analysis) = rayon::join(
             || -> Vec<RunResult> {
-                planned
-                    .par_iter()
-                    .map(|p| {
-                        let factory = if p.roles.includes(ControllerRole::R1) { entry.r1 } else { entry.r2 };
-                        self.run(factory, *p)
-                    })
-                    .collect()
+                let runs: Vec<(&dyn ControllerFactory, PlannedRun)> =
+                    planned.iter().map(|&p| (factory_of(entry, p.roles), p)).collect();
+                let groups: Vec<Vec<RunResult>> =
+                    runs.par_chunks(self.runs_per_pass()).map(|group| self.runs(group)).collect();
+                groups.into_iter().flatten().collect()
             },
             || Self::analyse(entry),
         );
@@ -729,15 +803,23 @@ impl Judge {
     /// spread compare; the same figures as [`Judge::evaluate`]'s (the companion changes none).
     pub fn costs(&self, entry: Entry<'_>) -> Costs {
         let runs = Self::cost_runs(entry.same_controller);
-        let criteria: Vec<Option<Criteria>> = runs
-            .par_iter()
-            .map(|p| {
-                factory_of(entry, p.roles).instantiate().ok().and_then(|mut controller| {
-                    let record = closed_loop::simulate(&p.model.parameters(), controller.as_mut(), self.setup());
-                    self.criteria_of(record, p.model)
-                })
+        let noise = self.noise_rad();
+        let groups: Vec<Vec<Option<Criteria>>> = runs
+            .par_chunks(RUN_LANES)
+            .map(|group| {
+                let mut loops: Vec<PassLoop<'_>> = group
+                    .iter()
+                    .map(|p| PassLoop {
+                        parameters: p.model.parameters(),
+                        controller: factory_of(entry, p.roles).instantiate(),
+                        noise_rad: noise,
+                    })
+                    .collect();
+                let records = simulate_pass(self.integration(), &mut loops);
+                records.into_iter().zip(group).map(|(record, p)| self.criteria_of(record, p.model)).collect()
             })
             .collect();
+        let criteria: Vec<Option<Criteria>> = groups.into_iter().flatten().collect();
         Costs::of(&runs, &criteria)
     }
 
@@ -763,41 +845,14 @@ impl Judge {
             .collect()
     }
 
-    /// One cost run of `model` with each of `noises`, the lanes in one pass where every
-    /// instance could be made.
+    /// One cost run of `model` with each of `noises`, the lanes in one pass.
     fn criteria_on_noises(&self, factory: &dyn ControllerFactory, model: ModelId, noises: &[Arc<[f64]>]) -> Vec<Option<Criteria>> {
         let parameters = model.parameters();
-        let controllers: Vec<_> = noises.iter().map(|_| factory.instantiate().ok()).collect();
-        let Some(mut controllers) = controllers.into_iter().collect::<Option<Vec<_>>>() else {
-            // An instance failed: the others run alone (their figures are the same).
-            return noises
-                .iter()
-                .map(|noise| {
-                    let mut controller = factory.instantiate().ok()?;
-                    let setup = LoopSetup { integration: self.integration(), noise_rad: Some(noise) };
-                    self.criteria_of(closed_loop::simulate(&parameters, controller.as_mut(), setup), model)
-                })
-                .collect();
-        };
-        fn lanes<const N: usize>(
-            judge: &Judge,
-            parameters: &crate::model::PlantParameters,
-            controllers: &mut [Box<dyn crate::controller::FallibleController + '_>],
-            noises: &[Arc<[f64]>],
-        ) -> Vec<RunRecord> {
-            let mut pairs = controllers.iter_mut().zip(noises);
-            let lanes: [Lane<'_, '_>; N] = std::array::from_fn(|_| {
-                let (controller, noise) = pairs.next().expect("one controller per noise");
-                Lane { controller: controller.as_mut(), noise_rad: Some(&noise[..]) }
-            });
-            closed_loop::simulate_lanes(parameters, lanes, judge.integration()).into()
-        }
-        let records = match noises.len() {
-            1 => lanes::<1>(self, &parameters, &mut controllers, noises),
-            2 => lanes::<2>(self, &parameters, &mut controllers, noises),
-            3 => lanes::<3>(self, &parameters, &mut controllers, noises),
-            n => unreachable!("{n} lanes: chunks hold at most {SEED_LANES}"),
-        };
+        let mut loops: Vec<PassLoop<'_>> = noises
+            .iter()
+            .map(|noise| PassLoop { parameters, controller: factory.instantiate(), noise_rad: Some(&noise[..]) })
+            .collect();
+        let records = simulate_pass(self.integration(), &mut loops);
         records.into_iter().map(|record| self.criteria_of(record, model)).collect()
     }
 

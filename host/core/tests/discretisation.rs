@@ -1,12 +1,12 @@
 //! The exact integrator (`discretisation`) against RK4 at 16 sub-steps, and its compiled copies
 //! against each other.
 
-use armbench_core::closed_loop::{Integration, Kernel, Lane, simulate_lanes_on};
+use armbench_core::closed_loop::{Integration, Kernel, Lane, LoopSetup, simulate, simulate_lanes_on};
 use armbench_core::criteria::Criterion;
 use armbench_core::evaluation::{Entry, Evaluation, Integrator, Judge, JudgeOptions};
 use armbench_core::model::ModelId;
 use armbench_core::noise::benchmark_noise;
-use armbench_core::scenario::HeldDisturbanceTable;
+use armbench_core::scenario::{DisturbanceTable, HeldDisturbanceTable};
 use armbench_sdk::ExamplePid;
 
 fn evaluate(noise: bool, integrator: Integrator, substeps: usize) -> Evaluation {
@@ -76,14 +76,58 @@ fn the_portable_and_the_vector_copies_of_the_loop_give_the_same_bits() {
                 let (mut a, mut b) = (ExamplePid::new(), Aggressive { pid: ExamplePid::new() });
                 simulate_lanes_on(
                     kernel,
-                    &parameters,
-                    [Lane { controller: &mut a, noise_rad: Some(&noise) }, Lane { controller: &mut b, noise_rad: None }],
+                    [
+                        Lane { parameters: &parameters, controller: &mut a, noise_rad: Some(&noise) },
+                        Lane { parameters: &parameters, controller: &mut b, noise_rad: None },
+                    ],
                     Integration::Exact(&table),
                 )
             })
             .collect();
         for r in &records[1..] {
             assert_eq!(r, &records[0], "{model}");
+        }
+    }
+}
+
+/// Lanes on different models (different delays, loop gains, springs) in one pass: each lane's
+/// record is the one its loop gives alone, bit for bit, with either integrator and either
+/// compiled copy; a lane that ends early (the aggressive PID on the delay-margin model
+/// diverges or not, either way) leaves the others as they were.
+#[test]
+fn lanes_on_different_models_give_what_each_gives_alone() {
+    let held = HeldDisturbanceTable::new();
+    let rk4 = DisturbanceTable::new(2);
+    let noise = benchmark_noise();
+    let models = [ModelId::Nominal, ModelId::DelayMargin, ModelId::M1(7), ModelId::GainMargin];
+    let parameters = models.map(ModelId::parameters);
+    for integration in [Integration::Exact(&held), Integration::Rk4(&rk4)] {
+        let alone: Vec<_> = (0..4)
+            .map(|i| {
+                let setup = LoopSetup { integration, noise_rad: (i % 2 == 0).then_some(&noise[..]) };
+                if i == 1 {
+                    simulate(&parameters[i], &mut Aggressive { pid: ExamplePid::new() }, setup)
+                } else {
+                    simulate(&parameters[i], &mut ExamplePid::new(), setup)
+                }
+            })
+            .collect();
+        for kernel in Kernel::available() {
+            let (mut a, mut b, mut c, mut d) =
+                (ExamplePid::new(), Aggressive { pid: ExamplePid::new() }, ExamplePid::new(), ExamplePid::new());
+            let together = simulate_lanes_on(
+                kernel,
+                [
+                    Lane { parameters: &parameters[0], controller: &mut a, noise_rad: Some(&noise) },
+                    Lane { parameters: &parameters[1], controller: &mut b, noise_rad: None },
+                    Lane { parameters: &parameters[2], controller: &mut c, noise_rad: Some(&noise) },
+                    Lane { parameters: &parameters[3], controller: &mut d, noise_rad: None },
+                ],
+                integration,
+            );
+            for (i, record) in together.iter().enumerate() {
+                assert_eq!(record, &alone[i], "{} in lane {i}, {kernel:?}, {integration:?}", models[i]);
+            }
         }
     }
 }
