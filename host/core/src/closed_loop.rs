@@ -212,19 +212,27 @@ impl MeasurementDelay {
 /// reads from the whole record, without keeping 110 001 of them per run.
 #[derive(Debug, Clone)]
 struct RecentRecords {
-    ring: Vec<f64>,
+    /// A power of two long, so that `i & mask` is always an index of it.
+    ring: Box<[f64]>,
     mask: usize,
 }
 
 impl RecentRecords {
     fn new(delay: &MeasurementDelay) -> Self {
         let size = (delay.whole + 2).next_power_of_two();
-        RecentRecords { ring: vec![0.0; size], mask: size - 1 }
+        RecentRecords { ring: vec![0.0; size].into_boxed_slice(), mask: size - 1 }
+    }
+
+    #[inline(always)]
+    fn at(&self, i: usize) -> f64 {
+        // SAFETY: `ring.len()` is `mask + 1`, a power of two, so `i & mask < ring.len()`.
+        unsafe { *self.ring.get_unchecked(i & self.mask) }
     }
 
     #[inline(always)]
     fn push(&mut self, k: usize, y: f64) {
-        self.ring[k & self.mask] = y;
+        // SAFETY: as in `at`.
+        unsafe { *self.ring.get_unchecked_mut(k & self.mask) = y };
     }
 
     /// Exactly [`MeasurementDelay::read`] at `k`, given that `y[0..=k]` were pushed.
@@ -233,11 +241,11 @@ impl RecentRecords {
         if k < delay.first_sample {
             return 0.0;
         }
-        let newer = self.ring[(k - delay.whole) & self.mask];
+        let newer = self.at(k - delay.whole);
         if delay.fraction == 0.0 {
             newer
         } else {
-            let older = if k > delay.whole { self.ring[(k - delay.whole - 1) & self.mask] } else { 0.0 };
+            let older = if k > delay.whole { self.at(k - delay.whole - 1) } else { 0.0 };
             (1.0 - delay.fraction) * newer + delay.fraction * older
         }
     }
@@ -461,12 +469,11 @@ fn sample_loop<const N: usize>(
             }
             let [qm, z, deflection_rad] = advance.observe(i);
             // Every state feeds qm or z within a step, so checking these two catches any NaN.
-            if !(qm.is_finite() && z.is_finite()) {
-                ends[i] = Some(RunEnd::Diverged { sample: k, reason: Divergence::NonFinite });
-                continue;
-            }
-            if z.abs() > UNBOUNDED_TOOL_POSITION_MM {
-                ends[i] = Some(RunEnd::Diverged { sample: k, reason: Divergence::Unbounded });
+            // One test for both cases on the way of every sample: `qm - qm` is 0 exactly when
+            // qm is finite, and a NaN or infinite z fails the comparison.
+            if !(z.abs() <= UNBOUNDED_TOOL_POSITION_MM && qm - qm == 0.0) {
+                let reason = if qm.is_finite() && z.is_finite() { Divergence::Unbounded } else { Divergence::NonFinite };
+                ends[i] = Some(RunEnd::Diverged { sample: k, reason });
                 continue;
             }
             // SAFETY: `k < samples`, and every buffer has room for `samples` values.
