@@ -59,6 +59,18 @@ pub const TAYLOR_TERMS: usize = 14;
 /// A step that crosses more boundaries than this finishes in the segment it reached.
 const MAX_CROSSINGS_PER_STEP: usize = 8;
 
+/// How much of `Φ` in modal coordinates may lie off its 2×2 blocks, relative to its largest
+/// entry. The basis block-diagonalises `A` to 1e-11 of its scaled size ([`ModalBasis`]), and
+/// the exponential and the change of basis add their own rounding: the benchmark's models leave
+/// at most 1.2e-12. Off-block entries are dropped by the step, so this bounds its error per
+/// step relative to the state.
+const PHI_BLOCK_TOLERANCE: f64 = 1e-10;
+
+/// The largest entry of `phi` off its diagonal blocks, relative to its largest entry.
+fn phi_off_block_residual(phi: &PlantMatrix) -> f64 {
+    off_block_size(phi) / phi.abs().max()
+}
+
 /// Eight numbers, aligned for two 4-wide loads.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 #[repr(C, align(32))]
@@ -107,7 +119,13 @@ impl ModalStep {
             panic!("the plant at gear slope {slope_nm_per_rad} Nm/rad has no modal form: {error}")
         });
         let phi = basis.to_modal(&PlantMatrix::from_fn(|i, j| e[(i, j)]));
-        debug_assert!(off_block_size(&phi) < 1e-12, "Φ is block diagonal in the modal basis");
+        // The step multiplies by the blocks only, so what lies off them is an error made every
+        // step; it must be rounding (some 1e-12 of Φ for the benchmark's models, `tests`).
+        let residual = phi_off_block_residual(&phi);
+        assert!(
+            residual <= PHI_BLOCK_TOLERANCE,
+            "the plant at gear slope {slope_nm_per_rad} Nm/rad leaves {residual:e} of Φ off its modal blocks"
+        );
         let column = |j: usize| -> [f64; 8] {
             let physical = PlantColumn::from_fn(|i, _| e[(i, j)]);
             (basis.from_physical * physical).into()
@@ -550,6 +568,24 @@ mod tests {
             let u = (s >> 11) as f64 / (1u64 << 53) as f64 - 0.5;
             if i < 4 { 0.1 * u } else { 2.0 * u }
         })
+    }
+
+    /// The step drops what lies off Φ's blocks; for every model and segment of the benchmark
+    /// that is rounding, with a wide margin to the tolerance [`ModalStep::new`] enforces.
+    #[test]
+    fn phi_is_block_diagonal_in_every_segments_modal_basis_for_every_model() {
+        let mut worst = 0.0f64;
+        for model in ModelId::all() {
+            let p = model.parameters();
+            for plant in LinearPlant::at_every_slope(&p) {
+                let basis = ModalBasis::new(&plant.a, SAMPLE_TIME_S).expect("modal basis");
+                let phi = basis.to_modal(&(plant.a * SAMPLE_TIME_S).exp());
+                let residual = phi_off_block_residual(&phi);
+                assert!(residual <= 1e-11, "{model:?} at {} Nm/rad: {residual:e} of Φ off the blocks", plant.spring_slope_nm_per_rad);
+                worst = worst.max(residual);
+            }
+        }
+        assert!(worst > 0.0, "the residual is measured, not assumed");
     }
 
     #[test]
