@@ -99,7 +99,16 @@ struct ModalStep {
     held_offset: [f64; 8],
 }
 
-impl ModalStep {
+/// One segment's discretisation before it is cut into a step's coefficients: the exponential of
+/// the augmented matrix (`Φ`, `Γ0` and `Γ1` in its first eight rows), the segment's modal basis
+/// and `Φ` in that basis.
+struct SegmentExponential {
+    e: SMatrix<f64, 14, 14>,
+    basis: ModalBasis,
+    phi: PlantMatrix,
+}
+
+impl SegmentExponential {
     fn new(p: &PlantParameters, slope_nm_per_rad: f64) -> Self {
         let lp = LinearPlant::new(p, slope_nm_per_rad);
         let h = SAMPLE_TIME_S;
@@ -119,6 +128,13 @@ impl ModalStep {
             panic!("the plant at gear slope {slope_nm_per_rad} Nm/rad has no modal form: {error}")
         });
         let phi = basis.to_modal(&PlantMatrix::from_fn(|i, j| e[(i, j)]));
+        SegmentExponential { e, basis, phi }
+    }
+}
+
+impl ModalStep {
+    fn new(p: &PlantParameters, slope_nm_per_rad: f64) -> Self {
+        let SegmentExponential { e, basis, phi } = SegmentExponential::new(p, slope_nm_per_rad);
         // The step multiplies by the blocks only, so what lies off them is an error made every
         // step; it must be rounding (some 1e-12 of Φ for the benchmark's models, `tests`).
         let residual = phi_off_block_residual(&phi);
@@ -577,11 +593,9 @@ mod tests {
         let mut worst = 0.0f64;
         for model in ModelId::all() {
             let p = model.parameters();
-            for plant in LinearPlant::at_every_slope(&p) {
-                let basis = ModalBasis::new(&plant.a, SAMPLE_TIME_S).expect("modal basis");
-                let phi = basis.to_modal(&(plant.a * SAMPLE_TIME_S).exp());
-                let residual = phi_off_block_residual(&phi);
-                assert!(residual <= 1e-11, "{model:?} at {} Nm/rad: {residual:e} of Φ off the blocks", plant.spring_slope_nm_per_rad);
+            for slope in crate::gear_spring::GearSpring::new(&p).slopes_nm_per_rad() {
+                let residual = phi_off_block_residual(&SegmentExponential::new(&p, slope).phi);
+                assert!(residual <= 1e-11, "{model:?} at {slope} Nm/rad: {residual:e} of Φ off the blocks");
                 worst = worst.max(residual);
             }
         }
