@@ -288,8 +288,8 @@ pub fn simulate_lanes_on<const N: usize>(
 ) -> [RunRecord; N] {
     match integration {
         Integration::Exact(table) => {
-            let (built, which) = per_model(&lanes, ExactPlant::new);
-            let plants: [&ExactPlant; N] = which.map(|m| &built[m]);
+            let (built, which) = per_model(&lanes, ExactPlant::shared);
+            let plants: [&ExactPlant; N] = which.map(|m| &*built[m]);
             let states = plants.map(ExactPlant::at_rest);
             match kernel {
                 #[cfg(target_arch = "x86_64")]
@@ -319,7 +319,7 @@ fn per_model<T, const N: usize>(lanes: &[Lane<'_, '_>; N], build: impl Fn(&Plant
     let mut built = Vec::with_capacity(N);
     let mut which = [0; N];
     for i in 0..N {
-        which[i] = match (0..i).find(|&j| lanes[j].parameters == lanes[i].parameters) {
+        which[i] = match (0..i).find(|&j| lanes[j].parameters.bits() == lanes[i].parameters.bits()) {
             Some(j) => which[j],
             None => {
                 built.push(build(lanes[i].parameters));

@@ -42,6 +42,8 @@
 //! AVX2 intrinsics doing the same operations four coordinates at a time; a test checks the
 //! two copies agree to the bit).
 
+use std::sync::{Arc, Mutex, PoisonError};
+
 use nalgebra::SMatrix;
 
 use crate::linearisation::{LinearPlant, PlantColumn, PlantMatrix};
@@ -305,7 +307,36 @@ impl ModalState {
     }
 }
 
+/// Models whose exact plants a process keeps ([`ExactPlant::shared`]): the benchmark's 23 and
+/// room for a few more; past that a plant is built for its run and dropped.
+const SHARED_PLANTS: usize = 64;
+
 impl ExactPlant {
+    /// The exact plant of `p`, built once per process and model. Building it (five augmented
+    /// exponentials, Schur forms and null spaces) costs some 1.2 M instructions, as much as
+    /// 6 000 samples, and an audit runs each model some 20 times. It depends on nothing but
+    /// the parameters' bits, so the shared plant is the one [`new`](Self::new) would build.
+    pub fn shared(p: &PlantParameters) -> Arc<ExactPlant> {
+        static BUILT: Mutex<Vec<([u64; 22], Arc<ExactPlant>)>> = Mutex::new(Vec::new());
+        // A panic elsewhere with the lock held leaves the list whole (a push is all or nothing).
+        let built = || BUILT.lock().unwrap_or_else(PoisonError::into_inner);
+        let key = p.bits();
+        if let Some((_, plant)) = built().iter().find(|(k, _)| *k == key) {
+            return plant.clone();
+        }
+        // Built outside the lock, so threads on other models do not wait; two threads building
+        // the same model at once build the same plant, and the first one kept is used.
+        let plant = Arc::new(ExactPlant::new(p));
+        let mut built = built();
+        if let Some((_, kept)) = built.iter().find(|(k, _)| *k == key) {
+            return kept.clone();
+        }
+        if built.len() < SHARED_PLANTS {
+            built.push((key, plant.clone()));
+        }
+        plant
+    }
+
     pub fn new(p: &PlantParameters) -> Self {
         let plant = Plant::new(p);
         let spring = *plant.gear_spring();
@@ -648,6 +679,28 @@ mod tests {
                     assert!(error < 1e-13 * size, "{model} r {r} x{i}: {} vs {}", fast[i], series[i]);
                 }
             }
+        }
+    }
+
+    #[test]
+    fn a_model_s_shared_plant_is_built_once_and_steps_as_a_new_one_does() {
+        let nominal = ModelId::Nominal.parameters();
+        let shared = ExactPlant::shared(&nominal);
+        assert!(Arc::ptr_eq(&shared, &ExactPlant::shared(&nominal)), "one plant per model");
+        assert!(!Arc::ptr_eq(&shared, &ExactPlant::shared(&ModelId::M2(3).parameters())), "another model, another plant");
+        let mut zero_sign = nominal;
+        zero_sign.measurement_delay_s = -0.0;
+        let mut zero = nominal;
+        zero.measurement_delay_s = 0.0;
+        assert!(!Arc::ptr_eq(&ExactPlant::shared(&zero_sign), &ExactPlant::shared(&zero)), "models are told apart by their bits");
+        let new = ExactPlant::new(&nominal);
+        let d = HeldDisturbance { motor_nm: 3.5, motor_ramp_nm: 0.05, tool_nm: -1.0, tool_ramp_nm: 0.2 };
+        let (mut a, mut b) = (shared.at_rest(), new.at_rest());
+        for k in 0..2000 {
+            let torque_nm = 8.0 * (k as f64 * 0.01).sin();
+            shared.step(&mut a, torque_nm, &d);
+            new.step(&mut b, torque_nm, &d);
+            assert_eq!(shared.physical_state(&a).map(f64::to_bits), new.physical_state(&b).map(f64::to_bits), "sample {k}");
         }
     }
 

@@ -39,6 +39,28 @@ pub struct PlantParameters {
 }
 
 impl PlantParameters {
+    /// Every parameter's bits: two models with the same bits give the same simulation to the
+    /// bit, which `==` does not promise (it equates 0.0 with -0.0 and refuses NaN).
+    pub fn bits(&self) -> [u64; 22] {
+        let PlantParameters {
+            motor_inertia_kg_m2: jm,
+            arm_inertia_kg_m2: [ja1, ja2, ja3],
+            gear_stiffness_high_nm_per_rad: k_high,
+            gear_stiffness_low_nm_per_rad: k_low,
+            gear_breakpoint_scale: k_pos,
+            arm_stiffness_nm_per_rad: [k2, k3],
+            damping_nm_s_per_rad: [d1, d2, d3],
+            motor_friction_nm_s_per_rad: fm,
+            arm_friction_nm_s_per_rad: [fa1, fa2, fa3],
+            gear_ratio: n,
+            arm_lengths_mm: [l1, l2, l3],
+            loop_gain,
+            measurement_delay_s: td,
+        } = *self;
+        [jm, ja1, ja2, ja3, k_high, k_low, k_pos, k2, k3, d1, d2, d3, fm, fa1, fa2, fa3, n, l1, l2, l3, loop_gain, td]
+            .map(f64::to_bits)
+    }
+
     /// M_nom, the nominal model of SPEC §1.
     pub const fn nominal() -> Self {
         PlantParameters {
