@@ -212,15 +212,21 @@ impl MeasurementDelay {
 /// reads from the whole record, without keeping 110 001 of them per run.
 #[derive(Debug, Clone)]
 struct RecentRecords {
-    /// A power of two long, so that `i & mask` is always an index of it.
+    /// A power of two long, so that `i & mask` is always an index of it; zero where nothing was
+    /// recorded yet.
     ring: Box<[f64]>,
     mask: usize,
+    /// The delay's `1 - fraction`, the newer record's weight.
+    newer_weight: f64,
 }
 
 impl RecentRecords {
     fn new(delay: &MeasurementDelay) -> Self {
+        // At least `whole + 2` long: before `whole + 1` records exist, the older record's index
+        // `k - whole - 1` wraps to a slot not yet written (`size + k - whole - 1 > k`), which
+        // reads the 0.0 that `MeasurementDelay::read` takes for a record before the run.
         let size = (delay.whole + 2).next_power_of_two();
-        RecentRecords { ring: vec![0.0; size].into_boxed_slice(), mask: size - 1 }
+        RecentRecords { ring: vec![0.0; size].into_boxed_slice(), mask: size - 1, newer_weight: 1.0 - delay.fraction }
     }
 
     #[inline(always)]
@@ -245,8 +251,9 @@ impl RecentRecords {
         if delay.fraction == 0.0 {
             newer
         } else {
-            let older = if k > delay.whole { self.at(k - delay.whole - 1) } else { 0.0 };
-            (1.0 - delay.fraction) * newer + delay.fraction * older
+            // Zero while `k <= whole` (see `new`).
+            let older = self.at(k.wrapping_sub(delay.whole + 1));
+            self.newer_weight * newer + delay.fraction * older
         }
     }
 }
@@ -290,17 +297,18 @@ pub fn simulate_lanes_on<const N: usize>(
         Integration::Exact(table) => {
             let (built, which) = per_model(&lanes, ExactPlant::shared);
             let plants: [&ExactPlant; N] = which.map(|m| &*built[m]);
+            let samples = integration.samples();
             let states = plants.map(ExactPlant::at_rest);
             match kernel {
                 #[cfg(target_arch = "x86_64")]
                 // SAFETY: `Kernel::Avx2` is only chosen where the processor has AVX2.
                 Kernel::Avx2 => unsafe {
                     let advance = ExactLanes::<N, true> { plants, table, states };
-                    sample_loop_avx2(lanes, integration.samples(), advance)
+                    sample_loop_avx2(lanes, samples, advance)
                 },
                 _ => {
                     let advance = ExactLanes::<N, false> { plants, table, states };
-                    sample_loop(lanes, integration.samples(), advance)
+                    sample_loop(lanes, samples, advance)
                 }
             }
         }
@@ -456,8 +464,16 @@ fn sample_loop<const N: usize>(
             t.motor_torque_nm.as_mut_ptr(),
         ]
     });
-    let mut logged = [0usize; N];
-    let mut held = [0usize; N];
+    // Each lane's noise at sample k is `noise[k & stride]`: its own sequence, or (noise-free)
+    // the one zero that `qm + 0.0` adds, read the same way without a branch.
+    const NO_NOISE: [f64; 1] = [0.0];
+    let noise: [(&[f64], usize); N] = std::array::from_fn(|i| match lanes[i].noise_rad {
+        Some(n) => {
+            assert!(n.len() >= samples, "{} noise samples for a run of {samples}", n.len());
+            (n, usize::MAX)
+        }
+        None => (&NO_NOISE[..], 0),
+    });
     let mut measured: [RecentRecords; N] = std::array::from_fn(|i| RecentRecords::new(&delays[i]));
     let mut ends: [Option<RunEnd>; N] = std::array::from_fn(|_| None);
     let mut torques_nm = [0.0; N];
@@ -482,9 +498,10 @@ fn sample_loop<const N: usize>(
                 signals[i][1].add(k).write(qm);
                 signals[i][2].add(k).write(deflection_rad);
             }
-            logged[i] = k + 1;
 
-            measured[i].push(k, qm + lanes[i].noise_rad.map_or(0.0, |n| n[k]));
+            let (sequence, stride) = noise[i];
+            // SAFETY: `k & stride` is `k < samples <= sequence.len()` or 0 (`NO_NOISE`).
+            measured[i].push(k, qm + unsafe { *sequence.get_unchecked(k & stride) });
             let y = measured[i].read(&delays[i], k);
             let request_nm = match lanes[i].controller.try_step(y) {
                 Ok(u) if u.is_finite() => u,
@@ -501,7 +518,6 @@ fn sample_loop<const N: usize>(
             let torque_nm = request_nm.clamp(-TORQUE_LIMIT_NM, TORQUE_LIMIT_NM);
             // SAFETY: as above.
             unsafe { signals[i][3].add(k).write(torque_nm) };
-            held[i] = k + 1;
             torques_nm[i] = torque_nm;
         }
         if k + 1 == samples || ends.iter().all(Option::is_some) {
@@ -511,14 +527,22 @@ fn sample_loop<const N: usize>(
         advance.advance(k, &held_nm, std::array::from_fn(|i| ends[i].is_none()));
     }
 
-    for (i, t) in traces.iter_mut().enumerate() {
-        // SAFETY: the first `logged[i]` (`held[i]`) values of each signal were written above,
-        // within its capacity.
+    for (t, end) in traces.iter_mut().zip(&ends) {
+        // What a lane logged follows from how it ended: a diverged state at k is not logged, a
+        // controller that failed at k had its state logged but held no torque.
+        let (logged, held) = match *end {
+            None | Some(RunEnd::Completed) => (samples, samples),
+            Some(RunEnd::Diverged { sample, .. }) => (sample, sample),
+            Some(RunEnd::ControllerFailed { sample: Some(k), .. }) => (k + 1, k),
+            Some(RunEnd::ControllerFailed { sample: None, .. }) => unreachable!("the loop ends a run at a sample"),
+        };
+        // SAFETY: the first `logged` (`held`) values of each signal were written above, within
+        // its capacity.
         unsafe {
-            t.tool_position_mm.set_len(logged[i]);
-            t.motor_angle_rad.set_len(logged[i]);
-            t.gear_deflection_rad.set_len(logged[i]);
-            t.motor_torque_nm.set_len(held[i]);
+            t.tool_position_mm.set_len(logged);
+            t.motor_angle_rad.set_len(logged);
+            t.gear_deflection_rad.set_len(logged);
+            t.motor_torque_nm.set_len(held);
         }
     }
     let mut traces = traces.into_iter();
@@ -606,7 +630,7 @@ mod tests {
 
     #[test]
     fn the_recent_records_read_what_the_whole_record_reads() {
-        for factor in [1.0, 1.1, 2.3, 4.0, 7.5] {
+        for factor in [0.3, 1.0, 1.1, 2.3, 3.0, 4.0, 7.5] {
             let d = MeasurementDelay::new(0.5e-3 * factor);
             let mut ring = RecentRecords::new(&d);
             let mut all = Vec::new();
