@@ -251,15 +251,18 @@ pub(crate) fn peak_to_peak(values: &[f64]) -> f64 {
     let mut hi = [f64::NEG_INFINITY; CHAINS];
     let chunks = values.chunks_exact(CHAINS);
     let rest = chunks.remainder();
+    // `if v < lo { v } else { lo }` is `f64::min` but for which of two equal zeros it keeps
+    // (a NaN is skipped by both), and is one vector instruction where `min`'s NaN rule is three.
     for chunk in chunks {
         for j in 0..CHAINS {
-            lo[j] = lo[j].min(chunk[j]);
-            hi[j] = hi[j].max(chunk[j]);
+            let v = chunk[j];
+            lo[j] = if v < lo[j] { v } else { lo[j] };
+            hi[j] = if v > hi[j] { v } else { hi[j] };
         }
     }
     for (j, &v) in rest.iter().enumerate() {
-        lo[j] = lo[j].min(v);
-        hi[j] = hi[j].max(v);
+        lo[j] = if v < lo[j] { v } else { lo[j] };
+        hi[j] = if v > hi[j] { v } else { hi[j] };
     }
     let lo = lo.into_iter().fold(f64::INFINITY, f64::min);
     let hi = hi.into_iter().fold(f64::NEG_INFINITY, f64::max);
@@ -285,7 +288,9 @@ fn largest_magnitude(values: &[f64]) -> f64 {
     let rest = chunks.remainder();
     for chunk in chunks {
         for j in 0..CHAINS {
-            m[j] = m[j].max(chunk[j].abs());
+            // As in `peak_to_peak`: the comparison is `max` for every candidate here.
+            let v = chunk[j].abs();
+            m[j] = if v > m[j] { v } else { m[j] };
         }
     }
     for (j, &v) in rest.iter().enumerate() {
@@ -301,6 +306,47 @@ fn settling_time_s(z_mm: &[f64], window: std::ops::RangeInclusive<usize>, centre
         Some(last_outside) => (last_outside + 1) as f64 * SAMPLE_TIME_S,
         None => 0.0,
     }
+}
+
+/// `Σ (u[run_index(k)] + p(t_k))²` over the benchmark's intervals `k` in order, `p` the credited
+/// pulse: T_RMS's sum.
+fn credited_sum_of_squares(u: &[f64], schedule: &Schedule) -> f64 {
+    let credited = |k: usize| {
+        let held = u[schedule.run_index(k)] + RMS_CREDITED_PULSE.torque_nm(sample_time_s(k));
+        held * held
+    };
+    let intervals = SAMPLES - 1;
+    if !schedule.is_standard() {
+        return (0..intervals).map(credited).sum();
+    }
+    // Without pauses `run_index(k)` is k, and the pulse is on for one run of k (t_k grows with
+    // k), so the sum splits into three loops without the per-sample tests. The same terms in
+    // the same order: outside the pulse `(u + 0.0)² = u²` to the bit (only a -0 differs, and
+    // it squares to +0 as well).
+    let pulse = RMS_CREDITED_PULSE;
+    // The first k with `t_k >= t_s`, by the same comparison as the pulse's.
+    let first_at = |t_s: f64| {
+        let mut k = ((t_s / SAMPLE_TIME_S) as usize).min(intervals);
+        while k > 0 && sample_time_s(k - 1) >= t_s {
+            k -= 1;
+        }
+        while k < intervals && sample_time_s(k) < t_s {
+            k += 1;
+        }
+        k
+    };
+    let (first, end) = (first_at(pulse.start_s), first_at(pulse.end_s));
+    debug_assert!((0..intervals).all(|k| (pulse.torque_nm(sample_time_s(k)) != 0.0) == (first..end).contains(&k)));
+    let u = &u[..intervals];
+    u[..first]
+        .iter()
+        .map(|v| v * v)
+        .chain(u[first..end].iter().map(|v| {
+            let held = v + pulse.amplitude_nm;
+            held * held
+        }))
+        .chain(u[end..].iter().map(|v| v * v))
+        .sum()
 }
 
 impl Measure {
@@ -331,13 +377,7 @@ impl Measure {
                 // The torque is held over each sample interval, so the integral is an exact sum
                 // over the 110 000 intervals of [0, 55).
                 let duration_s = sample_time_s(SAMPLES - 1);
-                let sum_sq: f64 = (0..SAMPLES - 1)
-                    .map(|k| {
-                        let held = u[schedule.run_index(k)] + RMS_CREDITED_PULSE.torque_nm(sample_time_s(k));
-                        held * held
-                    })
-                    .sum();
-                (sum_sq * SAMPLE_TIME_S / duration_s).sqrt()
+                (credited_sum_of_squares(u, schedule) * SAMPLE_TIME_S / duration_s).sqrt()
             }
         }
     }
