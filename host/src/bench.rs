@@ -366,6 +366,18 @@ fn plant_and_loop_figure(repeat: usize, wasm: Option<&WasmModule>) -> Result<Loo
             std::hint::black_box(noise_on.run(&pid, run));
         })
     });
+    // What the figure measures: all of an evaluation's noise-free runs with every
+    // criterion, on one thread, as the judge steps them (runs on different models share passes).
+    let planned = Judge::planned_runs(true).len();
+    let evaluation_runs = one_thread.install(|| {
+        best(&|| {
+            std::hint::black_box(noise_off.judged_runs(Entry::single(&pid)));
+        })
+    }) / planned as f64;
+    println!(
+        "one thread, native PID, the {planned} noise-free runs of an evaluation with every criterion ({} per pass; no linear analysis): {evaluation_runs:.1} ns per simulated sample",
+        armbench::evaluation::RUN_LANES
+    );
     println!(
         "one thread, native PID on M_nom, the whole loop and its scoring: {alone:.1} ns per sample noise-free (one lane), {paired:.1} ns per sample with the noise and its companion (two lanes, {:.1} ns per lane)",
         paired / 2.0
@@ -431,12 +443,14 @@ fn plant_and_loop_figure(repeat: usize, wasm: Option<&WasmModule>) -> Result<Loo
     if let Some(w) = wasm_alone {
         println!("one thread, wasm PID on M_nom, the whole loop and its scoring: {w:.1} ns per sample noise-free (one lane)");
     }
-    Ok(LoopFigures { native_ns: alone, wasm_ns: wasm_alone })
+    Ok(LoopFigures { native_ns: alone, evaluation_runs_ns: evaluation_runs, wasm_ns: wasm_alone })
 }
 
-/// The whole loop per simulated sample, one thread, noise-free on M_nom.
+/// The whole loop per simulated sample, one thread, noise-free: a lone run on M_nom, and all
+/// of an evaluation's runs as the judge steps them.
 struct LoopFigures {
     native_ns: f64,
+    evaluation_runs_ns: f64,
     wasm_ns: Option<f64>,
 }
 
@@ -525,9 +539,10 @@ pub fn run(args: BenchArgs) -> Result<i32> {
     let floor_ns = sandbox_overhead_figure()?;
     let verdict = |met: bool| if met { "met" } else { "NOT MET" };
     println!(
-        "target: native PID whole loop {:.1} ns per simulated sample (<= {LOOP_TARGET_NS} ns: {})",
-        figures.native_ns,
-        verdict(figures.native_ns <= LOOP_TARGET_NS)
+        "target: native PID, one thread, an evaluation's noise-free runs {:.1} ns per simulated sample (<= {LOOP_TARGET_NS} ns: {}); a lone run {:.1} ns",
+        figures.evaluation_runs_ns,
+        verdict(figures.evaluation_runs_ns <= LOOP_TARGET_NS),
+        figures.native_ns
     );
     if let Some(w) = figures.wasm_ns {
         println!(

@@ -740,23 +740,22 @@ impl Judge {
         if self.options.noise { 1 } else { RUN_LANES }
     }
 
+    /// Every run of [`Judge::planned_runs`] simulated and scored, in parallel (rayon) and in
+    /// that order: the simulation half of [`Judge::evaluate`], without the linear analysis.
+    pub fn judged_runs(&self, entry: Entry<'_>) -> Vec<RunResult> {
+        let runs: Vec<(&dyn ControllerFactory, PlannedRun)> =
+            Self::planned_runs(entry.same_controller).into_iter().map(|p| (factory_of(entry, p.roles), p)).collect();
+        let groups: Vec<Vec<RunResult>> = runs.par_chunks(self.runs_per_pass()).map(|group| self.runs(group)).collect();
+        groups.into_iter().flatten().collect()
+    }
+
     /// Judges an entry: every run in parallel (rayon), then costs and requirements. The result
     /// does not depend on the number of threads: runs are independent and collected in order.
     ///
     /// The linear analysis of each controller runs alongside; it probes fresh instances of its
     /// own and does not enter the verdict.
     pub fn evaluate(&self, entry: Entry<'_>) -> Evaluation {
-        let planned = Self::planned_runs(entry.same_controller);
-        let (runs, analysis) = rayon::join(
-            || -> Vec<RunResult> {
-                let runs: Vec<(&dyn ControllerFactory, PlannedRun)> =
-                    planned.iter().map(|&p| (factory_of(entry, p.roles), p)).collect();
-                let groups: Vec<Vec<RunResult>> =
-                    runs.par_chunks(self.runs_per_pass()).map(|group| self.runs(group)).collect();
-                groups.into_iter().flatten().collect()
-            },
-            || Self::analyse(entry),
-        );
+        let (runs, analysis) = rayon::join(|| self.judged_runs(entry), || Self::analyse(entry));
         let mut evaluation = score(self.options, runs);
         evaluation.scenario = self.scenario.kind.clone();
         evaluation.analysis = analysis;
