@@ -434,8 +434,18 @@ impl ExactPlant {
     #[inline(always)]
     fn step_on<const AVX2: bool>(&self, s: &mut ModalState, motor_torque_nm: f64, d: &HeldDisturbance) {
         let r = s.region;
-        let step = &self.segments[r.unsigned_abs() as usize];
-        let offset = &self.region_offsets[(r + SEGMENTS as Region - 1) as usize];
+        // Every state is made by `at_rest` or `enter`, whose segment comes from `region`.
+        debug_assert!(r.unsigned_abs() < SEGMENTS as u32, "segment {r}");
+        let index = (r + SEGMENTS as Region - 1) as usize;
+        // SAFETY: `|r| < SEGMENTS` (`region` clamps), so `|r| < segments.len()` and
+        // `index < REGIONS`, the length of `region_offsets` and `interiors_rad`.
+        let (step, offset, (below, above)) = unsafe {
+            (
+                self.segments.get_unchecked(r.unsigned_abs() as usize),
+                self.region_offsets.get_unchecked(index),
+                *self.interiors_rad.get_unchecked(index),
+            )
+        };
         let u = motor_torque_nm + d.motor_nm;
         let (next, observed) = match AVX2 {
             #[cfg(target_arch = "x86_64")]
@@ -446,7 +456,6 @@ impl ExactPlant {
                 (next, step.observe(&next))
             }
         };
-        let (below, above) = self.interiors_rad[(r + SEGMENTS as Region - 1) as usize];
         if observed[1] > below && observed[1] < above {
             *s = ModalState { xi: Octet(next), region: r, observed };
         } else {
