@@ -477,6 +477,8 @@ fn sample_loop<const N: usize>(
     let mut measured: [RecentRecords; N] = std::array::from_fn(|i| RecentRecords::new(&delays[i]));
     let mut ends: [Option<RunEnd>; N] = std::array::from_fn(|_| None);
     let mut torques_nm = [0.0; N];
+    // Where a failing step puts its fault (`FallibleController::step_or_fault`); taken at once.
+    let mut fault = None;
 
     for k in 0..samples {
         for i in 0..N {
@@ -503,18 +505,13 @@ fn sample_loop<const N: usize>(
             // SAFETY: `k & stride` is `k < samples <= sequence.len()` or 0 (`NO_NOISE`).
             measured[i].push(k, qm + unsafe { *sequence.get_unchecked(k & stride) });
             let y = measured[i].read(&delays[i], k);
-            let request_nm = match lanes[i].controller.try_step(y) {
-                Ok(u) if u.is_finite() => u,
-                Ok(value) => {
-                    let fault = ControllerFault::NonFiniteOutput { value };
-                    ends[i] = Some(RunEnd::ControllerFailed { sample: Some(k), fault });
-                    continue;
-                }
-                Err(fault) => {
-                    ends[i] = Some(RunEnd::ControllerFailed { sample: Some(k), fault });
-                    continue;
-                }
-            };
+            let request_nm = lanes[i].controller.step_or_fault(y, &mut fault);
+            if !request_nm.is_finite() {
+                // A step that failed reports its fault; one that did not returned this value.
+                let fault = fault.take().unwrap_or(ControllerFault::NonFiniteOutput { value: request_nm });
+                ends[i] = Some(RunEnd::ControllerFailed { sample: Some(k), fault });
+                continue;
+            }
             let torque_nm = request_nm.clamp(-TORQUE_LIMIT_NM, TORQUE_LIMIT_NM);
             // SAFETY: as above.
             unsafe { signals[i][3].add(k).write(torque_nm) };

@@ -56,6 +56,21 @@ impl StepCost {
 pub trait FallibleController {
     fn try_step(&mut self, y: f64) -> Result<f64, ControllerFault>;
 
+    /// [`try_step`](Self::try_step) as the sample loop calls it: the torque, or, when the step
+    /// failed, NaN with the fault put in `fault`. One non-finite test on the torque covers both
+    /// ways a step can fail, and the torque comes back in a register rather than through the
+    /// `Result` in memory (a store and a load on every sample's chain from y to the next step).
+    #[inline]
+    fn step_or_fault(&mut self, y: f64, fault: &mut Option<ControllerFault>) -> f64 {
+        match self.try_step(y) {
+            Ok(u) => u,
+            Err(f) => {
+                *fault = Some(f);
+                f64::NAN
+            }
+        }
+    }
+
     /// Fuel spent so far, for controllers that meter it (WebAssembly); `None` for native code.
     fn step_cost(&self) -> Option<StepCost> {
         None
@@ -66,6 +81,11 @@ impl<C: Controller> FallibleController for C {
     #[inline]
     fn try_step(&mut self, y: f64) -> Result<f64, ControllerFault> {
         Ok(self.step(y))
+    }
+
+    #[inline]
+    fn step_or_fault(&mut self, y: f64, _: &mut Option<ControllerFault>) -> f64 {
+        self.step(y)
     }
 }
 
