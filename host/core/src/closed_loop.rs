@@ -625,6 +625,51 @@ mod tests {
         }
     }
 
+    /// Lanes of one pass share the place where a failing step puts its fault: each lane still
+    /// ends with its own fault, at its own sample, and the others run on.
+    #[test]
+    fn each_lane_ends_with_its_own_fault() {
+        use crate::controller::FallibleController;
+        /// The example PID, then at `at`: a trap, or a NaN torque.
+        struct Failing {
+            pid: armbench_sdk::ExamplePid,
+            steps: usize,
+            at: usize,
+            trap: bool,
+        }
+        impl FallibleController for Failing {
+            fn try_step(&mut self, y: f64) -> Result<f64, ControllerFault> {
+                self.steps += 1;
+                match (self.steps > self.at, self.trap) {
+                    (true, true) => Err(ControllerFault::Trap(format!("unreachable at step {}", self.steps))),
+                    (true, false) => Ok(f64::NAN),
+                    _ => Ok(crate::controller::Controller::step(&mut self.pid, y)),
+                }
+            }
+        }
+        let failing = |at, trap| Failing { pid: armbench_sdk::ExamplePid::new(), steps: 0, at, trap };
+        let (mut trapping, mut nan, mut fine) = (failing(300, true), failing(700, false), failing(usize::MAX, false));
+        let p = PlantParameters::nominal();
+        let table = HeldDisturbanceTable::new();
+        for kernel in Kernel::available() {
+            let [trapped, not_finite, completed] = simulate_lanes_on(
+                kernel,
+                [&mut trapping as &mut dyn FallibleController, &mut nan, &mut fine]
+                    .map(|controller| Lane { parameters: &p, controller, noise_rad: None }),
+                Integration::Exact(&table),
+            );
+            let trap = ControllerFault::Trap("unreachable at step 301".into());
+            assert_eq!(trapped.end, RunEnd::ControllerFailed { sample: Some(300), fault: trap });
+            let RunEnd::ControllerFailed { sample: Some(700), fault: ControllerFault::NonFiniteOutput { value } } = not_finite.end else {
+                panic!("{:?}", not_finite.end)
+            };
+            assert!(value.is_nan());
+            assert_eq!(completed.end, RunEnd::Completed);
+            assert_eq!(not_finite.trace.motor_torque_nm.len(), 700);
+            (trapping, nan, fine) = (failing(300, true), failing(700, false), failing(usize::MAX, false));
+        }
+    }
+
     #[test]
     fn the_recent_records_read_what_the_whole_record_reads() {
         for factor in [0.3, 1.0, 1.1, 2.3, 3.0, 4.0, 7.5] {
