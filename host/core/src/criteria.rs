@@ -310,21 +310,14 @@ fn settling_time_s(z_mm: &[f64], window: std::ops::RangeInclusive<usize>, centre
 
 /// `Σ (u[run_index(k)] + p(t_k))²` over the benchmark's intervals `k` in order, `p` the credited
 /// pulse: T_RMS's sum.
+///
+/// Between the pulse's edges and the pauses, `run_index(k) - k` and `p(t_k)` are constant (t_k
+/// grows with k), so the sum runs as plain loops over slices of `u` instead of testing both at
+/// every sample: the same terms, `u + p` squared, in the same order.
 fn credited_sum_of_squares(u: &[f64], schedule: &Schedule) -> f64 {
-    let credited = |k: usize| {
-        let held = u[schedule.run_index(k)] + RMS_CREDITED_PULSE.torque_nm(sample_time_s(k));
-        held * held
-    };
     let intervals = SAMPLES - 1;
-    if !schedule.is_standard() {
-        return (0..intervals).map(credited).sum();
-    }
-    // Without pauses `run_index(k)` is k, and the pulse is on for one run of k (t_k grows with
-    // k), so the sum splits into three loops without the per-sample tests. The same terms in
-    // the same order: outside the pulse `(u + 0.0)² = u²` to the bit (only a -0 differs, and
-    // it squares to +0 as well).
     let pulse = RMS_CREDITED_PULSE;
-    // The first k with `t_k >= t_s`, by the same comparison as the pulse's.
+    // The first k with `t_k >= t_s`, by the comparison `Pulse::torque_nm` makes.
     let first_at = |t_s: f64| {
         let mut k = ((t_s / SAMPLE_TIME_S) as usize).min(intervals);
         while k > 0 && sample_time_s(k - 1) >= t_s {
@@ -335,17 +328,24 @@ fn credited_sum_of_squares(u: &[f64], schedule: &Schedule) -> f64 {
         }
         k
     };
-    let (first, end) = (first_at(pulse.start_s), first_at(pulse.end_s));
-    debug_assert!((0..intervals).all(|k| (pulse.torque_nm(sample_time_s(k)) != 0.0) == (first..end).contains(&k)));
-    let u = &u[..intervals];
-    u[..first]
-        .iter()
-        .map(|v| v * v)
-        .chain(u[first..end].iter().map(|v| {
-            let held = v + pulse.amplitude_nm;
-            held * held
-        }))
-        .chain(u[end..].iter().map(|v| v * v))
+    let on = first_at(pulse.start_s)..first_at(pulse.end_s);
+    let mut edges: Vec<usize> = [0, on.start, on.end, intervals]
+        .into_iter()
+        .chain(schedule.pauses().iter().map(|p| p.before).filter(|&k| k < intervals))
+        .collect();
+    edges.sort_unstable();
+    edges.dedup();
+    edges
+        .windows(2)
+        .flat_map(|piece| {
+            let (first, end) = (piece[0], piece[1]);
+            let shift = schedule.run_index(first) - first;
+            let credit = if on.contains(&first) { pulse.amplitude_nm } else { 0.0 };
+            u[first + shift..end + shift].iter().map(move |v| {
+                let held = v + credit;
+                held * held
+            })
+        })
         .sum()
 }
 
@@ -492,6 +492,44 @@ pub fn sustained_oscillation_on(trace: &Trace, schedule: &Schedule) -> f64 {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// T_RMS's sum by its definition: every interval's held torque with its credit, in order.
+    fn credited_sum_of_squares_by_definition(u: &[f64], schedule: &Schedule) -> f64 {
+        (0..SAMPLES - 1)
+            .map(|k| {
+                let held = u[schedule.run_index(k)] + RMS_CREDITED_PULSE.torque_nm(sample_time_s(k));
+                held * held
+            })
+            .sum()
+    }
+
+    /// On the standard schedule and with pauses before, inside and at the edges of the credited
+    /// pulse, the sum in pieces is the definition's to the bit.
+    #[test]
+    fn the_rms_sum_in_pieces_is_the_definition_s_sum() {
+        use crate::schedule::{PAUSE_POINTS_S, Pause};
+        let every_point = Schedule::with_pauses(
+            PAUSE_POINTS_S.iter().enumerate().map(|(i, &t)| Pause { before: crate::scenario::sample_index(t), samples: 37 * (i + 1) }),
+        )
+        .expect("pauses at the pause points");
+        let some = Schedule::with_pauses([Pause { before: crate::scenario::sample_index(10.5), samples: 2000 }]).expect("one pause");
+        for schedule in [Schedule::standard(), every_point, some] {
+            // A torque with zeros of both signs, so that `u + 0.0` is exercised too.
+            let u: Vec<f64> = (0..schedule.samples())
+                .map(|k| match k % 7 {
+                    0 => 0.0,
+                    1 => -0.0,
+                    _ => 15.0 * (k as f64 * 1e-3).sin() - 2.0,
+                })
+                .collect();
+            assert_eq!(
+                credited_sum_of_squares(&u, &schedule).to_bits(),
+                credited_sum_of_squares_by_definition(&u, &schedule).to_bits(),
+                "{:?}",
+                schedule.pauses()
+            );
+        }
+    }
 
     #[test]
     fn window_edges_follow_the_original_grid() {
