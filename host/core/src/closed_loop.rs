@@ -170,8 +170,10 @@ pub struct RunRecord {
 pub struct MeasurementDelay {
     /// Whole samples of delay.
     whole: usize,
-    /// The fraction of a sample beyond `whole`.
+    /// The fraction of a sample beyond `whole`, the older record's weight.
     fraction: f64,
+    /// `1 - fraction`, the newer record's weight (taken once: it is read every sample).
+    newer_weight: f64,
     /// The first sample at which a record has arrived (`t_k >= Td`, to rounding).
     first_sample: usize,
 }
@@ -189,7 +191,7 @@ impl MeasurementDelay {
         };
         // The smallest k with t_k >= Td up to rounding: k >= x for an integer k is k >= ceil(x).
         let first_sample = (samples - 1e-9).max(0.0).ceil() as usize;
-        MeasurementDelay { whole, fraction, first_sample }
+        MeasurementDelay { whole, fraction, newer_weight: 1.0 - fraction, first_sample }
     }
 
     /// The delayed measurement at sample `k`, given the records `y[0..=k]`.
@@ -203,7 +205,7 @@ impl MeasurementDelay {
             newer
         } else {
             let older = if k > self.whole { records[k - self.whole - 1] } else { 0.0 };
-            (1.0 - self.fraction) * newer + self.fraction * older
+            self.newer_weight * newer + self.fraction * older
         }
     }
 }
@@ -216,8 +218,6 @@ struct RecentRecords {
     /// recorded yet.
     ring: Box<[f64]>,
     mask: usize,
-    /// The delay's `1 - fraction`, the newer record's weight.
-    newer_weight: f64,
 }
 
 impl RecentRecords {
@@ -226,7 +226,7 @@ impl RecentRecords {
         // `k - whole - 1` wraps to a slot not yet written (`size + k - whole - 1 > k`), which
         // reads the 0.0 that `MeasurementDelay::read` takes for a record before the run.
         let size = (delay.whole + 2).next_power_of_two();
-        RecentRecords { ring: vec![0.0; size].into_boxed_slice(), mask: size - 1, newer_weight: 1.0 - delay.fraction }
+        RecentRecords { ring: vec![0.0; size].into_boxed_slice(), mask: size - 1 }
     }
 
     #[inline(always)]
@@ -253,7 +253,7 @@ impl RecentRecords {
         } else {
             // Zero while `k <= whole` (see `new`).
             let older = self.at(k.wrapping_sub(delay.whole + 1));
-            self.newer_weight * newer + delay.fraction * older
+            delay.newer_weight * newer + delay.fraction * older
         }
     }
 }
@@ -648,10 +648,10 @@ mod tests {
             }
         }
         let failing = |at, trap| Failing { pid: armbench_sdk::ExamplePid::new(), steps: 0, at, trap };
-        let (mut trapping, mut nan, mut fine) = (failing(300, true), failing(700, false), failing(usize::MAX, false));
         let p = PlantParameters::nominal();
         let table = HeldDisturbanceTable::new();
         for kernel in Kernel::available() {
+            let (mut trapping, mut nan, mut fine) = (failing(300, true), failing(700, false), failing(usize::MAX, false));
             let [trapped, not_finite, completed] = simulate_lanes_on(
                 kernel,
                 [&mut trapping as &mut dyn FallibleController, &mut nan, &mut fine]
@@ -666,7 +666,6 @@ mod tests {
             assert!(value.is_nan());
             assert_eq!(completed.end, RunEnd::Completed);
             assert_eq!(not_finite.trace.motor_torque_nm.len(), 700);
-            (trapping, nan, fine) = (failing(300, true), failing(700, false), failing(usize::MAX, false));
         }
     }
 
