@@ -443,7 +443,52 @@ fn plant_and_loop_figure(repeat: usize, wasm: Option<&WasmModule>) -> Result<Loo
     if let Some(w) = wasm_alone {
         println!("one thread, wasm PID on M_nom, the whole loop and its scoring: {w:.1} ns per sample noise-free (one lane)");
     }
-    Ok(LoopFigures { native_ns: alone, evaluation_runs_ns: evaluation_runs, wasm_ns: wasm_alone })
+    let wasm_evaluation_runs = wasm.map(|module| {
+        one_thread.install(|| {
+            best(&|| {
+                std::hint::black_box(noise_off.judged_runs(Entry::single(module)));
+            })
+        }) / planned as f64
+    });
+    if let Some(w) = wasm_evaluation_runs {
+        println!(
+            "one thread, wasm PID, the {planned} noise-free runs of an evaluation with every criterion ({} per pass): {w:.1} ns per simulated sample",
+            armbench::evaluation::RUN_LANES
+        );
+    }
+    // The controllers alone, on the measurements their run on M_nom hands them (the same for
+    // both: their torques are bit-identical), with no plant: the loop's split into the
+    // controller's share and the rest.
+    let delay = armbench::closed_loop::MeasurementDelay::new(parameters.measurement_delay_s);
+    let measured: Vec<f64> = (0..record.trace.motor_angle_rad.len()).map(|k| delay.read(&record.trace.motor_angle_rad, k)).collect();
+    let native_call = best(&|| {
+        std::hint::black_box(steps_alone(&mut armbench_sdk::ExamplePid::new(), &measured));
+    });
+    let wasm_call = match wasm {
+        Some(module) => {
+            let mut fresh = Vec::with_capacity(repeat.max(1));
+            for _ in 0..repeat.max(1) {
+                fresh.push(module.instantiate_controller().map_err(|e| anyhow::anyhow!("the wasm PID: {e}"))?);
+            }
+            let fresh = std::cell::RefCell::new(fresh);
+            Some(best(&|| {
+                let mut controller = fresh.borrow_mut().pop().expect("one fresh instance per repetition");
+                std::hint::black_box(steps_alone(&mut controller, &measured));
+            }))
+        }
+        None => None,
+    };
+    println!(
+        "one thread, the controller alone on its run's measurements (no plant): native PID {native_call:.1} ns{} per step",
+        wasm_call.map(|w| format!(", wasm PID {w:.1} ns")).unwrap_or_default()
+    );
+    Ok(LoopFigures {
+        native_ns: alone,
+        evaluation_runs_ns: evaluation_runs,
+        wasm_ns: wasm_alone,
+        wasm_evaluation_runs_ns: wasm_evaluation_runs,
+        wasm_call_ns: wasm_call,
+    })
 }
 
 /// The whole loop per simulated sample, one thread, noise-free: a lone run on M_nom, and all
@@ -452,6 +497,20 @@ struct LoopFigures {
     native_ns: f64,
     evaluation_runs_ns: f64,
     wasm_ns: Option<f64>,
+    wasm_evaluation_runs_ns: Option<f64>,
+    /// The wasm PID's steps alone, with no plant: its own call floor.
+    wasm_call_ns: Option<f64>,
+}
+
+/// Steps `controller` through `measured` the way the loop does, and what its torques sum to.
+fn steps_alone(controller: &mut dyn armbench::controller::FallibleController, measured: &[f64]) -> f64 {
+    let mut fault = None;
+    let mut sum = 0.0;
+    for &y in measured {
+        sum += controller.step_or_fault(std::hint::black_box(y), &mut fault);
+    }
+    assert!(fault.is_none(), "the controller failed on its own run's measurements");
+    sum
 }
 
 /// The target for the whole loop of the native example PID, ns per simulated sample.
@@ -544,12 +603,17 @@ pub fn run(args: BenchArgs) -> Result<i32> {
         verdict(figures.evaluation_runs_ns <= LOOP_TARGET_NS),
         figures.native_ns
     );
-    if let Some(w) = figures.wasm_ns {
+    if let (Some(lone), Some(w), Some(call)) = (figures.wasm_ns, figures.wasm_evaluation_runs_ns, figures.wasm_call_ns) {
         println!(
-            "target: wasm PID whole loop {w:.1} ns per simulated sample (<= the call floor {floor_ns:.1} + {LOOP_TARGET_NS} = {:.1} ns: {}); the wasm call is {:.0} % of its loop",
+            "target: wasm PID, one thread, an evaluation's noise-free runs {w:.1} ns per simulated sample (<= the call floor {floor_ns:.1} + {LOOP_TARGET_NS} = {:.1} ns: {}); a lone run {lone:.1} ns",
             floor_ns + LOOP_TARGET_NS,
             verdict(w <= floor_ns + LOOP_TARGET_NS),
-            100.0 * (w - figures.native_ns) / w
+        );
+        println!(
+            "  the split: the PID's own steps with no plant {call:.1} ns ({:.1} ns above the identity module's), the rest of its loop {:.1} ns (<= {LOOP_TARGET_NS} ns: {})",
+            call - floor_ns,
+            w - call,
+            verdict(w - call <= LOOP_TARGET_NS)
         );
     }
     if args.batch > 0 {
