@@ -200,7 +200,7 @@ impl ModalStep {
 
     /// qm, the deflection and z of `xi` (and a zero): each row's products summed as
     /// `((p0 + p4) + (p1 + p5)) + ((p2 + p6) + (p3 + p7))`, the order of
-    /// [`observe_avx2`](Self::observe_avx2).
+    /// [`apply_avx2`](Self::apply_avx2).
     #[inline(always)]
     fn observe(&self, xi: &[f64; 8]) -> [f64; 4] {
         self.outputs.map(|row| {
@@ -211,11 +211,22 @@ impl ModalStep {
 
     /// [`apply`](Self::apply) and [`observe`](Self::observe) with AVX2: the same
     /// multiplications and the same additions in the same grouping (IEEE operations are exact
-    /// per lane and commutative, so the bits are the same; no fused multiply-add).
+    /// per lane and commutative, so the bits are the same; no fused multiply-add). The results
+    /// stay in registers: the next state's two halves and (qm, deflection, z, 0), which the
+    /// step stores into the state once it knows the step stays in its segment, rather than
+    /// into a temporary first.
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx2")]
     #[inline]
-    fn apply_avx2(&self, xi: &[f64; 8], u: f64, v: f64, u_ramp: f64, v_ramp: f64, offset: &[f64; 8]) -> ([f64; 8], [f64; 4]) {
+    fn apply_avx2(
+        &self,
+        xi: &[f64; 8],
+        u: f64,
+        v: f64,
+        u_ramp: f64,
+        v_ramp: f64,
+        offset: &[f64; 8],
+    ) -> (std::arch::x86_64::__m256d, std::arch::x86_64::__m256d, std::arch::x86_64::__m256d) {
         use std::arch::x86_64::*;
         // SAFETY (every load and store): each array has 8 elements and `4 * half + 4 <= 8`.
         let load = |a: &[f64; 8], half: usize| unsafe { _mm256_loadu_pd(a.as_ptr().add(4 * half)) };
@@ -241,15 +252,34 @@ impl ModalStep {
         let first = _mm256_hadd_pd(folded(qm), folded(deflection));
         let second = _mm256_hadd_pd(folded(tool), folded(zero));
         let outputs = _mm256_add_pd(_mm256_permute2f128_pd::<0x20>(first, second), _mm256_permute2f128_pd::<0x31>(first, second));
-        let (mut state, mut observed) = ([0.0; 8], [0.0; 4]);
-        // SAFETY: `state` has 8 elements, `observed` 4.
-        unsafe {
-            _mm256_storeu_pd(state.as_mut_ptr(), low);
-            _mm256_storeu_pd(state.as_mut_ptr().add(4), high);
-            _mm256_storeu_pd(observed.as_mut_ptr(), outputs);
-        }
-        (state, observed)
+        (low, high, outputs)
     }
+}
+
+/// Eight numbers from two 4-wide halves.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+#[inline]
+fn octet_of(low: std::arch::x86_64::__m256d, high: std::arch::x86_64::__m256d) -> Octet {
+    use std::arch::x86_64::*;
+    let mut octet = Octet::default();
+    // SAFETY: `octet` has 8 elements.
+    unsafe {
+        _mm256_storeu_pd(octet.0.as_mut_ptr(), low);
+        _mm256_storeu_pd(octet.0.as_mut_ptr().add(4), high);
+    }
+    octet
+}
+
+/// Four numbers from one 4-wide register.
+#[cfg(all(test, target_arch = "x86_64"))]
+#[target_feature(enable = "avx2")]
+#[inline]
+fn quartet_of(x: std::arch::x86_64::__m256d) -> [f64; 4] {
+    let mut quartet = [0.0; 4];
+    // SAFETY: `quartet` has 4 elements.
+    unsafe { std::arch::x86_64::_mm256_storeu_pd(quartet.as_mut_ptr(), x) };
+    quartet
 }
 
 /// One model's plant, discretised exactly per spring segment (see the module's doc).
@@ -447,15 +477,27 @@ impl ExactPlant {
             )
         };
         let u = motor_torque_nm + d.motor_nm;
-        let (next, observed) = match AVX2 {
-            #[cfg(target_arch = "x86_64")]
+        #[cfg(target_arch = "x86_64")]
+        if AVX2 {
+            use std::arch::x86_64::*;
             // SAFETY: the caller of `step_avx2::<true>` vouches for AVX2.
-            true => unsafe { step.apply_avx2(&s.xi.0, u, d.tool_nm, d.motor_ramp_nm, d.tool_ramp_nm, offset) },
-            _ => {
-                let next = step.apply(&s.xi.0, u, d.tool_nm, d.motor_ramp_nm, d.tool_ramp_nm, offset);
-                (next, step.observe(&next))
+            unsafe {
+                let (low, high, outputs) =
+                    step.apply_avx2(&s.xi.0, u, d.tool_nm, d.motor_ramp_nm, d.tool_ramp_nm, offset);
+                let deflection = _mm_cvtsd_f64(_mm_permute_pd::<0b01>(_mm256_castpd256_pd128(outputs)));
+                if deflection > below && deflection < above {
+                    // SAFETY: `xi` has 8 elements, `observed` 4.
+                    _mm256_storeu_pd(s.xi.0.as_mut_ptr(), low);
+                    _mm256_storeu_pd(s.xi.0.as_mut_ptr().add(4), high);
+                    _mm256_storeu_pd(s.observed.as_mut_ptr(), outputs);
+                } else {
+                    self.cross(s, &octet_of(low, high).0, motor_torque_nm, d);
+                }
             }
-        };
+            return;
+        }
+        let next = step.apply(&s.xi.0, u, d.tool_nm, d.motor_ramp_nm, d.tool_ramp_nm, offset);
+        let observed = step.observe(&next);
         if observed[1] > below && observed[1] < above {
             *s = ModalState { xi: Octet(next), region: r, observed };
         } else {
@@ -768,7 +810,10 @@ mod tests {
             let [u, v, u_ramp, v_ramp] = inputs;
             let portable = step.apply(&x, u, v, u_ramp, v_ramp, offset);
             // SAFETY: the processor has AVX2 (checked above).
-            let (vector, observed) = unsafe { step.apply_avx2(&x, u, v, u_ramp, v_ramp, offset) };
+            let (vector, observed) = unsafe {
+                let (low, high, outputs) = step.apply_avx2(&x, u, v, u_ramp, v_ramp, offset);
+                (octet_of(low, high).0, quartet_of(outputs))
+            };
             proptest::prop_assert_eq!(portable.map(f64::to_bits), vector.map(f64::to_bits));
             proptest::prop_assert_eq!(step.observe(&portable).map(f64::to_bits), observed.map(f64::to_bits));
         }
