@@ -194,6 +194,19 @@ impl MeasurementDelay {
         MeasurementDelay { whole, fraction, newer_weight: 1.0 - fraction, first_sample }
     }
 
+    /// Whole samples of delay: `Td / Ts = whole + fraction`, a delay within 1e-9 samples of a
+    /// whole number being that whole number. The one rounding of the delay: the margins'
+    /// transfer function and the model export read it from here.
+    pub fn whole_samples(&self) -> usize {
+        self.whole
+    }
+
+    /// The fraction of a sample beyond [`whole_samples`](Self::whole_samples), in `[0, 1)`: the
+    /// older record's weight.
+    pub fn fraction(&self) -> f64 {
+        self.fraction
+    }
+
     /// The delayed measurement at sample `k`, given the records `y[0..=k]`.
     #[inline(always)]
     pub fn read(&self, records: &[f64], k: usize) -> f64 {

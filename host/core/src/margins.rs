@@ -266,15 +266,10 @@ struct Delay {
 }
 
 impl Delay {
-    /// The same rounding as `closed_loop::MeasurementDelay::new`.
+    /// The delay the loop simulates, rounded as it rounds it.
     fn new(delay_s: f64) -> Self {
-        let samples = delay_s / SAMPLE_TIME_S;
-        let nearest = samples.round();
-        if (samples - nearest).abs() < 1e-9 {
-            Delay { whole: nearest as usize, fraction: 0.0 }
-        } else {
-            Delay { whole: samples.floor() as usize, fraction: samples - samples.floor() }
-        }
+        let simulated = crate::closed_loop::MeasurementDelay::new(delay_s);
+        Delay { whole: simulated.whole_samples(), fraction: simulated.fraction() }
     }
 
     /// How many past motor angles the delay line holds.

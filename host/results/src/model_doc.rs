@@ -322,13 +322,9 @@ pub fn frequency_grid_hz() -> Vec<f64> {
 /// `Td / Ts = whole + fraction` with the judge's rounding (`closed_loop::MeasurementDelay`: a
 /// delay within 1e-9 samples of a whole number is that whole number).
 pub fn delay_split(delay_s: f64) -> (u32, f64) {
-    let samples = delay_s / SAMPLE_TIME_S;
-    let nearest = samples.round();
-    if (samples - nearest).abs() < 1e-9 {
-        (nearest as u32, 0.0)
-    } else {
-        (samples.floor() as u32, samples - samples.floor())
-    }
+    let delay = armbench_core::closed_loop::MeasurementDelay::new(delay_s);
+    // Saturating, as `as u32` of the sample count always did.
+    (delay.whole_samples().min(u32::MAX as usize) as u32, delay.fraction())
 }
 
 fn matrix<const R: usize, const C: usize>(m: &nalgebra::SMatrix<f64, R, C>) -> Vec<Vec<f64>> {
