@@ -443,40 +443,53 @@ fn plant_and_loop_figure(repeat: usize, wasm: Option<&WasmModule>) -> Result<Loo
     if let Some(w) = wasm_alone {
         println!("one thread, wasm PID on M_nom, the whole loop and its scoring: {w:.1} ns per sample noise-free (one lane)");
     }
-    let wasm_evaluation_runs = wasm.map(|module| {
-        one_thread.install(|| {
-            best(&|| {
-                std::hint::black_box(noise_off.judged_runs(Entry::single(module)));
-            })
-        }) / planned as f64
-    });
-    if let Some(w) = wasm_evaluation_runs {
-        println!(
-            "one thread, wasm PID, the {planned} noise-free runs of an evaluation with every criterion ({} per pass): {w:.1} ns per simulated sample",
-            armbench::evaluation::RUN_LANES
-        );
-    }
     // The controllers alone, on the measurements their run on M_nom hands them (the same for
     // both: their torques are bit-identical), with no plant: the loop's split into the
-    // controller's share and the rest.
-    let delay = armbench::closed_loop::MeasurementDelay::new(parameters.measurement_delay_s);
-    let measured: Vec<f64> = (0..record.trace.motor_angle_rad.len()).map(|k| delay.read(&record.trace.motor_angle_rad, k)).collect();
+    // controller's share and the rest. Each repetition takes a fresh instance, as a run does
+    // (its 1.5 us are nothing beside 110 001 steps).
+    let schedule = armbench::schedule::Schedule::standard();
+    let measured: Vec<f64> =
+        armbench::full_trace::rows(&record.trace, &parameters, None, &schedule).iter().map(|row| row.y_rad).collect();
     let native_call = best(&|| {
         std::hint::black_box(steps_alone(&mut armbench_sdk::ExamplePid::new(), &measured));
     });
-    let wasm_call = match wasm {
-        Some(module) => {
-            let mut fresh = Vec::with_capacity(repeat.max(1));
-            for _ in 0..repeat.max(1) {
-                fresh.push(module.instantiate_controller().map_err(|e| anyhow::anyhow!("the wasm PID: {e}"))?);
-            }
-            let fresh = std::cell::RefCell::new(fresh);
-            Some(best(&|| {
-                let mut controller = fresh.borrow_mut().pop().expect("one fresh instance per repetition");
-                std::hint::black_box(steps_alone(&mut controller, &measured));
-            }))
+    // The wasm PID's evaluation runs and its steps alone, timed in turn, round by round: the
+    // split is their difference, and this VM's speed can drift twofold within a minute.
+    let best_in_turn = |a: &dyn Fn(), b: &dyn Fn()| {
+        let (mut best_a, mut best_b) = (f64::INFINITY, f64::INFINITY);
+        for _ in 0..repeat.max(1) {
+            let t = Instant::now();
+            a();
+            best_a = best_a.min(per_sample(t.elapsed()));
+            let t = Instant::now();
+            b();
+            best_b = best_b.min(per_sample(t.elapsed()));
         }
-        None => None,
+        (best_a, best_b)
+    };
+    let (wasm_evaluation_runs, wasm_call) = match wasm {
+        Some(module) => {
+            // Instantiated once here so that a failure is this command's error, not a panic.
+            module.instantiate_controller().map_err(|e| anyhow::anyhow!("the wasm PID: {e}"))?;
+            let (runs, call) = one_thread.install(|| {
+                best_in_turn(
+                    &|| {
+                        std::hint::black_box(noise_off.judged_runs(Entry::single(module)));
+                    },
+                    &|| {
+                        let mut controller = module.instantiate_controller().expect("instantiated above");
+                        std::hint::black_box(steps_alone(&mut controller, &measured));
+                    },
+                )
+            });
+            println!(
+                "one thread, wasm PID, the {planned} noise-free runs of an evaluation with every criterion ({} per pass): {:.1} ns per simulated sample",
+                armbench::evaluation::RUN_LANES,
+                runs / planned as f64
+            );
+            (Some(runs / planned as f64), Some(call))
+        }
+        None => (None, None),
     };
     println!(
         "one thread, the controller alone on its run's measurements (no plant): native PID {native_call:.1} ns{} per step",
