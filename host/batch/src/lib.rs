@@ -454,11 +454,7 @@ pub fn run_batch(
     let judge = Judge::on(options.judge_options(), options.scenario());
     // The example PID on the same scenario and options (no audit or spread, which the
     // comparison does not use): one native evaluation per batch.
-    let example = Judge::on(
-        JudgeOptions { audit: false, seeds: 0, keep_traces: false, ..options.judge_options() },
-        options.scenario(),
-    )
-    .evaluate(armbench_core::evaluation::Entry::single(&armbench_sdk::ExamplePid::new));
+    let example = judge.evaluate_example();
     let ctx = judging::Context { entries_dir: &entries_dir, out_dir: out, engine: &engine, judge: &judge, example: &example };
 
     progress(Progress::Started { total });

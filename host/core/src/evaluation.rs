@@ -777,6 +777,42 @@ impl Judge {
         evaluation
     }
 
+    /// The options the example PID is judged with beside an entry judged with `options`: the
+    /// same, less what the comparison with it never reads (its audit, its spread, its traces).
+    pub fn example_options(options: JudgeOptions) -> JudgeOptions {
+        JudgeOptions { audit: false, seeds: 0, keep_traces: false, ..options }
+    }
+
+    /// The organisers' example PID (SPEC §7) judged on this judge's scenario with
+    /// [`Judge::example_options`]: what an entry's figures are compared with.
+    pub fn evaluate_example(&self) -> Evaluation {
+        Judge::on(Self::example_options(self.options), self.scenario.clone())
+            .evaluate(Entry::single(&armbench_sdk::ExamplePid::new))
+    }
+
+    /// The example PID's evaluation read off an evaluation of the example PID itself with this
+    /// judge's options: the same controller, options and scenario give the same bits, so an
+    /// entry that is the example needs no second evaluation.
+    pub fn example_from_own(evaluation: &Evaluation) -> Evaluation {
+        Evaluation {
+            options: Self::example_options(evaluation.options),
+            runs: evaluation.runs.iter().map(|r| RunResult { trace: None, ..r.clone() }).collect(),
+            audit: None,
+            noise_spread: None,
+            ..evaluation.clone()
+        }
+    }
+
+    /// An entry's evaluation and the example PID's beside it ([`Judge::evaluate_example`]),
+    /// judged alongside so that the cores stay busy. `entry_is_example`: the entry is the
+    /// example PID, whose own evaluation then serves for both ([`Judge::example_from_own`]).
+    pub fn evaluate_with_example(&self, entry: Entry<'_>, entry_is_example: bool) -> (Evaluation, Evaluation) {
+        let (evaluation, example) =
+            rayon::join(|| self.evaluate(entry), || (!entry_is_example).then(|| self.evaluate_example()));
+        let example = example.unwrap_or_else(|| Self::example_from_own(&evaluation));
+        (evaluation, example)
+    }
+
     /// The runs the costs are made of: R1 on M_nom, R2 on M1 and M2 (the margin runs and R2's
     /// own nominal run are requirements, not costs), in the order of [`Judge::planned_runs`].
     fn cost_runs(same_controller: bool) -> Vec<PlannedRun> {

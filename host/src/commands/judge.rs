@@ -7,7 +7,7 @@ use clap::Args;
 
 use armbench::batch::submission::{Builtin, ControllerSource, ReadEntry};
 use armbench::evaluation::{
-    ControllerRole, DEFAULT_SUBSTEPS, Entry, Evaluation, Integrator, Judge, JudgeOptions, PlannedRun, RunResult,
+    ControllerRole, DEFAULT_SUBSTEPS, Integrator, Judge, JudgeOptions, PlannedRun,
 };
 use armbench::model::ModelId;
 use armbench_core::full_trace::{self, TraceRow};
@@ -236,31 +236,13 @@ pub fn run(args: JudgeArgs) -> Result<i32> {
     };
     let scenario = args.integrity.scenario()?.unwrap_or_else(|| Scenario::standard(args.seed));
     let judge = Judge::on(options, scenario);
-    // The example PID judged alike, for the differences the report and the document show (its
-    // own audit and spread are not needed), alongside the entry so that the cores stay busy.
-    // When the entry is the example PID (`--builtin pid`), that is its own evaluation: the same
-    // controller, options and scenario give the same bits.
-    let example_options = JudgeOptions { audit: false, seeds: 0, keep_traces: false, ..options };
+    // The example PID judged alike, for the differences the report and the document show.
     let is_example = [&r1_source, &r2_source].iter().all(|s| matches!(s, ControllerSource::Builtin(Builtin::Pid)));
-    let (evaluation, example) = rayon::join(
-        || judge.evaluate(loaded.entry()),
-        || {
-            (!is_example).then(|| {
-                Judge::on(example_options, judge.scenario().clone()).evaluate(Entry::single(&armbench_sdk::ExamplePid::new))
-            })
-        },
-    );
+    let (evaluation, example) = judge.evaluate_with_example(loaded.entry(), is_example);
     if let Some(host) = loaded.host_failure() {
         // Not the module's fault: no verdict, no document (exit code 2 with the reason).
         bail!("{host}");
     }
-    let example = example.unwrap_or_else(|| Evaluation {
-        options: JudgeOptions { audit: false, seeds: 0, keep_traces: false, ..evaluation.options },
-        runs: evaluation.runs.iter().map(|r| RunResult { trace: None, ..r.clone() }).collect(),
-        audit: None,
-        noise_spread: None,
-        ..evaluation.clone()
-    });
 
     let (r1_doc, r2_doc) = read.docs();
     let description = if read.same_controller() {
