@@ -32,6 +32,9 @@ start=$SECONDS
 cargo test --workspace --all-targets
 # Doctests (the crate docs' runnable examples) are not part of --all-targets.
 cargo test --workspace --doc
+# The Python package: its wheel built beside this build, installed in a fresh venv, its tests
+# against the CLI and the design gallery with short budgets.
+ARMBENCH="$root/target/debug/armbench" ARMBENCH_GALLERY=1 scripts/test-python.sh
 # Sharded batches (deploy/): on a real single-node Slurm (installs slurm-wlm and munge), and the
 # Kubernetes manifests validated and their Indexed Job's commands run here; both compare the
 # merged leaderboard with the unsharded one byte for byte (they build the release judge once).

@@ -1,0 +1,70 @@
+"""Speed of the in-process judge against the CLI's process, in alternating pairs (this machine's
+speed drifts, so compare within one run and quote medians and ratios).
+
+    python python/bench.py [--pairs 7] [--cli target/release/armbench]
+
+Prints, per figure, the median over the pairs: in-process ``judge`` of a 10-state controller
+against ``armbench judge`` of its module as a process; ``judge(noise=False)``; ``judge_many``'s
+noise-free evaluations per second (cost-only, as an optimiser calls it).
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import pathlib
+import statistics
+import subprocess
+import sys
+import tempfile
+import time
+
+sys.path.insert(0, str(pathlib.Path(__file__).resolve().parent / "tests"))
+
+import armbench  # noqa: E402
+from conftest import ROOT, lqg_controller  # noqa: E402
+
+
+def timed(f):
+    t = time.perf_counter()
+    f()
+    return time.perf_counter() - t
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--pairs", type=int, default=7)
+    parser.add_argument("--cli", default=os.environ.get("ARMBENCH", str(ROOT / "target" / "release" / "armbench")))
+    parser.add_argument("--population", type=int, default=16)
+    args = parser.parse_args()
+
+    k = lqg_controller(10)
+    with tempfile.TemporaryDirectory() as tmp:
+        wasm = pathlib.Path(tmp) / "k.wasm"
+        k.to_wasm(wasm)
+        cli = lambda: subprocess.run([args.cli, "judge", str(wasm), "--json"], check=False, capture_output=True)  # noqa: E731
+        in_process = lambda: armbench.judge(k)  # noqa: E731
+        noise_free = lambda: armbench.judge(k, noise=False)  # noqa: E731
+        population = [k] * args.population
+        many = lambda: armbench.judge_many(population, noise=False)  # noqa: E731
+
+        # Warm-up: the example PID's evaluation is kept per scenario, and the CLI's pages cached.
+        in_process(), noise_free(), cli(), many()
+        rows = {"cli": [], "judge": [], "judge_noise_free": [], "judge_many_per_eval": []}
+        for _ in range(args.pairs):
+            rows["cli"].append(timed(cli))
+            rows["judge"].append(timed(in_process))
+            rows["judge_noise_free"].append(timed(noise_free))
+            rows["judge_many_per_eval"].append(timed(many) / len(population))
+
+    med = {name: statistics.median(v) for name, v in rows.items()}
+    ratios = [j / c for j, c in zip(rows["judge"], rows["cli"])]
+    print(f"{os.cpu_count()} cores, {args.pairs} pairs, medians:")
+    print(f"  armbench judge (process, 10-state module)  {med['cli'] * 1e3:8.1f} ms")
+    print(f"  armbench.judge (in-process, same figures)  {med['judge'] * 1e3:8.1f} ms   ratio {statistics.median(ratios):.3f} (target <= 0.5)")
+    print(f"  armbench.judge(noise=False)                 {med['judge_noise_free'] * 1e3:8.1f} ms   (target <= 40 ms)")
+    print(f"  armbench.judge_many(noise=False), per eval  {med['judge_many_per_eval'] * 1e3:8.1f} ms   {1 / med['judge_many_per_eval']:.1f} evaluations/s (target >= 40)")
+
+
+if __name__ == "__main__":
+    main()
