@@ -207,6 +207,10 @@ fn two_judges_given_the_same_secret_give_identical_results_that_carry_only_its_c
     let (code, _, err) = armbench(&["judge", "--builtin", "pid", "--secret", "hunter2"]);
     assert_eq!(code, armbench::exit_code::NOT_JUDGED);
     assert!(err.contains("--secret") && err.contains("7 bytes"), "{err}");
+    // Sixteen bytes of one letter: long enough, but a search for typed secrets finds it.
+    let (code, _, err) = armbench(&["judge", "--builtin", "pid", "--secret", &"a".repeat(16)]);
+    assert_eq!(code, armbench::exit_code::NOT_JUDGED);
+    assert!(err.contains("--secret") && err.contains("estimated at 0 bits, under 64") && err.lines().count() == 1, "{err}");
     let (code, _, err) = armbench(&["judge", "--builtin", "pid", "--secret-file", "/nonexistent/secret"]);
     assert_eq!(code, armbench::exit_code::NOT_JUDGED);
     assert!(err.contains("/nonexistent/secret") && err.lines().count() == 1, "{err}");

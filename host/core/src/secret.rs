@@ -25,6 +25,11 @@ use crate::scenario::sample_index;
 /// candidates; 16 random bytes (`openssl rand -hex 16` gives 32 characters) cannot.
 pub const MIN_SECRET_BYTES: usize = 16;
 
+/// The least [`estimated_entropy_bits`] a secret must have: 16 bytes of one letter are 16
+/// bytes, but a search that tries the few secrets people type finds them from the commitment.
+/// `openssl rand -hex 16` estimates at about 100 bits or more.
+pub const MIN_SECRET_BITS: u32 = 64;
+
 /// The length of each pause of a secret or audit schedule is drawn uniformly from this range of
 /// samples (0.1 s to 1 s): at least 0.1 s so that a feed-forward keyed to the sample count
 /// misses every later event by more than a chirp period, at most 1 s so that a run stays
@@ -38,6 +43,61 @@ pub enum SecretError {
         "the secret has {0} bytes; use at least {MIN_SECRET_BYTES} random ones (e.g. `openssl rand -hex 16`), or its commitment gives it away"
     )]
     TooShort(usize),
+    #[error(
+        "the secret's entropy is estimated at {bits} bits, under {MIN_SECRET_BITS} (repeated or consecutive characters and a small alphabet count little); use random bytes (e.g. `openssl rand -hex 16`), or its commitment gives it away"
+    )]
+    Weak { bits: u32 },
+}
+
+/// Bytes of the same kind: digits, lower-case and upper-case ASCII letters, other printable
+/// ASCII (space included), anything else. A secret's alphabet is the union of its kinds.
+const CLASS_SIZES: [u32; 5] = [10, 26, 26, 33, 256];
+
+fn class_of(b: u8) -> usize {
+    match b {
+        b'0'..=b'9' => 0,
+        b'a'..=b'z' => 1,
+        b'A'..=b'Z' => 2,
+        0x20..=0x7e => 3,
+        _ => 4,
+    }
+}
+
+/// A conservative estimate of how many bits of a secret a search must guess: the smaller of
+/// two counts. (1) Each byte is worth log2 of the secret's alphabet (the sizes of the kinds of
+/// byte it uses: digits 10, lower-case 26, upper-case 26, other printable ASCII 33; any other
+/// byte makes it 256), except a byte that repeats the byte before it or the step between the
+/// two before it (`aaaa`, `abcd`, `2468`), which is worth nothing. (2) The length times the
+/// Shannon entropy of the secret's byte frequencies, with the Miller–Madow correction for a
+/// short sample (`abcabc…` uses three symbols: 1.6 bits a byte). It cannot see words or
+/// dates; it refuses what is plainly not random.
+pub fn estimated_entropy_bits(bytes: &[u8]) -> f64 {
+    if bytes.is_empty() {
+        return 0.0;
+    }
+    let mut used = [false; CLASS_SIZES.len()];
+    let mut counts = [0u32; 256];
+    for &b in bytes {
+        used[class_of(b)] = true;
+        counts[usize::from(b)] += 1;
+    }
+    let alphabet: u32 =
+        if used[4] { 256 } else { used.iter().zip(CLASS_SIZES).filter(|(u, _)| **u).map(|(_, n)| n).sum() };
+    let step = |i: usize| i32::from(bytes[i]) - i32::from(bytes[i - 1]);
+    let fresh = (0..bytes.len()).filter(|&i| !(i >= 1 && (step(i) == 0 || (i >= 2 && step(i) == step(i - 1))))).count();
+    let by_pattern = fresh as f64 * libm::log2(f64::from(alphabet));
+    let n = bytes.len() as f64;
+    let by_frequency = counts
+        .iter()
+        .filter(|&&c| c > 0)
+        .map(|&c| {
+            let p = f64::from(c) / n;
+            -p * libm::log2(p)
+        })
+        .sum::<f64>();
+    let distinct = counts.iter().filter(|&&c| c > 0).count() as f64;
+    let by_frequency = (by_frequency + (distinct - 1.0) / (2.0 * n * core::f64::consts::LN_2)) * n;
+    by_pattern.min(by_frequency)
 }
 
 /// The organisers' secret. Its bytes never leave this type except through SHA-256.
@@ -55,6 +115,10 @@ impl Secret {
         let bytes = bytes.into();
         if bytes.len() < MIN_SECRET_BYTES {
             return Err(SecretError::TooShort(bytes.len()));
+        }
+        let bits = estimated_entropy_bits(&bytes);
+        if bits < f64::from(MIN_SECRET_BITS) {
+            return Err(SecretError::Weak { bits: bits as u32 });
         }
         Ok(Secret(bytes))
     }
@@ -201,10 +265,47 @@ mod tests {
     }
 
     #[test]
+    fn a_secret_of_sixteen_bytes_or_more_without_randomness_is_refused() {
+        for weak in ["aaaaaaaaaaaaaaaa", "abcdefghijklmnopqrstuvwxyz", "0123456789abcdef-a", "abcabcabcabcabcabcabcabc", "2468024680246802468"] {
+            match Secret::new(weak) {
+                Err(SecretError::Weak { bits }) => assert!(bits < MIN_SECRET_BITS, "{weak}: {bits}"),
+                other => panic!("{weak}: {other:?}"),
+            }
+        }
+        assert_eq!(estimated_entropy_bits(b"aaaaaaaaaaaaaaaa"), 0.0);
+        let message = Secret::new("a".repeat(16)).unwrap_err().to_string();
+        assert_eq!(
+            message,
+            "the secret's entropy is estimated at 0 bits, under 64 (repeated or consecutive characters and a small alphabet count little); use random bytes (e.g. `openssl rand -hex 16`), or its commitment gives it away"
+        );
+    }
+
+    /// What the documents recommend always passes: 32 hex characters of 16 random bytes (the
+    /// output of `openssl rand -hex 16`), and 32 random bytes as they are, over many draws.
+    #[test]
+    fn random_secrets_as_the_documents_make_them_are_accepted() {
+        let mut state = 0x5eed_u64;
+        let mut lowest = f64::INFINITY;
+        for _ in 0..20_000 {
+            let bytes: Vec<u8> = (0..32).map(|_| splitmix64(&mut state) as u8).collect();
+            let hex_text = hex(&bytes[..16]);
+            for candidate in [hex_text.as_bytes(), &bytes[..]] {
+                let bits = estimated_entropy_bits(candidate);
+                lowest = lowest.min(bits);
+                assert!(Secret::new(candidate).is_ok(), "{hex_text}: {bits} bits");
+            }
+        }
+        assert!(lowest > f64::from(MIN_SECRET_BITS) + 20.0, "the margin of a random secret: {lowest}");
+        for honest in ["correct horse battery staple", "integrity-test-secret-7d3f0a9c41b2"] {
+            assert!(Secret::new(honest).is_ok(), "{honest}");
+        }
+    }
+
+    #[test]
     fn a_secret_gives_one_scenario_and_another_secret_another() {
-        let a = Scenario::secret(&Secret::new("0123456789abcdef-a").unwrap());
-        let again = Scenario::secret(&Secret::new("0123456789abcdef-a").unwrap());
-        let b = Scenario::secret(&Secret::new("0123456789abcdef-b").unwrap());
+        let a = Scenario::secret(&Secret::new("3f9a0c71d2e84b56-a").unwrap());
+        let again = Scenario::secret(&Secret::new("3f9a0c71d2e84b56-a").unwrap());
+        let b = Scenario::secret(&Secret::new("3f9a0c71d2e84b56-b").unwrap());
         assert_eq!(a, again);
         assert_ne!(a.schedule, b.schedule);
         assert_ne!(a.noise_seed, b.noise_seed);
