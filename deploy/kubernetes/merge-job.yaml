@@ -36,11 +36,13 @@ spec:
               dirs=""
               k=0
               while [ "$k" -lt "$SHARDS" ]; do dirs="$dirs $OUT/shards/$k"; k=$((k + 1)); done
-              armbench merge $dirs --out "$OUT"
+              armbench merge $dirs --out "$OUT" --entries "$ENTRIES"
               armbench-leaderboard "$OUT"
           env:
             - name: SHARDS
               value: "4"
+            - name: ENTRIES
+              value: /data/entries
             - name: OUT
               value: /data/out
           resources:

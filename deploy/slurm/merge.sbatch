@@ -2,11 +2,14 @@
 # The merge of a sharded armbench batch: OUT/shards/0 .. OUT/shards/N-1 into OUT (results/,
 # traces/, leaderboard.json) and, when armbench-leaderboard is there, the site OUT/site.
 #
-#   sbatch --dependency=afterok:ARRAY_JOB_ID merge.sbatch OUT N
+#   sbatch --dependency=afterok:ARRAY_JOB_ID merge.sbatch OUT N [ENTRIES [armbench merge options...]]
 #
+# With ENTRIES the merge reads the entries folder again (`--entries`) and refuses an entry
+# added or changed since the shards read it; options such as `--shard-key FILE` follow it.
 # armbench merge refuses (exit code 4, one line naming the shard or entry) when a shard is
-# missing or unfinished, an entry is missing or judged twice, or the shards differ in scoring
-# revision, options, scenario or entries; nothing is written then.
+# missing or unfinished, an entry is missing or judged twice, a file is not the one its shard
+# recorded, or the shards differ in scoring revision, options, scenario or entries; nothing is
+# written then.
 #
 # The judge: $ARMBENCH if set, else `armbench` on PATH; the site builder: $ARMBENCH_LEADERBOARD,
 # else armbench-leaderboard beside the judge or on PATH (skipped when there is none).
@@ -15,11 +18,18 @@
 #SBATCH --output=armbench-merge-%j.log
 set -euo pipefail
 
-if [ "$#" -ne 2 ]; then
-    echo "usage: sbatch merge.sbatch OUT N" >&2
+if [ "$#" -lt 2 ]; then
+    echo "usage: sbatch merge.sbatch OUT N [ENTRIES [armbench merge options...]]" >&2
     exit 2
 fi
 out="$1" shards="$2"
+shift 2
+options=()
+if [ "$#" -gt 0 ]; then
+    options=(--entries "$1")
+    shift
+    options+=("$@")
+fi
 armbench="${ARMBENCH:-armbench}"
 
 dirs=()
@@ -27,7 +37,7 @@ for ((k = 0; k < shards; k++)); do
     dirs+=("$out/shards/$k")
 done
 echo "armbench merge: $shards shards into $out, job ${SLURM_JOB_ID:-?} on $(hostname), $(date -u +%FT%TZ)"
-"$armbench" merge "${dirs[@]}" --out "$out"
+"$armbench" merge "${dirs[@]}" --out "$out" ${options[@]+"${options[@]}"}
 
 site="${ARMBENCH_LEADERBOARD:-}"
 if [ -z "$site" ]; then

@@ -42,9 +42,19 @@ out="$(cd "$out" && pwd)"
 array=$(sbatch --parsable $sbatch_extra --array="0-$((shards - 1))" --output="$out/armbench-judge-%A_%a.log" \
     "$here/judge-array.sbatch" "$entries" "$out" "$shards" "$@")
 array="${array%%;*}"
+# The merge reads the entries folder again, and checks the shards' signatures with their key.
+merge_options=()
+batch_options=("$@")
+for ((i = 0; i < ${#batch_options[@]}; i++)); do
+    case "${batch_options[i]}" in
+        --shard-key) merge_options+=(--shard-key "${batch_options[i + 1]:-}") ;;
+        --shard-key=*) merge_options+=("${batch_options[i]}") ;;
+    esac
+done
 # shellcheck disable=SC2086
 merge=$(sbatch --parsable $sbatch_extra --dependency="afterok:$array" --kill-on-invalid-dep=yes \
-    --output="$out/armbench-merge-%j.log" "$here/merge.sbatch" "$out" "$shards")
+    --output="$out/armbench-merge-%j.log" "$here/merge.sbatch" "$out" "$shards" "$entries" \
+    ${merge_options[@]+"${merge_options[@]}"})
 merge="${merge%%;*}"
 echo "submitted: judge array $array ($shards shards), merge $merge; logs in $out"
 echo "$array $merge" > "$out/slurm-jobs.txt"

@@ -1,7 +1,9 @@
 //! `armbench batch` against entries written by an attacker (issue 11): nothing an entry writes
 //! reaches a terminal line, a reason or the leaderboard raw or unbounded; names that only look
 //! like another entry's are refused; an entry cannot make the judge read outside its folder;
-//! the output folder cannot be the entries folder, inside it or around it.
+//! the output folder cannot be the entries folder, inside it or around it, and the organisers'
+//! own files in it are never touched; entry folders whose names collide ignoring case get
+//! distinct ids.
 //!
 //! The modules are hand-written WebAssembly binaries, made here (the exact bytes a contestant
 //! could send in), so that a name may hold anything the binary format allows.
@@ -660,4 +662,108 @@ fn an_output_folder_in_or_around_the_entries_folder_is_refused_before_anything_i
     // A sibling whose name starts with the entries folder's is outside it.
     let summary = run_batch(&quick(&entries, &root.join("E-out/new")), &|_| {}).unwrap();
     assert_eq!(summary.entries(), 1);
+}
+
+/// An entry whose module does not compile: judged (not judged, with its reason) in no time.
+fn broken_entry(root: &Path, folder: &str) {
+    entry(root, folder, &format!(r#"{{"name": "{folder}", "r1": "m.wat"}}"#), &[("m.wat", b"(module")]);
+}
+
+#[test]
+fn a_batch_leaves_the_organisers_files_in_its_output_folder_alone() {
+    let tmp = tempfile::tempdir().unwrap();
+    let entries = tmp.path().join("entries");
+    broken_entry(&entries, "e01");
+    let out = tmp.path().join("out");
+    std::fs::create_dir_all(out.join("results")).unwrap();
+    let theirs = [
+        (out.join("secret.key"), "0f1e2d3c4b5a69788796a5b4c3d2e1f0\n"),
+        (out.join("notes.key"), "the organisers' notes\n"),
+        (out.join("results/e01.key"), "not a key of armbench's\n"),
+    ];
+    for (path, text) in &theirs {
+        std::fs::write(path, text).unwrap();
+    }
+    // What an earlier version kept beside a result: its own, and removed.
+    std::fs::write(out.join("results/e02.key"), "armbench-batch-key/v1\njudge_version 0.1.0\n").unwrap();
+    let summary = run_batch(&quick(&entries, &out), &|_| {}).unwrap();
+    assert_eq!(summary.entries(), 1);
+    assert!(!out.join("results/e02.key").exists(), "the legacy key file is the batch's own");
+    // Resumed: everything reused, nothing of theirs gone.
+    let again = run_batch(&quick(&entries, &out), &|_| {}).unwrap();
+    assert_eq!((again.judged(), again.reused()), (0, 1));
+    for (path, text) in &theirs {
+        assert_eq!(std::fs::read_to_string(path).unwrap(), *text, "{path:?}");
+    }
+
+    // A leaderboard.json or shard.json that armbench did not write is neither replaced nor
+    // removed: the batch refuses in one line, before judging.
+    for (name, shard) in [("leaderboard.json", None), ("shard.json", Some("0/2")), ("leaderboard.json", Some("0/2"))] {
+        let out = tmp.path().join(format!("out-{name}-{}", shard.is_some()));
+        std::fs::create_dir_all(&out).unwrap();
+        std::fs::write(out.join(name), "{\"organiser\": \"mine\"}\n").unwrap();
+        let options = BatchOptions { shard: shard.map(|s| s.parse().unwrap()), ..quick(&entries, &out) };
+        let error = run_batch(&options, &|_| {}).unwrap_err().to_string();
+        assert!(error.contains(&format!("{name}: not a file armbench wrote")), "{error}");
+        assert_eq!(error.lines().count(), 1);
+        assert_eq!(std::fs::read_to_string(out.join(name)).unwrap(), "{\"organiser\": \"mine\"}\n");
+        assert!(!out.join("results/e01.json").exists(), "nothing judged");
+    }
+}
+
+#[test]
+fn a_manifest_or_module_with_more_than_one_hard_link_is_refused_unread() {
+    let tmp = tempfile::tempdir().unwrap();
+    let entries = tmp.path().join("entries");
+    let outside = tmp.path().join("outside");
+    std::fs::create_dir_all(&outside).unwrap();
+    std::fs::write(outside.join("secret.json"), r#"{"name": "n", "r1": "c.wat", "api_token": "hunter2"}"#).unwrap();
+    let pid_wat = include_str!("../../sample-controllers/pid-wat/pid.wat");
+    std::fs::write(outside.join("organisers.wat"), pid_wat).unwrap();
+
+    let manifest = entries.join("manifest-linked");
+    std::fs::create_dir_all(&manifest).unwrap();
+    std::fs::write(manifest.join("c.wat"), pid_wat).unwrap();
+    std::fs::hard_link(outside.join("secret.json"), manifest.join("entry.json")).unwrap();
+    let module = entry(&entries, "module-linked", r#"{"name": "m", "r1": "c.wat"}"#, &[]);
+    std::fs::hard_link(outside.join("organisers.wat"), module.join("c.wat")).unwrap();
+
+    assert_eq!(
+        load_manifest(&manifest).unwrap_err().to_string(),
+        "manifest-linked/entry.json: has 2 hard links (a file with more than one may be a file outside the entry folder, and is not read; give it as a file of its own, e.g. a copy)"
+    );
+    assert!(matches!(
+        load_manifest(&module).unwrap_err().problem,
+        ManifestProblem::HardLinked { field: "r1", links: 2, .. }
+    ));
+    let out = tmp.path().join("out");
+    let summary = run_batch(&quick(&entries, &out), &|_| {}).unwrap();
+    assert_eq!(summary.count(Verdict::NotJudged), 2, "neither file was judged");
+    let text = std::fs::read_to_string(out.join("leaderboard.json")).unwrap();
+    assert!(!text.contains("api_token") && !text.contains("hunter2"), "{text}");
+    let board = read_leaderboard(&out);
+    let reason = |id: &str| board.entries.iter().find(|r| r.id == id).unwrap().reasons[0].clone();
+    assert!(reason("module-linked").contains("\"r1\": module file \"c.wat\" has 2 hard links"), "{}", reason("module-linked"));
+}
+
+#[test]
+fn folders_x_and_capital_x_and_x_2d711642_each_get_an_id_and_the_batch_and_its_shards_run() {
+    let tmp = tempfile::tempdir().unwrap();
+    let entries = tmp.path().join("entries");
+    // SHA-256("x") starts with 2d711642: the id `x` got for colliding with `X` was the third
+    // folder's name.
+    for folder in ["x", "X", "x-2d711642"] {
+        broken_entry(&entries, folder);
+    }
+    let summary = run_batch(&quick(&entries, &tmp.path().join("out")), &|_| {}).unwrap();
+    let mut ids: Vec<String> = summary.reports.iter().map(|r| r.id.clone()).collect();
+    ids.sort();
+    assert_eq!(ids, ["X-4b68ab38", "x-2d711642-b88fcf70", "x-2d711642b726b044"]);
+    let mut sharded = Vec::new();
+    for k in 0..2 {
+        let options = BatchOptions { shard: Some(format!("{k}/2").parse().unwrap()), ..quick(&entries, &tmp.path().join(format!("shard-{k}"))) };
+        sharded.extend(run_batch(&options, &|_| {}).unwrap().reports.into_iter().map(|r| r.id));
+    }
+    sharded.sort();
+    assert_eq!(sharded, ids, "every shard gives the same ids");
 }

@@ -140,7 +140,7 @@ fn a_sharded_batch_merges_into_the_unsharded_leaderboard_byte_for_byte_also_afte
     // folder holds the shard.json of an earlier run, which the new run removes before it
     // touches an entry: a killed shard must never look finished.
     std::fs::create_dir_all(shard_dir(0)).unwrap();
-    std::fs::write(shard_dir(0).join(SHARD_FILE), "{\"left\": \"by an earlier run\"}\n").unwrap();
+    std::fs::write(shard_dir(0).join(SHARD_FILE), "{\"schema\": \"armbench-shard/v2\", \"left\": \"by an earlier run\"}\n").unwrap();
     let mut child = armbench(&os(&[
         &"batch",
         &entries,
@@ -408,8 +408,8 @@ fn the_merge_refuses_anything_but_every_shard_of_one_batch_once_in_one_line_nami
     // Not a folder at all.
     let line = refused(&[shard_dir(0), tmp.path().join("nowhere")]);
     has(&line, &["nowhere: no such folder"]);
-    // An entry judged twice: shard 1 claims one of shard 0's too.
-    let root = case("twice");
+    // Shard 1 claims one of shard 0's entries too: the assignment gives it to shard 0.
+    let root = case("claimed");
     std::fs::copy(
         shard_dir(0).join(format!("results/{first0}.json")),
         root.join(format!("1/results/{first0}.json")),
@@ -417,6 +417,19 @@ fn the_merge_refuses_anything_but_every_shard_of_one_batch_once_in_one_line_nami
     .unwrap();
     let stolen = serde_json::to_value(&doc0.entries[0]).unwrap();
     edit_doc(&root.join("1"), |d| {
+        d["entries"].as_array_mut().unwrap().push(stolen.clone())
+    });
+    let line = refused(&both(&root));
+    has(
+        &line,
+        &[
+            &root.join("1").display().to_string(),
+            &format!("(shard 1/2) claims entry {first0}, which is shard 0/2's by the assignment"),
+        ],
+    );
+    // An entry judged twice: listed twice by its shard.
+    let root = case("twice");
+    edit_doc(&root.join("0"), |d| {
         d["entries"].as_array_mut().unwrap().push(stolen)
     });
     let line = refused(&both(&root));
@@ -424,8 +437,8 @@ fn the_merge_refuses_anything_but_every_shard_of_one_batch_once_in_one_line_nami
         &line,
         &[
             &format!("entry {first0} was judged twice: by shard 0/2"),
-            "and shard 1/2",
-            &root.join("1").display().to_string(),
+            "and shard 0/2",
+            &root.join("0").display().to_string(),
         ],
     );
     // An entry judged by no shard.
@@ -480,10 +493,9 @@ fn the_merge_refuses_anything_but_every_shard_of_one_batch_once_in_one_line_nami
         (
             "entries",
             Box::new(|d| {
-                d["batch_entries"]
-                    .as_array_mut()
-                    .unwrap()
-                    .push("zz-late".into())
+                d["batch_entries"].as_array_mut().unwrap().push(serde_json::json!({
+                    "id": "zz-late", "manifest_sha256": null, "r1_sha256": null, "r2_sha256": null
+                }))
             }),
             &["has entries folder", "among them zz-late"],
         ),
@@ -588,4 +600,293 @@ fn a_bad_shard_argument_is_refused_with_exit_code_2() {
         assert_eq!(output.status.code(), Some(2), "{bad}: {stderr}");
         assert!(stderr.contains(why), "{bad}: {stderr}");
     }
+}
+
+/// A merge into a fresh folder of `dirs` with `extra` arguments: its exit code and the last
+/// line of standard error.
+fn merge_line(dirs: &[PathBuf], out: &Path, extra: &[&dyn AsRef<OsStr>]) -> (Option<i32>, String) {
+    let mut args = os(&[&"merge"]);
+    args.extend(dirs.iter().map(|d| d.as_os_str().to_os_string()));
+    args.extend(os(&[&"--out", &out]));
+    args.extend(os(extra));
+    let output = run(&args);
+    let stderr = String::from_utf8_lossy(&output.stderr).into_owned();
+    (output.status.code(), stderr.lines().last().unwrap_or_default().to_string())
+}
+
+/// Two shards of `entries` (with traces), in `root/0` and `root/1`, with `extra` batch options.
+fn two_shards(entries: &Path, root: &Path, extra: &[&dyn AsRef<OsStr>]) -> Vec<PathBuf> {
+    (0..2)
+        .map(|k| {
+            let dir = root.join(k.to_string());
+            let mut args = os(&[&"batch", &entries, &"--out", &dir, &"--no-noise", &"--shard", &format!("{k}/2")]);
+            args.extend(os(extra));
+            run_ok(&args);
+            dir
+        })
+        .collect()
+}
+
+/// Every file under `dir`, relative.
+fn files_under(dir: &Path) -> Vec<PathBuf> {
+    let mut found = Vec::new();
+    let mut stack = vec![dir.to_path_buf()];
+    while let Some(d) = stack.pop() {
+        for item in std::fs::read_dir(&d).into_iter().flatten().flatten() {
+            let path = item.path();
+            if item.file_type().unwrap().is_dir() {
+                stack.push(path);
+            } else {
+                found.push(path.strip_prefix(dir).unwrap().to_path_buf());
+            }
+        }
+    }
+    found.sort();
+    found
+}
+
+/// `shard.json` of `dir` rewritten with the entry hashes of `ids` brought up to date, as a
+/// forger would after changing those files.
+fn rehash(dir: &Path) {
+    edit_doc(dir, |d| {
+        for e in d["entries"].as_array_mut().unwrap() {
+            let id = e["id"].as_str().unwrap().to_string();
+            let hash = |p: PathBuf| armbench_batch::submission::sha256_hex(&std::fs::read(p).unwrap());
+            e["result_sha256"] = hash(dir.join(format!("results/{id}.json"))).into();
+            if !e["traces_sha256"].is_null() {
+                e["traces_sha256"] = hash(dir.join(format!("traces/{id}.json"))).into();
+            }
+        }
+    });
+}
+
+#[test]
+fn a_forged_shard_json_cannot_make_the_merge_write_outside_its_output_folder() {
+    let tmp = tempfile::tempdir().unwrap();
+    let entries = entries(tmp.path(), 2);
+    let dirs = two_shards(&entries, &tmp.path().join("shards"), &[&"--no-traces"]);
+    let out = tmp.path().join("site/out");
+    // The forger's id leads two folders up from OUT/results, and its files are there to place.
+    for dir in &dirs {
+        let doc = shard_doc(dir);
+        let Some(first) = doc.entries.first() else { continue };
+        std::fs::copy(dir.join(format!("results/{}.json", first.id)), dir.join("pwned.json")).unwrap();
+        let (id, sha) = ("../../pwned", first.result_sha256.clone());
+        edit_doc(dir, |d| {
+            d["entries"].as_array_mut().unwrap().push(serde_json::json!({"id": id, "result_sha256": sha, "traces_sha256": null}));
+            d["batch_entries"].as_array_mut().unwrap().push(
+                serde_json::json!({"id": id, "manifest_sha256": null, "r1_sha256": null, "r2_sha256": null}),
+            );
+        });
+    }
+    let before = files_under(tmp.path());
+    let (code, line) = merge_line(&dirs, &out, &[]);
+    assert_eq!(code, Some(MERGE_REFUSED), "{line}");
+    assert!(line.contains("names the entry \"../../pwned\", which is not an entry id"), "{line}");
+    assert!(!out.exists(), "nothing written");
+    assert_eq!(files_under(tmp.path()), before, "no file written anywhere");
+    assert!(!tmp.path().join("site/pwned.json").exists());
+}
+
+#[test]
+fn a_shard_judged_from_another_copy_of_the_entries_folder_is_refused() {
+    let tmp = tempfile::tempdir().unwrap();
+    let entries = entries(tmp.path(), 4);
+    let copy = tmp.path().join("copy");
+    copy_tree(&entries, &copy);
+    // The same folder names, one module changed in the copy: another controller, another K.
+    std::fs::write(copy.join("pid-1/c.wat"), pid("30", "2.5")).unwrap();
+    let shard = |from: &Path, k: u32| {
+        let dir = tmp.path().join(format!("shards/{k}"));
+        run_ok(&os(&[&"batch", &from, &"--out", &dir, &"--no-noise", &"--no-traces", &"--shard", &format!("{k}/2")]));
+        dir
+    };
+    let dirs = [shard(&entries, 0), shard(&copy, 1)];
+    let (code, line) = merge_line(&dirs, &tmp.path().join("out"), &[]);
+    assert_eq!(code, Some(MERGE_REFUSED), "{line}");
+    for part in ["shards judged from different entries folders", "read entry pid-1 as manifest", "judge every shard from one entries folder"] {
+        assert!(line.contains(part), "{part:?} not in: {line}");
+    }
+    assert!(!tmp.path().join("out").exists());
+    // The same two shards from one folder merge.
+    let dirs = [dirs[0].clone(), shard(&entries, 1)];
+    let (code, line) = merge_line(&dirs, &tmp.path().join("out"), &[&"--entries", &entries]);
+    assert_eq!(code, Some(0), "{line}");
+}
+
+#[test]
+fn swapped_traces_swapped_or_forged_results_and_entries_claimed_by_the_wrong_shard_are_refused() {
+    let tmp = tempfile::tempdir().unwrap();
+    let entries = entries(tmp.path(), 6);
+    let dirs = two_shards(&entries, &tmp.path().join("shards"), &[]);
+    let case = |name: &str| -> Vec<PathBuf> {
+        (0..2)
+            .map(|k| {
+                let to = tmp.path().join("cases").join(name).join(k.to_string());
+                copy_tree(&dirs[k], &to);
+                to
+            })
+            .collect()
+    };
+    // Two judged entries of one shard.
+    let (k, pair) = (0..2)
+        .find_map(|k| {
+            let doc = shard_doc(&dirs[k]);
+            let judged: Vec<String> =
+                doc.entries.iter().filter(|e| e.traces_sha256.is_some()).map(|e| e.id.clone()).collect();
+            (judged.len() >= 2).then(|| (k, [judged[0].clone(), judged[1].clone()]))
+        })
+        .expect("a shard with two judged entries");
+    let swap = |dir: &Path, sub: &str| {
+        let (a, b) = (dir.join(format!("{sub}/{}.json", pair[0])), dir.join(format!("{sub}/{}.json", pair[1])));
+        let tmp_name = dir.join("swap");
+        std::fs::rename(&a, &tmp_name).unwrap();
+        std::fs::rename(&b, &a).unwrap();
+        std::fs::rename(&tmp_name, &b).unwrap();
+    };
+    let out = tmp.path().join("out");
+
+    // Swapped traces: the hashes say so; brought up to date, the traces' own inputs say so.
+    let both = case("traces");
+    swap(&both[k], "traces");
+    let (code, line) = merge_line(&both, &out, &[]);
+    assert_eq!(code, Some(MERGE_REFUSED), "{line}");
+    assert!(line.contains(&format!("traces/{}.json: changed since shard {k}/2 finished", pair[0])), "{line}");
+    rehash(&both[k]);
+    let (code, line) = merge_line(&both, &out, &[]);
+    assert_eq!(code, Some(MERGE_REFUSED), "{line}");
+    assert!(line.contains("they are another entry's traces"), "{line}");
+
+    // Swapped results, hashes brought up to date: each records another entry's inputs.
+    let both = case("results");
+    swap(&both[k], "results");
+    rehash(&both[k]);
+    let (code, line) = merge_line(&both, &out, &[]);
+    assert_eq!(code, Some(MERGE_REFUSED), "{line}");
+    assert!(line.contains("it is not this entry's result"), "{line}");
+
+    // An entry moved to the shard the assignment does not give it.
+    let both = case("claimed");
+    let other = 1 - k;
+    let moved = pair[0].clone();
+    for sub in ["results", "traces"] {
+        std::fs::rename(both[k].join(format!("{sub}/{moved}.json")), both[other].join(format!("{sub}/{moved}.json"))).unwrap();
+    }
+    let mut record = Value::Null;
+    edit_doc(&both[k], |d| {
+        let list = d["entries"].as_array_mut().unwrap();
+        let at = list.iter().position(|e| e["id"] == moved.as_str()).unwrap();
+        record = list.remove(at);
+    });
+    edit_doc(&both[other], |d| d["entries"].as_array_mut().unwrap().push(record));
+    let (code, line) = merge_line(&both, &out, &[]);
+    assert_eq!(code, Some(MERGE_REFUSED), "{line}");
+    assert!(line.contains(&format!("(shard {other}/2) claims entry {moved}, which is shard {k}/2's")), "{line}");
+    assert!(!out.exists());
+}
+
+#[test]
+fn with_a_shard_key_a_forged_result_with_updated_hashes_is_refused_and_the_signed_shards_merge() {
+    let tmp = tempfile::tempdir().unwrap();
+    let entries = entries(tmp.path(), 3);
+    let key = tmp.path().join("shard.key");
+    std::fs::write(&key, "9c4e1f7a2b3d5e6f8091a2b3c4d5e6f7\n").unwrap();
+    let dirs = two_shards(&entries, &tmp.path().join("shards"), &[&"--no-traces", &"--shard-key", &key]);
+    let out = tmp.path().join("out");
+    assert!(shard_doc(&dirs[0]).hmac_sha256.is_some_and(|t| t.len() == 64));
+
+    // Without the key the merge does not take a signed shard.
+    let (code, line) = merge_line(&dirs, &out, &[]);
+    assert_eq!(code, Some(MERGE_REFUSED), "{line}");
+    assert!(line.contains("shard.json is signed: give the merge the shard key"), "{line}");
+
+    // A better K_total written into a result and its hash updated: the signature no longer holds.
+    let forged: Vec<PathBuf> = (0..2)
+        .map(|k| {
+            let to = tmp.path().join(format!("forged/{k}"));
+            copy_tree(&dirs[k], &to);
+            to
+        })
+        .collect();
+    let (victim, id) = forged
+        .iter()
+        .find_map(|d| shard_doc(d).entries.iter().find(|e| e.id.starts_with("pid-")).map(|e| (d.clone(), e.id.clone())))
+        .unwrap();
+    let result = victim.join(format!("results/{id}.json"));
+    let text = std::fs::read_to_string(&result).unwrap();
+    let better = text.replacen("\"k_total\": 1", "\"k_total\": 0", 1);
+    assert_ne!(better, text, "a K_total to improve");
+    std::fs::write(&result, better).unwrap();
+    rehash(&victim);
+    let (code, line) = merge_line(&forged, &out, &[&"--shard-key", &key]);
+    assert_eq!(code, Some(MERGE_REFUSED), "{line}");
+    assert!(line.contains("shard.json's signature is not the shard key's"), "{line}");
+
+    // A key that is not the shards', and unsigned shards when a key is given.
+    let other = tmp.path().join("other.key");
+    std::fs::write(&other, "0f1e2d3c4b5a69788796a5b4c3d2e1f0").unwrap();
+    let (code, line) = merge_line(&dirs, &out, &[&"--shard-key", &other]);
+    assert_eq!(code, Some(MERGE_REFUSED), "{line}");
+    assert!(line.contains("signature is not the shard key's"), "{line}");
+    let unsigned = two_shards(&entries, &tmp.path().join("unsigned"), &[&"--no-traces"]);
+    let (code, line) = merge_line(&unsigned, &out, &[&"--shard-key", &key]);
+    assert_eq!(code, Some(MERGE_REFUSED), "{line}");
+    assert!(line.contains("shard.json is not signed"), "{line}");
+
+    // A weak key is refused with one line, before anything is judged or merged.
+    let weak = tmp.path().join("weak.key");
+    std::fs::write(&weak, "a".repeat(32)).unwrap();
+    let (code, line) = merge_line(&dirs, &out, &[&"--shard-key", &weak]);
+    assert_eq!(code, Some(2), "{line}");
+    assert!(line.contains("weak.key: its entropy is estimated at 0 bits"), "{line}");
+
+    assert!(!out.exists());
+    let (code, line) = merge_line(&dirs, &out, &[&"--shard-key", &key]);
+    assert_eq!(code, Some(0), "{line}");
+}
+
+#[test]
+fn the_merge_keeps_out_of_the_entries_folder_refuses_foreign_results_and_entries_no_shard_judged() {
+    let tmp = tempfile::tempdir().unwrap();
+    let entries = entries(tmp.path(), 3);
+    let dirs = two_shards(&entries, &tmp.path().join("shards"), &[&"--no-traces"]);
+    let listing = files_under(&entries);
+
+    // OUT the entries folder, inside it, or (with --entries) around it.
+    for (out, with_entries) in [(entries.clone(), false), (entries.join("merged"), false), (entries.clone(), true), (tmp.path().to_path_buf(), true)] {
+        let extra: Vec<&dyn AsRef<OsStr>> = if with_entries { vec![&"--entries" as &dyn AsRef<OsStr>, &entries] } else { vec![] };
+        let (code, line) = merge_line(&dirs, &out, &extra);
+        assert_eq!(code, Some(MERGE_REFUSED), "{out:?}: {line}");
+        assert!(line.contains("entries folder"), "{line}");
+    }
+    assert_eq!(files_under(&entries), listing, "nothing written into the entries folder");
+
+    // A result of an entry that is not in the batch, left in OUT by an earlier batch.
+    let out = tmp.path().join("out");
+    std::fs::create_dir_all(out.join("results")).unwrap();
+    let first = shard_doc(&dirs[0]).entries.first().or(shard_doc(&dirs[1]).entries.first()).unwrap().id.clone();
+    let src = dirs.iter().map(|d| d.join(format!("results/{first}.json"))).find(|p| p.exists()).unwrap();
+    std::fs::copy(src, out.join("results/withdrawn.json")).unwrap();
+    let (code, line) = merge_line(&dirs, &out, &[]);
+    assert_eq!(code, Some(MERGE_REFUSED), "{line}");
+    assert!(line.contains("results/withdrawn.json: is not a file of an entry of this batch"), "{line}");
+    assert!(!out.join("leaderboard.json").exists());
+    std::fs::remove_file(out.join("results/withdrawn.json")).unwrap();
+
+    // An entry added after every shard ran: with --entries, refused by name.
+    entry(&entries, "pid-late", r#"{"name": "late", "r1": "c.wat"}"#, &[("c.wat", pid("11", "1.1").as_str())]);
+    let (code, line) = merge_line(&dirs, &out, &[&"--entries", &entries]);
+    assert_eq!(code, Some(MERGE_REFUSED), "{line}");
+    assert!(line.contains("1 entry was judged by no shard (added after the shards ran): pid-late"), "{line}");
+    std::fs::remove_dir_all(entries.join("pid-late")).unwrap();
+    // An entry changed after the shards read it.
+    std::fs::write(entries.join("pid-0/c.wat"), pid("13", "1.3")).unwrap();
+    let (code, line) = merge_line(&dirs, &out, &[&"--entries", &entries]);
+    assert_eq!(code, Some(MERGE_REFUSED), "{line}");
+    assert!(line.contains("entry pid-0 changed since the shards read it"), "{line}");
+    assert!(!out.join("leaderboard.json").exists());
+    // As the shards read it, the folder and its merge agree.
+    std::fs::write(entries.join("pid-0/c.wat"), pid("10", "1")).unwrap();
+    let (code, line) = merge_line(&dirs, &out, &[&"--entries", &entries]);
+    assert_eq!(code, Some(0), "{line}");
 }

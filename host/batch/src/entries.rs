@@ -24,7 +24,7 @@ pub struct EntryFolder {
 use armbench_results::entry_id::{is_entry_id_char as allowed, is_valid_entry_id};
 
 fn name_hash(name: &OsStr) -> String {
-    sha256_hex(name.as_encoded_bytes())[..8].to_string()
+    sha256_hex(name.as_encoded_bytes())[..SUFFIX_STEP].to_string()
 }
 
 /// The id of a folder name alone: the name itself when it is already a plain file name (the
@@ -75,8 +75,7 @@ pub fn check_inside(entries_dir: &Path, folder: &EntryFolder) -> Result<(), Fold
 
 /// Every sub-folder of `entries_dir` except hidden ones (`.git`, …) and `skip` (the output
 /// folder, if it is inside), sorted by name, symbolic links to folders included (entries that
-/// [`check_inside`] refuses when they lead out), with unique ids: names that differ only in case
-/// (distinct folders on a case-sensitive file system, one file on others) get the hash suffix.
+/// [`check_inside`] refuses when they lead out), with unique ids (see [`unique_ids`]).
 pub fn list_entries(entries_dir: &Path, skip: Option<&Path>) -> std::io::Result<Vec<EntryFolder>> {
     let mut folders = Vec::new();
     for item in std::fs::read_dir(entries_dir)? {
@@ -97,33 +96,56 @@ pub fn list_entries(entries_dir: &Path, skip: Option<&Path>) -> std::io::Result<
         folders.push((name, path));
     }
     folders.sort();
-    let mut out: Vec<EntryFolder> = folders
+    let names: Vec<&OsStr> = folders.iter().map(|(name, _)| name.as_os_str()).collect();
+    let ids = unique_ids(&names);
+    Ok(folders
         .iter()
-        .map(|(name, path)| EntryFolder {
-            id: entry_id(name),
-            folder_name: name.to_string_lossy().into_owned(),
-            path: path.clone(),
-        })
-        .collect();
-    let mut count: HashMap<String, usize> = HashMap::new();
-    for e in &out {
-        *count.entry(e.id.to_ascii_lowercase()).or_default() += 1;
-    }
-    for (e, (name, _)) in out.iter_mut().zip(&folders) {
-        if count[&e.id.to_ascii_lowercase()] > 1 {
-            e.id = format!("{}-{}", e.id, name_hash(name));
+        .zip(ids)
+        .map(|((name, path), id)| EntryFolder { id, folder_name: name.to_string_lossy().into_owned(), path: path.clone() })
+        .collect())
+}
+
+/// Hex digits of a name's SHA-256 a colliding id takes per level: 8, then 16, … up to all 64.
+const SUFFIX_STEP: usize = 8;
+const MAX_LEVEL: usize = 64 / SUFFIX_STEP;
+
+/// The ids of folders `names` (distinct names): each its [`entry_id`], except where ids are
+/// equal ignoring case (distinct folders on a case-sensitive file system, one file name on
+/// others: `x` and `X`, or a sanitised name and a folder named like it). Every id of such a
+/// group gets `-` and the first 8 hex digits of its own name's SHA-256, and the group is looked
+/// at again with every id: one that still collides (`x` became `x-2d711642`, and a folder has
+/// that name) gets 16 digits instead of 8, and so on up to the whole hash. An id depends on its
+/// name and on the names it collides with, never on other entries; distinct names always end
+/// distinct (two ids of a full hash are equal only for equal names).
+pub fn unique_ids(names: &[&OsStr]) -> Vec<String> {
+    let bases: Vec<String> = names.iter().map(|n| entry_id(n)).collect();
+    let hashes: Vec<String> = names.iter().map(|n| sha256_hex(n.as_encoded_bytes())).collect();
+    let mut levels = vec![0usize; names.len()];
+    let id = |i: usize, level: usize| match level {
+        0 => bases[i].clone(),
+        l => format!("{}-{}", bases[i], &hashes[i][..l * SUFFIX_STEP]),
+    };
+    loop {
+        let ids: Vec<String> = (0..names.len()).map(|i| id(i, levels[i])).collect();
+        let mut groups: HashMap<String, Vec<usize>> = HashMap::new();
+        for (i, id) in ids.iter().enumerate() {
+            groups.entry(id.to_ascii_lowercase()).or_default().push(i);
+        }
+        let mut raised = false;
+        for members in groups.values().filter(|m| m.len() > 1) {
+            // Two members at the whole hash are one name; someone below it can always move.
+            for &i in members {
+                if levels[i] < MAX_LEVEL {
+                    levels[i] += 1;
+                    raised = true;
+                }
+            }
+        }
+        if !raised {
+            debug_assert!(ids.iter().all(|id| is_valid_entry_id(id)), "{ids:?}");
+            return ids;
         }
     }
-    let mut seen = std::collections::HashSet::new();
-    for e in &out {
-        if !seen.insert(e.id.to_ascii_lowercase()) {
-            return Err(std::io::Error::other(format!(
-                "two entry folders map to the id {:?}; rename one of them",
-                e.id
-            )));
-        }
-    }
-    Ok(out)
 }
 
 #[cfg(test)]
@@ -149,5 +171,46 @@ mod tests {
         for id in [a, b] {
             assert!(is_valid_entry_id(&id), "{id}");
         }
+    }
+
+    fn ids(names: &[&str]) -> Vec<String> {
+        unique_ids(&names.iter().map(OsStr::new).collect::<Vec<_>>())
+    }
+
+    #[test]
+    fn names_equal_but_for_case_get_their_hash_suffix_and_the_rest_keep_their_names() {
+        // printf x | sha256sum: 2d711642…; printf X | sha256sum: 4b68ab38…
+        assert_eq!(ids(&["X", "other", "x"]), ["X-4b68ab38", "other", "x-2d711642"]);
+    }
+
+    /// `x` and `X` collide; `x`'s suffixed id is the name of a third folder: all three get
+    /// distinct ids, the same whatever order they come in, and a fourth folder changes none.
+    #[test]
+    fn a_suffixed_id_that_is_another_folder_s_name_takes_a_longer_suffix() {
+        let three = ids(&["X", "x", "x-2d711642"]);
+        assert_eq!(three, ["X-4b68ab38", "x-2d711642b726b044", "x-2d711642-b88fcf70"], "{three:?}");
+        let mut lower: Vec<String> = three.iter().map(|i| i.to_ascii_lowercase()).collect();
+        lower.dedup();
+        assert_eq!(lower.len(), 3);
+        assert_eq!(ids(&["x-2d711642", "x", "X"]), [three[2].clone(), three[1].clone(), three[0].clone()]);
+        assert_eq!(ids(&["X", "x", "x-2d711642", "y"])[..3], three[..]);
+        for id in &three {
+            assert!(is_valid_entry_id(id), "{id}");
+        }
+    }
+
+    /// However the folders are named after each other's suffixes, the ids end distinct.
+    #[test]
+    fn chains_of_colliding_names_end_distinct() {
+        let h = |s: &str| sha256_hex(s.as_bytes());
+        let x16 = format!("x-{}", &h("x")[..16]);
+        let x64 = format!("x-{}", h("x"));
+        let names = ["x", "X", "x-2d711642", x16.as_str(), x64.as_str()];
+        let got = ids(&names);
+        let mut lower: Vec<String> = got.iter().map(|i| i.to_ascii_lowercase()).collect();
+        lower.sort();
+        lower.dedup();
+        assert_eq!(lower.len(), names.len(), "{got:?}");
+        assert!(got.iter().all(|id| is_valid_entry_id(id)), "{got:?}");
     }
 }

@@ -8,7 +8,7 @@ use std::time::Instant;
 
 use super::entries::{EntryFolder, check_inside};
 use super::manifest::{check_manifest, fragment, read_manifest_bytes};
-use super::store::{EntryFiles, remove_if_present, write_atomic};
+use super::store::{EntryFiles, remove_own_document, write_atomic};
 use super::EntryReport;
 use crate::submission::{ReadEntry, sha256_hex};
 use armbench_core::evaluation::{Evaluation, Judge, Verdict};
@@ -89,7 +89,7 @@ fn write(
     traces: Option<Box<TracesDoc>>,
 ) -> std::io::Result<(ResultDoc, bool)> {
     // A result of older inputs must not outlive them if we are killed mid-write.
-    remove_if_present(&files.result)?;
+    remove_own_document(&files.result)?;
     let mut result_bytes = to_pretty_json(&result)?;
     let mut traces = traces;
     let read_back: ResultDoc = match serde_json::from_slice(&result_bytes) {
@@ -108,7 +108,7 @@ fn write(
     };
     match &traces {
         Some(t) => write_atomic(&files.traces, &serde_json::to_vec(t).map_err(std::io::Error::other)?)?,
-        None => remove_if_present(&files.traces)?,
+        None => remove_own_document(&files.traces)?,
     }
     write_atomic(&files.result, &result_bytes)?;
     Ok((read_back, traces.is_some()))
@@ -173,7 +173,7 @@ fn reusable(ctx: &Context<'_>, files: &EntryFiles, inputs: &ResultInputs) -> Opt
         }
         true
     } else {
-        remove_if_present(&files.traces).ok()?;
+        remove_own_document(&files.traces).ok()?;
         false
     };
     Some(Outcome::Reused { result, has_traces })

@@ -69,10 +69,10 @@ use std::sync::atomic::{AtomicUsize, Ordering};
 use std::time::{Duration, Instant};
 
 pub use console::ConsoleProgress;
-pub use entries::{EntryFolder, FolderProblem, check_inside, entry_id, list_entries};
+pub use entries::{EntryFolder, FolderProblem, check_inside, entry_id, list_entries, unique_ids};
 pub use manifest::{MANIFEST_FILE, Manifest, ManifestError, ManifestProblem, load_manifest};
 pub use merge::{MergeError, MergeOptions, MergeProgress, MergeSummary, run_merge};
-pub use shard::{SHARD_FILE, Shard, ShardError, shard_of};
+pub use shard::{SHARD_FILE, Shard, ShardError, ShardKey, ShardKeyError, entry_inputs, shard_of};
 pub use store::{LOCK_FILE, TEMP_PREFIX, write_atomic};
 
 use armbench_core::evaluation::{DEFAULT_SUBSTEPS, Integrator, Judge, JudgeOptions, Verdict};
@@ -113,6 +113,8 @@ pub struct BatchOptions {
     pub jobs: Option<usize>,
     /// Judge only this shard's entries and write `shard.json` instead of the leaderboard.
     pub shard: Option<Shard>,
+    /// Sign the shard's `shard.json` with this key (the merge checks it with the same key).
+    pub shard_key: Option<ShardKey>,
 }
 
 impl BatchOptions {
@@ -131,6 +133,7 @@ impl BatchOptions {
             seeds: 0,
             jobs: None,
             shard: None,
+            shard_key: None,
         }
     }
 
@@ -364,7 +367,7 @@ fn out_problem(path: &Path, problem: &str) -> BatchError {
 /// `path` made absolute with every symbolic link resolved, also when its last components do
 /// not exist yet: its nearest existing ancestor canonicalised, the rest appended (`..` taken
 /// lexically, which is what it will mean once the missing folders are created).
-fn resolve(path: &Path) -> std::io::Result<PathBuf> {
+pub(crate) fn resolve(path: &Path) -> std::io::Result<PathBuf> {
     let absolute = std::path::absolute(path)?;
     let mut missing = Vec::new();
     let mut existing = absolute.as_path();
@@ -395,7 +398,7 @@ fn resolve(path: &Path) -> std::io::Result<PathBuf> {
 
 /// Refuses an output folder that is the entries folder (canonical), inside it (its folders
 /// would be listed as entries, or it would write into an entry) or around it.
-fn check_out_dir(out: &Path, entries_dir: &Path) -> Result<(), BatchError> {
+pub(crate) fn check_out_dir(out: &Path, entries_dir: &Path) -> Result<(), BatchError> {
     let resolved = resolve(out).map_err(|e| out_error(out, e))?;
     if resolved == entries_dir {
         Err(out_problem(out, "is the entries folder; give another one"))
@@ -430,27 +433,38 @@ pub fn run_batch(
     let _lock = store::OutputLock::acquire(out)
         .map_err(|e| out_problem(out, &format!("cannot lock: {e}")))?
         .ok_or_else(|| out_problem(out, "another batch is writing to it"))?;
-    for dir in [out.join("results"), out.join("traces"), out.clone()] {
-        store::remove_stale_temps(&dir).map_err(|e| out_error(&dir, e))?;
-    }
+    store::remove_leftovers(out).map_err(|e| out_error(out, e))?;
+    // The leaderboard is replaced at the end: only if it is one this judge wrote.
+    let leaderboard_path = out.join(LEADERBOARD_FILE);
+    store::check_own_or_absent(&leaderboard_path).map_err(|e| out_error(&leaderboard_path, e))?;
     // A shard's document vouches for a finished shard: gone until this one has finished. A
     // shard writes no leaderboard, and leaves none of an earlier batch that would not be its.
     let mut stale = vec![out.join(SHARD_FILE)];
     if options.shard.is_some() {
-        stale.push(out.join(LEADERBOARD_FILE));
+        stale.push(leaderboard_path);
     }
     for path in stale {
-        store::remove_if_present(&path).map_err(|e| out_error(&path, e))?;
+        store::remove_own_document(&path).map_err(|e| out_error(&path, e))?;
     }
     let listed = list_entries(&entries_dir, Some(&out_canonical)).map_err(entries_error)?;
-    let batch_entries: Vec<String> = listed.iter().map(|f| f.id.clone()).collect();
+    let engine = WasmEngine::new().map_err(BatchError::Engine)?;
+    let batch_total = listed.len();
+    // A shard records what every entry of the batch was read from, before judging, so that
+    // the merge can tell shards judged from different copies of the entries folder apart.
+    let batch_entries: Vec<armbench_results::BatchEntryDoc> = match options.shard {
+        Some(_) => {
+            use rayon::prelude::*;
+            let limit = engine.limits().max_module_bytes;
+            listed.par_iter().map(|f| entry_inputs(&entries_dir, f, limit)).collect()
+        }
+        None => Vec::new(),
+    };
     let folders: Vec<EntryFolder> = match options.shard {
         Some(shard) => listed.into_iter().filter(|f| shard.holds(&f.id)).collect(),
         None => listed,
     };
     let total = folders.len();
 
-    let engine = WasmEngine::new().map_err(BatchError::Engine)?;
     let judge = Judge::on(options.judge_options(), options.scenario());
     // The example PID on the same scenario and options (no audit or spread, which the
     // comparison does not use): one native evaluation per batch.
@@ -503,7 +517,6 @@ pub fn run_batch(
     if let Some(first) = failures.first() {
         return Err(BatchError::Write { failed: failures.len(), total, first: first.clone() });
     }
-    let batch_total = batch_entries.len();
     let (leaderboard, shard) = match options.shard {
         None => (Some(write_leaderboard(out, &ranked)?), None),
         Some(shard) => {

@@ -43,6 +43,9 @@ pub enum ManifestProblem {
     /// The manifest is a symbolic link to a file outside its entry folder (which is not read).
     #[error("is a symbolic link that leads out of the entry folder (the file it points to was not read)")]
     ManifestLinkEscapes,
+    /// The manifest has more than one hard link: it may be a file outside the entry folder.
+    #[error("has {links} hard links (a file with more than one may be a file outside the entry folder, and is not read; give it as a file of its own, e.g. a copy)")]
+    ManifestHardLinked { links: u64 },
     #[error("cannot read: {0}")]
     Unreadable(String),
     #[error("the manifest is {size} bytes, over the limit of {limit} bytes")]
@@ -70,6 +73,8 @@ pub enum ManifestProblem {
     LinkEscapes { field: &'static str, path: String },
     #[error("\"{field}\": module file {path:?} is missing")]
     ModuleMissing { field: &'static str, path: String },
+    #[error("\"{field}\": module file {path:?} has {links} hard links (a file with more than one may be a file outside the entry folder, and is not read; give it as a file of its own, e.g. a copy)")]
+    HardLinked { field: &'static str, path: String, links: u64 },
     #[error("\"{field}\": {path:?} is not a file")]
     NotAFile { field: &'static str, path: String },
     #[error("\"{field}\": cannot read {path:?}: {message}")]
@@ -110,6 +115,7 @@ pub fn read_manifest_bytes(entry_dir: &Path) -> Result<Vec<u8>, ManifestError> {
         Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Err(fail(ManifestProblem::Missing)),
         Err(e) => return Err(fail(ManifestProblem::Unreadable(e.to_string()))),
         Ok(m) if !m.is_file() => return Err(fail(ManifestProblem::Unreadable("not a file".into()))),
+        Ok(m) if hard_links(&m) > 1 => return Err(fail(ManifestProblem::ManifestHardLinked { links: hard_links(&m) })),
         Ok(_) => {}
     }
     read_capped(&path, MAX_MANIFEST_BYTES as usize).map_err(|e| {
@@ -186,6 +192,20 @@ pub fn check_manifest(entry_dir: &Path, bytes: &[u8]) -> Result<Manifest, Manife
     Ok(Manifest { doc, r1, r2 })
 }
 
+/// How many names the file has. A symbolic link shows where it leads and is checked to stay
+/// inside the entry folder; a hard link shows nothing: the file's other name may be anywhere on
+/// the same file system (an organiser's key, another entry's module), so a manifest or module
+/// with more than one link is refused unread.
+#[cfg(unix)]
+fn hard_links(metadata: &std::fs::Metadata) -> u64 {
+    std::os::unix::fs::MetadataExt::nlink(metadata)
+}
+
+#[cfg(not(unix))]
+fn hard_links(_metadata: &std::fs::Metadata) -> u64 {
+    1 // not told by the standard library there
+}
+
 pub(crate) fn check_text(field: &'static str, value: Option<&str>, limit: usize) -> Result<(), ManifestProblem> {
     let Some(value) = value else { return Ok(()) };
     if value.trim().is_empty() {
@@ -234,6 +254,9 @@ fn module_path(entry_dir: &Path, field: &'static str, given: &str) -> Result<Con
     };
     if !metadata.is_file() {
         return Err(ManifestProblem::NotAFile { field, path: shown.clone() });
+    }
+    if hard_links(&metadata) > 1 {
+        return Err(ManifestProblem::HardLinked { field, path: shown.clone(), links: hard_links(&metadata) });
     }
     let unreadable = |e: std::io::Error| ManifestProblem::ModuleUnreadable {
         field,

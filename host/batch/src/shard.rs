@@ -14,15 +14,19 @@
 //! then name every entry that is missing, also those of a shard that never ran.
 
 use std::fmt;
-use std::path::Path;
+use std::path::{Path, PathBuf};
 use std::str::FromStr;
 
+use hmac::{Hmac, Mac};
 use sha2::{Digest, Sha256};
 
-use armbench_results::{SCORING_REVISION, SHARD_ASSIGNMENT, SHARD_SCHEMA, ShardDoc, ShardEntryDoc};
+use armbench_core::secret::{MIN_SECRET_BITS, MIN_SECRET_BYTES, estimated_entropy_bits};
+use armbench_results::{BatchEntryDoc, SCORING_REVISION, SHARD_ASSIGNMENT, SHARD_SCHEMA, ShardDoc, ShardEntryDoc};
 
+use crate::entries::{EntryFolder, check_inside};
+use crate::manifest::{check_manifest, read_manifest_bytes};
 use crate::store::{EntryFiles, write_atomic};
-use crate::submission::sha256_hex;
+use crate::submission::{ReadEntry, sha256_hex};
 
 /// A shard's document in its output folder.
 pub const SHARD_FILE: &str = "shard.json";
@@ -103,14 +107,34 @@ pub fn shard_of(id: &str, count: u32) -> u32 {
     (u64::from_be_bytes(first) % u64::from(count)) as u32
 }
 
-/// The shard document of `shard` once its entries are written: `ids` are its entries (in the
-/// folder's order), `batch_entries` every id of the batch. Reads each result back to hash the
-/// bytes the merge will find.
+/// The hashes of an entry's inputs, read as judging reads them (nothing of a folder that is
+/// a link out of the entries folder; a manifest and modules that pass its checks): what a
+/// result of the entry records in its inputs when it was judged.
+pub fn entry_inputs(entries_dir: &Path, folder: &EntryFolder, module_limit: usize) -> BatchEntryDoc {
+    let mut doc = BatchEntryDoc { id: folder.id.clone(), manifest_sha256: None, r1_sha256: None, r2_sha256: None };
+    if check_inside(entries_dir, folder).is_err() {
+        return doc;
+    }
+    let Ok(bytes) = read_manifest_bytes(&folder.path) else { return doc };
+    doc.manifest_sha256 = Some(sha256_hex(&bytes));
+    let Ok(manifest) = check_manifest(&folder.path, &bytes) else { return doc };
+    if let Ok(read) = ReadEntry::read(&manifest.r1, &manifest.r2, module_limit) {
+        let (r1, r2) = read.docs();
+        doc.r1_sha256 = r1.sha256;
+        doc.r2_sha256 = r2.sha256;
+    }
+    doc
+}
+
+/// The shard document of `shard` once its entries are written: `entries` are its entries (in
+/// the folder's order) and whether each has traces, `batch_entries` every entry of the batch
+/// with its input hashes. Reads each result and traces file back to hash the bytes the merge
+/// will find; signs the document with `key` when there is one.
 pub(crate) fn shard_doc(
     shard: Shard,
     out_dir: &Path,
     options: &crate::BatchOptions,
-    batch_entries: Vec<String>,
+    batch_entries: Vec<BatchEntryDoc>,
     entries: &[(String, bool)],
 ) -> std::io::Result<ShardDoc> {
     let judge_options = options.judge_options();
@@ -118,14 +142,10 @@ pub(crate) fn shard_doc(
     let mut docs = Vec::with_capacity(entries.len());
     for (id, has_traces) in entries {
         let files = EntryFiles::new(out_dir, id);
-        let bytes = std::fs::read(&files.result)?;
-        docs.push(ShardEntryDoc {
-            id: id.clone(),
-            result_sha256: sha256_hex(&bytes),
-            traces: *has_traces,
-        });
+        let traces_sha256 = if *has_traces { Some(sha256_file(&files.traces)?) } else { None };
+        docs.push(ShardEntryDoc { id: id.clone(), result_sha256: sha256_file(&files.result)?, traces_sha256 });
     }
-    Ok(ShardDoc {
+    let mut doc = ShardDoc {
         schema: SHARD_SCHEMA.into(),
         judge_version: armbench_results::JUDGE_VERSION.into(),
         shard_index: shard.index,
@@ -137,7 +157,28 @@ pub(crate) fn shard_doc(
         traces: judge_options.keep_traces,
         batch_entries,
         entries: docs,
-    })
+        hmac_sha256: None,
+    };
+    if let Some(key) = &options.shard_key {
+        doc.hmac_sha256 = Some(key.tag(&doc));
+    }
+    Ok(doc)
+}
+
+/// SHA-256 (hex) of a file's bytes, read in pieces (a traces file is megabytes).
+pub(crate) fn sha256_file(path: &Path) -> std::io::Result<String> {
+    use std::io::Read;
+    let mut file = std::fs::File::open(path)?;
+    let mut hasher = Sha256::new();
+    let mut buffer = vec![0u8; 1 << 16];
+    loop {
+        let n = file.read(&mut buffer)?;
+        if n == 0 {
+            break;
+        }
+        hasher.update(&buffer[..n]);
+    }
+    Ok(hasher.finalize().iter().map(|b| format!("{b:02x}")).collect())
 }
 
 /// Writes `doc` as `OUT/shard.json`, atomically.
@@ -150,6 +191,87 @@ pub(crate) fn write_shard_doc(
     bytes.push(b'\n');
     write_atomic(&path, &bytes)?;
     Ok(path)
+}
+
+/// The organisers' key that signs every `shard.json` of a batch and that the merge checks
+/// them with (`--shard-key FILE` for both): HMAC-SHA256 over [`ShardDoc::signed_bytes`]. A shard
+/// folder carried between machines can then not be altered, results and traces included
+/// (`shard.json` records their SHA-256), by anyone without the key. Held like a secret: at
+/// least [`MIN_SECRET_BYTES`] bytes of [`MIN_SECRET_BITS`] estimated bits, never printed.
+#[derive(Clone, PartialEq, Eq)]
+pub struct ShardKey(Vec<u8>);
+
+impl fmt::Debug for ShardKey {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str("ShardKey(…)")
+    }
+}
+
+/// Why a shard key was refused: one line naming the file.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+pub enum ShardKeyError {
+    #[error("shard key {}: cannot read: {message}", .path.display())]
+    Unreadable { path: PathBuf, message: String },
+    #[error(
+        "shard key {}: {bytes} bytes; use at least {MIN_SECRET_BYTES} random ones (e.g. `openssl rand -hex 32`)", .path.display()
+    )]
+    TooShort { path: PathBuf, bytes: usize },
+    #[error(
+        "shard key {}: its entropy is estimated at {bits} bits, under {MIN_SECRET_BITS} (repeated or consecutive characters and a small alphabet count little); use random bytes (e.g. `openssl rand -hex 32`)", .path.display()
+    )]
+    Weak { path: PathBuf, bits: u32 },
+}
+
+type HmacSha256 = Hmac<Sha256>;
+
+impl ShardKey {
+    /// Reads the key from `path` (one trailing newline is not part of it, as for a secret file).
+    pub fn from_file(path: &Path) -> Result<ShardKey, ShardKeyError> {
+        let mut bytes = std::fs::read(path)
+            .map_err(|e| ShardKeyError::Unreadable { path: path.to_path_buf(), message: e.to_string() })?;
+        if bytes.ends_with(b"\n") {
+            bytes.pop();
+            if bytes.ends_with(b"\r") {
+                bytes.pop();
+            }
+        }
+        if bytes.len() < MIN_SECRET_BYTES {
+            return Err(ShardKeyError::TooShort { path: path.to_path_buf(), bytes: bytes.len() });
+        }
+        let bits = estimated_entropy_bits(&bytes);
+        if bits < f64::from(MIN_SECRET_BITS) {
+            return Err(ShardKeyError::Weak { path: path.to_path_buf(), bits: bits as u32 });
+        }
+        Ok(ShardKey(bytes))
+    }
+
+    fn mac(&self, doc: &ShardDoc) -> HmacSha256 {
+        let mut mac = HmacSha256::new_from_slice(&self.0).expect("HMAC takes a key of any length");
+        mac.update(&doc.signed_bytes());
+        mac
+    }
+
+    /// The document's signature, lower-case hex.
+    pub fn tag(&self, doc: &ShardDoc) -> String {
+        self.mac(doc).finalize().into_bytes().iter().map(|b| format!("{b:02x}")).collect()
+    }
+
+    /// Whether `doc` carries its signature under this key (compared in constant time).
+    pub fn verifies(&self, doc: &ShardDoc) -> bool {
+        let Some(tag) = doc.hmac_sha256.as_deref().and_then(from_hex) else { return false };
+        self.mac(doc).verify_slice(&tag).is_ok()
+    }
+}
+
+/// Lower-case or upper-case hex to bytes; `None` for anything else.
+fn from_hex(text: &str) -> Option<Vec<u8>> {
+    if text.len() % 2 != 0 || !text.bytes().all(|b| b.is_ascii_hexdigit()) {
+        return None;
+    }
+    (0..text.len())
+        .step_by(2)
+        .map(|i| text.get(i..i + 2).and_then(|pair| u8::from_str_radix(pair, 16).ok()))
+        .collect()
 }
 
 #[cfg(test)]

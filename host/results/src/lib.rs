@@ -29,7 +29,7 @@ pub use model_doc::{MODEL_SCHEMA, ModelDoc};
 pub mod report;
 pub mod schema;
 pub mod shard_doc;
-pub use shard_doc::{SHARD_ASSIGNMENT, SHARD_SCHEMA, ShardDoc, ShardEntryDoc};
+pub use shard_doc::{BatchEntryDoc, SHARD_ASSIGNMENT, SHARD_SCHEMA, ShardDoc, ShardEntryDoc};
 
 /// Text from an entry (names, teams, links, module paths, import and export names, the
 /// name-section function names inside trap messages) as it may appear in a reason, a document

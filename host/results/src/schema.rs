@@ -48,7 +48,7 @@ pub fn schemas() -> Vec<(&'static str, Value)> {
             ),
         ),
         ("model-v1.json", written::<crate::ModelDoc>(crate::MODEL_SCHEMA, "armbench plant model")),
-        ("shard-v1.json", written::<crate::ShardDoc>(crate::SHARD_SCHEMA, "armbench shard of a batch")),
+        ("shard-v2.json", written::<crate::ShardDoc>(crate::SHARD_SCHEMA, "armbench shard of a batch")),
     ]
 }
 

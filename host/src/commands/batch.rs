@@ -6,7 +6,7 @@ use std::path::PathBuf;
 use anyhow::Result;
 use clap::Args;
 
-use armbench::batch::{BatchOptions, ConsoleProgress, Shard, run_batch};
+use armbench::batch::{BatchOptions, ConsoleProgress, Shard, ShardKey, run_batch};
 use armbench::exit_code;
 
 #[derive(Args)]
@@ -38,6 +38,11 @@ pub struct BatchArgs {
     /// `armbench merge` joins the N shard folders. Run again to resume a killed shard.
     #[arg(long, value_name = "K/N")]
     shard: Option<Shard>,
+    /// Sign OUT_DIR/shard.json with the key in FILE (HMAC-SHA256; at least 16 random bytes,
+    /// e.g. `openssl rand -hex 32`): `armbench merge --shard-key FILE` then refuses a shard
+    /// folder altered by anyone without the key.
+    #[arg(long, value_name = "FILE", requires = "shard")]
+    shard_key: Option<PathBuf>,
 }
 
 pub fn run(args: BatchArgs) -> Result<i32> {
@@ -53,6 +58,7 @@ pub fn run(args: BatchArgs) -> Result<i32> {
         seeds: args.integrity.seeds(),
         jobs: args.jobs.map(usize::from),
         shard: args.shard,
+        shard_key: args.shard_key.as_deref().map(ShardKey::from_file).transpose()?,
         ..BatchOptions::new(args.entries_dir, args.out)
     };
     let interactive = std::io::stderr().is_terminal();
