@@ -92,7 +92,8 @@ type Paired<'a> = Vec<(String, &'a RequirementDoc)>;
 /// requirements; `None` if they do not pair up (then the lines are shown as they are).
 fn paired_requirement_lines(doc: &ResultDoc) -> (Option<String>, Option<Paired<'_>>) {
     let mut lines = doc.reasons();
-    let failed: Vec<&RequirementDoc> = doc.requirements.iter().filter(|r| !r.passed).collect();
+    // Cause first, as the document's reasons are.
+    let failed: Vec<&RequirementDoc> = doc.failed_requirements_by_cause();
     let verdict_line = (doc.disqualified.is_some() && !lines.is_empty()).then(|| lines.remove(0));
     if lines.len() != failed.len() {
         return (verdict_line, None);

@@ -38,7 +38,7 @@
 //! let module = ModuleDoc { source: "builtin:pid".into(), sha256: None };
 //! let entry = EntryDoc {
 //!     name: "Example PID".into(), team: None, source_url: None,
-//!     r1: module.clone(), r2: module, same_controller: true, manifest_sha256: None,
+//!     r1: module.clone(), r2: module, same_controller: true, manifest_sha256: None, submitted_at: None,
 //! };
 //! let result = ResultDoc::new(entry, &evaluation);
 //! // The traces record what their result was judged from.

@@ -67,6 +67,7 @@ fn reference_entry() -> EntryDoc {
         r2: module,
         same_controller: true,
         manifest_sha256: None,
+        submitted_at: None,
     }
 }
 

@@ -81,6 +81,7 @@ fn entry(name: &str) -> EntryDoc {
         r2: module,
         same_controller: true,
         manifest_sha256: None,
+        submitted_at: None,
     }
 }
 

@@ -73,7 +73,7 @@ fn an_invalid_entrys_page_shows_its_reasons_before_the_first_table() {
             .reasons()
             .iter()
             .skip(usize::from(doc.disqualified.is_some()))
-            .zip(doc.requirements.iter().filter(|r| !r.passed))
+            .zip(doc.failed_requirements_by_cause())
         {
             if r.value.is_some() || r.detail.is_some() {
                 assert!(section.contains(&esc(line)), "{id}: {line}");

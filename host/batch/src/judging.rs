@@ -150,6 +150,7 @@ fn placeholder_entry(folder: &EntryFolder, parsed: Option<&EntryManifest>) -> En
         r2: module(parsed.map(|m| m.r2.as_ref().unwrap_or(&m.r1))),
         same_controller: parsed.is_none_or(|m| m.r2.as_ref().is_none_or(|r2| *r2 == m.r1)),
         manifest_sha256: None,
+        submitted_at: None,
     }
 }
 
@@ -157,7 +158,7 @@ fn placeholder_entry(folder: &EntryFolder, parsed: Option<&EntryManifest>) -> En
 /// if traces are wanted, its traces are there and were judged from the same inputs.
 fn reusable(ctx: &Context<'_>, files: &EntryFiles, inputs: &ResultInputs) -> Option<Outcome> {
     let result: ResultDoc = serde_json::from_slice(&std::fs::read(&files.result).ok()?).ok()?;
-    if result.inputs() != *inputs || !texts_sanitised(&result) {
+    if result.inputs() != *inputs || !texts_sanitised(&result) || !has_fingerprint(&result) {
         return None;
     }
     // An entry that was not judged has no traces to keep.
@@ -177,6 +178,13 @@ fn reusable(ctx: &Context<'_>, files: &EntryFiles, inputs: &ResultInputs) -> Opt
         false
     };
     Some(Outcome::Reused { result, has_traces })
+}
+
+/// Whether a stored result judged to the end carries its torque fingerprint: one written before
+/// fingerprints were recorded is judged again, so that identical results are found among all.
+fn has_fingerprint(result: &ResultDoc) -> bool {
+    result.torque_fingerprint_sha256.is_some()
+        || matches!(result.verdict, Verdict::Disqualified | Verdict::NotJudged)
 }
 
 /// Whether the entry's texts in a stored result are as this judge writes them: a result
@@ -234,6 +242,7 @@ fn judge_entry(ctx: &Context<'_>, folder: &EntryFolder, files: &EntryFiles) -> O
         r2,
         same_controller,
         manifest_sha256: None,
+        submitted_at: manifest.submitted_at.clone(),
     };
     let read = match ReadEntry::read(&manifest.r1, &manifest.r2, ctx.engine.limits().max_module_bytes) {
         Ok(read) => read,

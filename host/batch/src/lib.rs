@@ -78,7 +78,7 @@ pub use store::{LOCK_FILE, TEMP_PREFIX, write_atomic};
 use armbench_core::evaluation::{DEFAULT_SUBSTEPS, Integrator, Judge, JudgeOptions, Verdict};
 use armbench_core::secret::Scenario;
 use armbench_results::sanitise::{self, MAX_NAME_CHARS, MAX_REASON_CHARS};
-use armbench_results::{LeaderboardDoc, ResultDoc};
+use armbench_results::{LeaderboardDoc, RankOptions, ResultDoc};
 use armbench_sandbox::WasmEngine;
 
 /// The leaderboard's file name in the output folder.
@@ -113,6 +113,10 @@ pub struct BatchOptions {
     pub jobs: Option<usize>,
     /// Judge only this shard's entries and write `shard.json` instead of the leaderboard.
     pub shard: Option<Shard>,
+    /// Leave duplicates (R1 and R2 byte for byte an earlier-submitted entry's) out of the
+    /// ranking; off by default: they rank, marked, after their original when tied with it.
+    /// How the leaderboard ranks, not how entries are judged: results are reused either way.
+    pub drop_duplicates: bool,
 }
 
 impl BatchOptions {
@@ -131,12 +135,18 @@ impl BatchOptions {
             seeds: 0,
             jobs: None,
             shard: None,
+            drop_duplicates: false,
         }
     }
 
     /// The scenario every entry is judged on.
     pub fn scenario(&self) -> Scenario {
         self.secret.clone().unwrap_or_else(|| Scenario::standard(self.noise_seed))
+    }
+
+    /// How the leaderboard ranks.
+    pub fn rank_options(&self) -> RankOptions {
+        RankOptions { drop_duplicates: self.drop_duplicates }
     }
 
     pub fn judge_options(&self) -> JudgeOptions {
@@ -203,6 +213,8 @@ pub struct EntryReport {
     pub disqualified_reason: Option<String>,
     /// Its stored result was reused, not judged again.
     pub reused: bool,
+    /// The audit flagged it for the organisers to review (never part of the verdict).
+    pub audit_flagged: bool,
     pub elapsed: Duration,
 }
 
@@ -219,6 +231,7 @@ impl EntryReport {
             reasons: result.reasons(),
             disqualified_reason: result.disqualified.as_ref().map(|d| sanitise::one_line(&d.reason, MAX_REASON_CHARS)),
             reused,
+            audit_flagged: result.audit.as_ref().is_some_and(|a| a.flagged),
             elapsed,
         }
     }
@@ -270,12 +283,16 @@ pub enum Progress<'a> {
 }
 
 impl fmt::Display for Progress<'_> {
-    /// `[3/20] team-x/name: K_total 182.6 (valid)`, with ` [reused]` for a reused result.
+    /// `[3/20] team-x/name: K_total 182.6 (valid)`, with ` [flagged by the audit for review]`
+    /// for a flagged entry and ` [reused]` for a reused result.
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         match self {
             Progress::Started { total } => write!(f, "judging {total} entries"),
             Progress::Entry { done, total, report } => {
                 write!(f, "[{done}/{total}] {}: {report}", report.label())?;
+                if report.audit_flagged {
+                    write!(f, " {AUDIT_FLAG_MARK}")?;
+                }
                 if report.reused {
                     write!(f, " [reused]")?;
                 }
@@ -315,6 +332,10 @@ impl BatchSummary {
     pub fn count(&self, verdict: Verdict) -> usize {
         self.reports.iter().filter(|r| r.verdict == verdict).count()
     }
+    /// Ids of the entries the audit flagged, in id order.
+    pub fn flagged(&self) -> Vec<&str> {
+        self.reports.iter().filter(|r| r.audit_flagged).map(|r| r.id.as_str()).collect()
+    }
     /// Entries judged in this batch per second of the whole batch.
     pub fn entries_per_second(&self) -> f64 {
         self.judged() as f64 / self.elapsed.as_secs_f64().max(1e-9)
@@ -340,6 +361,7 @@ impl fmt::Display for BatchSummary {
             self.count(Verdict::Disqualified),
             self.count(Verdict::NotJudged),
         )?;
+        write_flagged(f, &self.flagged())?;
         match (&self.leaderboard, &self.shard) {
             (Some(path), _) => write!(f, "leaderboard {}", path.display()),
             (None, Some((shard, path))) => write!(
@@ -351,6 +373,29 @@ impl fmt::Display for BatchSummary {
             (None, None) => write!(f, "no leaderboard"),
         }
     }
+}
+
+/// What an entry's progress line ends with when the audit flagged it.
+pub const AUDIT_FLAG_MARK: &str = "[flagged by the audit for review]";
+
+/// Ids named in a summary's list of flagged entries at most; the rest are counted.
+const FLAGGED_NAMED: usize = 10;
+
+/// `2 flagged by the audit for review (a, b)`: the ids named up to a bound, the rest counted.
+pub(crate) fn flagged_list(ids: &[&str]) -> String {
+    let named = ids.iter().take(FLAGGED_NAMED).copied().collect::<Vec<_>>().join(", ");
+    let more = ids.len().saturating_sub(FLAGGED_NAMED);
+    let more = if more > 0 { format!(" and {more} more") } else { String::new() };
+    format!("{} flagged by the audit for review ({named}{more})", ids.len())
+}
+
+/// [`flagged_list`] and `; `, or nothing when none is flagged: the summary lines of a batch and
+/// a merge.
+pub(crate) fn write_flagged(f: &mut fmt::Formatter<'_>, ids: &[&str]) -> fmt::Result {
+    if ids.is_empty() {
+        return Ok(());
+    }
+    write!(f, "{}; ", flagged_list(ids))
 }
 
 fn out_error(path: &Path, source: std::io::Error) -> BatchError {
@@ -505,7 +550,7 @@ pub fn run_batch(
     }
     let batch_total = batch_entries.len();
     let (leaderboard, shard) = match options.shard {
-        None => (Some(write_leaderboard(out, &ranked)?), None),
+        None => (Some(write_leaderboard(out, &ranked, options.rank_options())?), None),
         Some(shard) => {
             let entries: Vec<(String, bool)> = ranked.iter().map(|(id, _, traces)| (id.clone(), *traces)).collect();
             let path = out.join(SHARD_FILE);
@@ -520,8 +565,12 @@ pub fn run_batch(
 
 /// Ranks `results` (`(id, result, has_traces)`, in the entries folder's order) and writes
 /// `out_dir/leaderboard.json` atomically: the one leaderboard writer of a batch and a merge.
-pub fn write_leaderboard(out_dir: &Path, results: &[(String, ResultDoc, bool)]) -> Result<PathBuf, BatchError> {
-    let leaderboard = LeaderboardDoc::rank(results);
+pub fn write_leaderboard(
+    out_dir: &Path,
+    results: &[(String, ResultDoc, bool)],
+    rank: RankOptions,
+) -> Result<PathBuf, BatchError> {
+    let leaderboard = LeaderboardDoc::rank_with(results, rank);
     let leaderboard_path = out_dir.join(LEADERBOARD_FILE);
     let leaderboard_error = |source| BatchError::Leaderboard { path: leaderboard_path.clone(), source };
     let mut bytes = serde_json::to_vec_pretty(&leaderboard).map_err(|e| leaderboard_error(e.into()))?;
@@ -533,6 +582,81 @@ pub fn write_leaderboard(out_dir: &Path, results: &[(String, ResultDoc, bool)]) 
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// A valid result with K_total 182.6, flagged by the audit or not.
+    fn audited(flagged: bool) -> ResultDoc {
+        let entry = armbench_results::EntryDoc {
+            name: "PID".into(),
+            team: Some("team".into()),
+            source_url: None,
+            r1: armbench_results::ModuleDoc { source: "pid.wasm".into(), sha256: None },
+            r2: armbench_results::ModuleDoc { source: "pid.wasm".into(), sha256: None },
+            same_controller: true,
+            manifest_sha256: None,
+            submitted_at: None,
+        };
+        let options = armbench_results::OptionsDoc::from(armbench_core::evaluation::JudgeOptions::default());
+        let mut r = ResultDoc::not_judged(entry, options, armbench_results::ScenarioDoc::standard(), String::new());
+        r.verdict = Verdict::Valid;
+        r.valid = true;
+        r.disqualified = None;
+        r.k_total = Some(182.6);
+        r.audit = Some(armbench_results::AuditDoc { flagged, key: "public".into(), tests: Vec::new() });
+        r
+    }
+
+    #[test]
+    fn the_merge_s_lines_name_the_entries_the_audit_flagged() {
+        let shard: Shard = "1/4".parse().unwrap();
+        let line = |flagged: &[&str]| {
+            merge::MergeProgress::Shard { done: 2, total: 4, dir: Path::new("S/1"), shard, entries: 5, flagged }.to_string()
+        };
+        assert_eq!(line(&[]), "[2/4] shard 1/4 (S/1): 5 entries");
+        assert_eq!(
+            line(&["cheat-a", "cheat-b"]),
+            "[2/4] shard 1/4 (S/1): 5 entries, 2 flagged by the audit for review (cheat-a, cheat-b)"
+        );
+        let summary = |flagged: Vec<String>| {
+            merge::MergeSummary {
+                shards: 4,
+                entries: 22,
+                verdicts: [20, 1, 1, 0],
+                flagged,
+                elapsed: Duration::from_secs(1),
+                leaderboard: PathBuf::from("OUT/leaderboard.json"),
+            }
+            .to_string()
+        };
+        let flagged = summary(vec!["cheat-a".into()]);
+        assert!(
+            flagged.ends_with("0 not judged; 1 flagged by the audit for review (cheat-a); leaderboard OUT/leaderboard.json"),
+            "{flagged}"
+        );
+        assert!(summary(Vec::new()).ends_with("0 not judged; leaderboard OUT/leaderboard.json"));
+    }
+
+    #[test]
+    fn the_progress_lines_and_the_summary_name_the_entries_the_audit_flagged() {
+        let report = |id: &str, flagged| EntryReport::new(id.into(), &audited(flagged), false, Duration::ZERO);
+        let (flagged, honest) = (report("cheat", true), report("honest", false));
+        let line = |r: &EntryReport| console::line(Progress::Entry { done: 1, total: 2, report: r });
+        assert_eq!(line(&flagged), "[1/2] team/PID: K_total 182.6 (valid) [flagged by the audit for review]");
+        assert_eq!(line(&honest), "[1/2] team/PID: K_total 182.6 (valid)");
+        let summary = |reports| BatchSummary {
+            reports,
+            elapsed: Duration::from_secs(1),
+            leaderboard: None,
+            shard: None,
+            batch_entries: 2,
+        };
+        let both = summary(vec![flagged.clone(), honest.clone()]).to_string();
+        assert!(both.contains("; 1 flagged by the audit for review (cheat); "), "{both}");
+        let none = summary(vec![honest]).to_string();
+        assert!(!none.contains("flagged"), "{none}");
+        let many: Vec<EntryReport> = (0..12).map(|i| report(&format!("c{i:02}"), true)).collect();
+        let many = summary(many).to_string();
+        assert!(many.contains("12 flagged by the audit for review (c00, c01, c02, c03, c04, c05, c06, c07, c08, c09 and 2 more)"), "{many}");
+    }
 
     #[test]
     fn a_panic_while_judging_is_that_entry_s_internal_error_and_is_judged_again_next_time() {

@@ -9,7 +9,7 @@
 use std::path::{Component, Path, PathBuf};
 
 use crate::submission::{ControllerSource, ReadProblem, read_capped};
-use armbench_results::EntryManifest;
+use armbench_results::{EntryManifest, SubmittedAt};
 use armbench_results::sanitise::{self, Hidden, MAX_FRAGMENT_CHARS};
 
 /// Entry text (a parser's message quoting the manifest, a folder's name) as a message quotes it.
@@ -64,6 +64,8 @@ pub enum ManifestProblem {
     HiddenCharacter { field: &'static str, character: char, kind: Hidden },
     #[error("\"source_url\" {url:?} is not an https:// or http:// address")]
     BadUrl { url: String },
+    #[error("\"submitted_at\" {value:?} is not an RFC 3339 time in UTC: {why}")]
+    BadSubmittedAt { value: String, why: String },
     #[error("\"{field}\" {path:?} escapes the entry folder (give a relative path inside it, without ..)")]
     PathEscapes { field: &'static str, path: String },
     #[error("\"{field}\" {path:?} leads out of the entry folder through a symbolic link")]
@@ -80,6 +82,8 @@ pub enum ManifestProblem {
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub struct Manifest {
     pub doc: EntryManifest,
+    /// `doc.submitted_at` read.
+    pub submitted_at: Option<SubmittedAt>,
     /// The module as written in the manifest (what results show), and where it is: inside the
     /// entry folder.
     pub r1: ControllerSource,
@@ -178,12 +182,18 @@ pub fn check_manifest(entry_dir: &Path, bytes: &[u8]) -> Result<Manifest, Manife
             return Err(fail(ManifestProblem::BadUrl { url: fragment(url) }));
         }
     }
+    let submitted_at = match &doc.submitted_at {
+        None => None,
+        Some(text) => Some(text.parse::<SubmittedAt>().map_err(|e| {
+            fail(ManifestProblem::BadSubmittedAt { value: fragment(text), why: e.to_string() })
+        })?),
+    };
     let r1 = module_path(entry_dir, "r1", &doc.r1).map_err(fail)?;
     let r2 = match &doc.r2 {
         Some(given) => module_path(entry_dir, "r2", given).map_err(fail)?,
         None => r1.clone(),
     };
-    Ok(Manifest { doc, r1, r2 })
+    Ok(Manifest { doc, submitted_at, r1, r2 })
 }
 
 pub(crate) fn check_text(field: &'static str, value: Option<&str>, limit: usize) -> Result<(), ManifestProblem> {

@@ -42,6 +42,9 @@ pub struct MergeOptions {
     pub shard_dirs: Vec<PathBuf>,
     /// Created if missing; must not be one of the shard folders.
     pub out_dir: PathBuf,
+    /// Leave duplicates out of the ranking, as `armbench batch --drop-duplicates` (a ranking
+    /// option: the shards do not record it, so give the merge what the batch would get).
+    pub drop_duplicates: bool,
 }
 
 /// Why a merge wrote nothing (or, for [`MergeError::Write`], did not finish writing).
@@ -168,6 +171,8 @@ pub enum MergeProgress<'a> {
         dir: &'a Path,
         shard: Shard,
         entries: usize,
+        /// Ids of its entries the audit flagged for review, in id order.
+        flagged: &'a [&'a str],
     },
 }
 
@@ -180,12 +185,17 @@ impl fmt::Display for MergeProgress<'_> {
                 dir,
                 shard,
                 entries,
+                flagged,
             } => {
                 write!(
                     f,
                     "[{done}/{total}] shard {shard} ({}): {entries} entries",
                     dir.display()
-                )
+                )?;
+                match flagged {
+                    [] => Ok(()),
+                    ids => write!(f, ", {}", crate::flagged_list(ids)),
+                }
             }
         }
     }
@@ -198,6 +208,8 @@ pub struct MergeSummary {
     pub entries: usize,
     /// Entries per verdict, in [`Verdict`] order: valid, requirement missed, disqualified, not judged.
     pub verdicts: [usize; 4],
+    /// Ids of the entries the audit flagged for review, in the batch's order.
+    pub flagged: Vec<String>,
     pub elapsed: Duration,
     pub leaderboard: PathBuf,
 }
@@ -215,13 +227,15 @@ impl fmt::Display for MergeSummary {
         write!(
             f,
             "merge: {} entries from {} shards in {:.2} s ({:.1} entries/s); {valid} valid, {missed} requirement missed, \
-             {disqualified} disqualified, {not_judged} not judged; leaderboard {}",
+             {disqualified} disqualified, {not_judged} not judged; ",
             self.entries,
             self.shards,
             self.elapsed.as_secs_f64(),
             self.entries_per_second(),
-            self.leaderboard.display()
-        )
+        )?;
+        let flagged: Vec<&str> = self.flagged.iter().map(String::as_str).collect();
+        crate::write_flagged(f, &flagged)?;
+        write!(f, "leaderboard {}", self.leaderboard.display())
     }
 }
 
@@ -650,8 +664,13 @@ pub fn run_merge(
     order.sort_by_key(|&i| shards[i].shard.index());
     for (done, &i) in order.iter().enumerate() {
         let shard = &shards[i];
+        let mut flagged: Vec<&str> = Vec::new();
         for entry in &shard.doc.entries {
-            checked.insert(&entry.id, check_entry(shard, entry)?);
+            let c = check_entry(shard, entry)?;
+            if c.result.audit.as_ref().is_some_and(|a| a.flagged) {
+                flagged.push(&entry.id);
+            }
+            checked.insert(&entry.id, c);
         }
         progress(MergeProgress::Shard {
             done: done + 1,
@@ -659,6 +678,7 @@ pub fn run_merge(
             dir: &shard.dir,
             shard: shard.shard,
             entries: shard.doc.entries.len(),
+            flagged: &flagged,
         });
     }
 
@@ -685,6 +705,7 @@ pub fn run_merge(
     store::remove_if_present(&shard_file).map_err(|e| write_error(&shard_file, e))?;
     let mut ranked = Vec::with_capacity(batch_entries.len());
     let mut verdicts = [0usize; 4];
+    let mut flagged = Vec::new();
     for id in &batch_entries {
         let c = checked
             .remove(id.as_str())
@@ -697,12 +718,16 @@ pub fn run_merge(
         }
         place(&from.result, &to.result).map_err(|e| write_error(&to.result, e))?;
         verdicts[verdict_slot(c.result.verdict)] += 1;
+        if c.result.audit.as_ref().is_some_and(|a| a.flagged) {
+            flagged.push(id.clone());
+        }
         ranked.push((id.clone(), c.result, c.entry.traces));
     }
     for dir in [out.join("traces"), out.join("results")] {
         store::sync_dir(&dir).map_err(|e| write_error(&dir, e))?;
     }
-    let leaderboard = write_leaderboard(out, &ranked).map_err(|e| match e {
+    let rank = armbench_results::RankOptions { drop_duplicates: options.drop_duplicates };
+    let leaderboard = write_leaderboard(out, &ranked, rank).map_err(|e| match e {
         BatchError::Leaderboard { path, source } => MergeError::Write { path, source },
         other => MergeError::Write {
             path: out.join(LEADERBOARD_FILE),
@@ -713,6 +738,7 @@ pub fn run_merge(
         shards: total,
         entries: batch_entries.len(),
         verdicts,
+        flagged,
         elapsed: start.elapsed(),
         leaderboard,
     })

@@ -214,6 +214,26 @@ pub struct RunResult {
     pub step_cost: Option<StepCost>,
     /// Present when [`JudgeOptions::keep_traces`] is set.
     pub trace: Option<Trace>,
+    /// SHA-256 of the torque the run applied ([`torque_sha256`]), kept whether or not the
+    /// trace is: what tells two entries whose runs are the same bit for bit.
+    pub torque_sha256: [u8; 32],
+}
+
+/// SHA-256 of a run's torque sequence: every sample's clamped torque as its `f64` bits,
+/// little-endian, in sample order. Hashed once the run is over, from the stored trace: the
+/// sample loop is not touched.
+pub fn torque_sha256(motor_torque_nm: &[f64]) -> [u8; 32] {
+    use sha2::{Digest, Sha256};
+    let mut hasher = Sha256::new();
+    // In blocks: one `update` per sample would cost more than the hashing itself.
+    let mut block = [0u8; 8 * 512];
+    for chunk in motor_torque_nm.chunks(512) {
+        for (bytes, u) in block.chunks_exact_mut(8).zip(chunk) {
+            bytes.copy_from_slice(&u.to_bits().to_le_bytes());
+        }
+        hasher.update(&block[..8 * chunk.len()]);
+    }
+    hasher.finalize().into()
 }
 
 /// The score of one model set: criteria per model, their maxima, and K.
@@ -333,6 +353,40 @@ pub struct Requirement {
     pub passed: bool,
     /// Why, in words (the stability reason of the run the row names).
     pub detail: Option<String>,
+}
+
+/// The failed rows of a requirement list in the order that explains them: cause first. A
+/// failed stability row is the cause of what else failed for its controller and scope (a run
+/// that diverged or oscillates has no settling time, or a bad one), so each (controller, scope)
+/// whose stability failed comes first, its stability row leading its other failed rows; the
+/// failures that stand on their own follow, in the list's order. `row` reads a row's passed
+/// flag, kind, controller and scope, so that the core's rows and the documents' share the rule.
+pub fn failed_by_cause<T>(rows: &[T], row: impl Fn(&T) -> (bool, RequirementKind, Roles, Scope)) -> Vec<&T> {
+    let failed: Vec<(&T, RequirementKind, (Roles, Scope))> = rows
+        .iter()
+        .filter_map(|t| {
+            let (passed, kind, controller, scope) = row(t);
+            (!passed).then_some((t, kind, (controller, scope)))
+        })
+        .collect();
+    let mut groups: Vec<(Roles, Scope)> = Vec::new();
+    for (_, _, group) in &failed {
+        if !groups.contains(group) {
+            groups.push(*group);
+        }
+    }
+    let unstable = |group: &(Roles, Scope)| failed.iter().any(|(_, k, g)| g == group && *k == RequirementKind::Stable);
+    let (causes, rest): (Vec<(Roles, Scope)>, Vec<(Roles, Scope)>) = groups.into_iter().partition(|g| unstable(g));
+    let mut out = Vec::with_capacity(failed.len());
+    for group in causes {
+        let members = failed.iter().filter(|(_, _, g)| *g == group);
+        out.extend(members.clone().filter(|(_, k, _)| *k == RequirementKind::Stable).map(|(t, _, _)| *t));
+        out.extend(members.filter(|(_, k, _)| *k != RequirementKind::Stable).map(|(t, _, _)| *t));
+    }
+    for group in rest {
+        out.extend(failed.iter().filter(|(_, _, g)| *g == group).map(|(t, _, _)| *t));
+    }
+    out
 }
 
 /// How an entry came out. An evaluation decides it once ([`Evaluation::verdict`]); documents,
@@ -471,6 +525,28 @@ impl Evaluation {
 
     pub fn failed_requirements(&self) -> impl Iterator<Item = &Requirement> {
         self.requirements.iter().filter(|r| !r.passed)
+    }
+
+    /// The failed requirements, cause first ([`failed_by_cause`]).
+    pub fn failed_requirements_by_cause(&self) -> Vec<&Requirement> {
+        failed_by_cause(&self.requirements, |r| (r.passed, r.kind, r.controller, r.scope))
+    }
+
+    /// The fingerprint of the torques of every judged run: SHA-256 over each run's
+    /// [`RunResult::torque_sha256`] in the order of [`Evaluation::runs`]. Two entries with the
+    /// same fingerprint applied the same torque, bit for bit, in every run (so every figure
+    /// and verdict of theirs is the same). `None` for a disqualified entry: runs that stopped
+    /// at a failure say little about the controller, and two broken entries would match.
+    pub fn torque_fingerprint(&self) -> Option<[u8; 32]> {
+        use sha2::{Digest, Sha256};
+        if self.disqualification.is_some() {
+            return None;
+        }
+        let mut hasher = Sha256::new();
+        for run in &self.runs {
+            hasher.update(run.torque_sha256);
+        }
+        Some(hasher.finalize().into())
     }
 
     /// Its costs as [`Judge::costs`] gives them on the same scenario, when they are the same:
@@ -725,13 +801,14 @@ impl Judge {
         if let Some(companion) = companion {
             companion.trace.recycle();
         }
+        let torque_sha256 = torque_sha256(&record.trace.motor_torque_nm);
         let trace = if self.options.keep_traces {
             Some(record.trace)
         } else {
             record.trace.recycle();
             None
         };
-        RunResult { model: planned.model, roles: planned.roles, end, stability, criteria, step_cost, trace }
+        RunResult { model: planned.model, roles: planned.roles, end, stability, criteria, step_cost, trace, torque_sha256 }
     }
 
     /// Runs [`Judge::runs`] steps in one pass: with the noise on a run and its companion fill

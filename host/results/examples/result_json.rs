@@ -18,6 +18,7 @@ fn main() {
         r2: pid.clone(),
         same_controller: true,
         manifest_sha256: None,
+        submitted_at: None,
     };
     let result = ResultDoc::new(entry("Example PID"), &evaluation);
     println!("{}", serde_json::to_string_pretty(&result).unwrap());

@@ -30,6 +30,8 @@ pub mod report;
 pub mod schema;
 pub mod shard_doc;
 pub use shard_doc::{SHARD_ASSIGNMENT, SHARD_SCHEMA, ShardDoc, ShardEntryDoc};
+pub mod submitted_at;
+pub use submitted_at::SubmittedAt;
 
 /// Text from an entry (names, teams, links, module paths, import and export names, the
 /// name-section function names inside trap messages) as it may appear in a reason, a document
@@ -276,6 +278,11 @@ use keyed::{ModelKey, ModelLabel};
 #[cfg(doctest)]
 #[doc = include_str!("../README.md")]
 struct ReadmeExample;
+
+/// Lowercase hex of some bytes.
+fn hex(bytes: &[u8]) -> String {
+    bytes.iter().map(|b| format!("{b:02x}")).collect()
+}
 
 /// `schema` of a result document.
 pub const RESULT_SCHEMA: &str = "armbench-result/v4";
@@ -716,6 +723,10 @@ pub struct EntryDoc {
     /// the manifest could not be read.
     #[serde(default)]
     pub manifest_sha256: Option<String>,
+    /// When the entry was submitted, as its manifest says (RFC 3339, UTC); null when it does
+    /// not say. Orders exact ties and tells an original from its copy.
+    #[serde(default)]
+    pub submitted_at: Option<SubmittedAt>,
 }
 
 /// How the entry was judged.
@@ -1012,6 +1023,12 @@ pub struct ResultDoc {
     /// The organisers' example PID judged alike (same scenario and options), and how this
     /// entry differs from it; null when not judged alongside (or the entry has no scores).
     pub versus_example_pid: Option<VersusDoc>,
+    /// The fingerprint of the torque of every judged run (hex): SHA-256 over, run by run in
+    /// the order of `runs`, the SHA-256 of the run's clamped torque, each sample's `f64` bits
+    /// little-endian. Two entries with the same fingerprint gave the same torque in every run,
+    /// bit for bit. Null when the entry was disqualified or not judged.
+    #[serde(default)]
+    pub torque_fingerprint_sha256: Option<String>,
 }
 
 /// How an entry's costs differ from the example PID's, judged on the same scenario.
@@ -1290,6 +1307,7 @@ impl ResultDoc {
             audit: evaluation.audit.as_ref().map(|a| AuditDoc::of(a, &evaluation.scenario)),
             noise_spread: evaluation.noise_spread.as_ref().map(NoiseSpreadDoc::from),
             versus_example_pid: None,
+            torque_fingerprint_sha256: evaluation.torque_fingerprint().map(|f| hex(&f)),
         }
     }
 
@@ -1333,6 +1351,7 @@ impl ResultDoc {
             audit: None,
             noise_spread: None,
             versus_example_pid: None,
+            torque_fingerprint_sha256: None,
         }
     }
 
@@ -1344,7 +1363,15 @@ impl ResultDoc {
         }
     }
 
-    /// One line per reason the entry does not rank (empty when valid).
+    /// The failed requirements, cause first: each controller and scope whose stability failed,
+    /// its stability row before the rows that follow from it, then the failures that stand on
+    /// their own ([`armbench_core::evaluation::failed_by_cause`]).
+    pub fn failed_requirements_by_cause(&self) -> Vec<&RequirementDoc> {
+        armbench_core::evaluation::failed_by_cause(&self.requirements, |r| (r.passed, r.name, r.controller, r.scope))
+    }
+
+    /// One line per reason the entry does not rank (empty when valid): the verdict's own line
+    /// for a disqualified or not judged entry, then the failed requirements cause first.
     pub fn reasons(&self) -> Vec<String> {
         let mut out = Vec::new();
         if let Some(d) = &self.disqualified {
@@ -1354,7 +1381,7 @@ impl ResultDoc {
             let reason = sanitise::one_line(&d.reason, sanitise::MAX_REASON_CHARS);
             out.push(format!("{}: {reason}", self.verdict.label()));
         }
-        for r in self.requirements.iter().filter(|r| !r.passed) {
+        for r in self.failed_requirements_by_cause() {
             // A failed stability row is explained by its reason, not by the z figure (which
             // may well be below 10 µm: the loop was unstable inside).
             if let (RequirementKind::Stable, Some(detail)) = (r.name, &r.detail) {
@@ -1508,6 +1535,19 @@ pub struct LeaderboardRow {
     /// The paired comparison with the next ranked entry on the same seeds; null for the last
     /// ranked entry, unranked ones, and without seeds.
     pub tie_with_next: Option<TieDoc>,
+    /// When the entry was submitted, as in the result document; null when its manifest does
+    /// not say.
+    #[serde(default)]
+    pub submitted_at: Option<SubmittedAt>,
+    /// The id of the earliest-submitted entry whose R1 and R2 modules are byte for byte this
+    /// entry's (by their SHA-256), when that is another entry; null otherwise.
+    #[serde(default)]
+    pub duplicate_of: Option<String>,
+    /// The id of the earliest-submitted entry whose every judged run gave this entry's torque
+    /// bit for bit (the same `torque_fingerprint_sha256`), when that is another entry; null
+    /// otherwise. A mark, not a verdict: two designs may coincide.
+    #[serde(default)]
+    pub identical_results_to: Option<String>,
 }
 
 /// Two neighbouring ranked entries compared seed by seed.
@@ -1556,16 +1596,44 @@ pub struct LeaderboardDoc {
     pub scenario: ScenarioDoc,
     /// Noise seeds of every entry's noise spread (0: none).
     pub seeds: usize,
+    /// Duplicates (rows with a `duplicate_of`) were left out of the ranking (`armbench batch
+    /// --drop-duplicates`); false: they rank, after their original when tied with it.
+    #[serde(default)]
+    pub duplicates_dropped: bool,
     /// Every entry, ranked ones first.
     pub entries: Vec<LeaderboardRow>,
 }
 
+/// How [`LeaderboardDoc::rank_with`] ranks.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct RankOptions {
+    /// Leave duplicates out of the ranking (they are listed, not ranked, with the reason).
+    pub drop_duplicates: bool,
+}
+
+/// The entry whose `key` (a module pair, a fingerprint) is `row`'s and that was submitted
+/// first, when that is another entry: `order` gives every row's place in submission order.
+fn earliest_other<K: PartialEq>(i: usize, keys: &[Option<K>], order: &[usize]) -> Option<usize> {
+    let key = keys[i].as_ref()?;
+    let first = (0..keys.len()).filter(|&j| keys[j].as_ref() == Some(key)).min_by_key(|&j| order[j])?;
+    (first != i).then_some(first)
+}
+
 impl LeaderboardDoc {
-    /// Ranks judged entries: valid ones by K_total, then those that missed a requirement (by
-    /// K_total), then the disqualified and not judged ones; ties by name and id, so the order never depends
-    /// on the order of judging.
-    /// `results` holds `(id, result, has_traces)`.
+    /// [`LeaderboardDoc::rank_with`] the default options: duplicates rank, marked.
     pub fn rank(results: &[(String, ResultDoc, bool)]) -> LeaderboardDoc {
+        Self::rank_with(results, RankOptions::default())
+    }
+
+    /// Ranks judged entries: valid ones by K_total, then those that missed a requirement (by
+    /// K_total), then the disqualified and not judged ones. Exact ties go by submission time
+    /// (earliest first; entries that give none after those that do), then by id, so that a
+    /// copy never ranks above its original and the order never depends on the order of
+    /// judging. Marks duplicates and identical results ([`LeaderboardRow::duplicate_of`],
+    /// [`LeaderboardRow::identical_results_to`]); with `drop_duplicates`, duplicates of a
+    /// valid entry are listed after the ranked ones without a rank.
+    /// `results` holds `(id, result, has_traces)`.
+    pub fn rank_with(results: &[(String, ResultDoc, bool)], options: RankOptions) -> LeaderboardDoc {
         let mut rows: Vec<LeaderboardRow> = results
             .iter()
             .map(|(id, r, has_traces)| LeaderboardRow {
@@ -1600,9 +1668,39 @@ impl LeaderboardDoc {
                 audit_flagged: r.audit.as_ref().map(|a| a.flagged),
                 noise_spread: r.noise_spread.as_ref().and_then(|s| s.k_total),
                 tie_with_next: None,
+                submitted_at: r.entry.submitted_at.clone(),
+                duplicate_of: None,
+                identical_results_to: None,
             })
             .collect();
-        let class = |r: &LeaderboardRow| r.verdict.ranking_class();
+        // Submission order: by time, those without one after, then by id (ids are unique).
+        let submission = |r: &LeaderboardRow| (r.submitted_at.is_none(), r.submitted_at.clone(), r.id.clone());
+        let mut by_submission: Vec<usize> = (0..rows.len()).collect();
+        by_submission.sort_by_key(|&i| submission(&rows[i]));
+        let mut order = vec![0; rows.len()];
+        for (place, &i) in by_submission.iter().enumerate() {
+            order[i] = place;
+        }
+        let modules: Vec<Option<(&String, &String)>> =
+            results.iter().map(|(_, r, _)| r.entry.r1.sha256.as_ref().zip(r.entry.r2.sha256.as_ref())).collect();
+        let fingerprints: Vec<Option<&String>> =
+            results.iter().map(|(_, r, _)| r.torque_fingerprint_sha256.as_ref()).collect();
+        for i in 0..rows.len() {
+            rows[i].duplicate_of = earliest_other(i, &modules, &order).map(|j| rows[j].id.clone());
+            rows[i].identical_results_to = earliest_other(i, &fingerprints, &order).map(|j| rows[j].id.clone());
+        }
+        let dropped = |r: &LeaderboardRow| {
+            options.drop_duplicates && r.duplicate_of.is_some() && r.verdict.ranking_class() == 0
+        };
+        for row in rows.iter_mut().filter(|r| dropped(r)) {
+            let original = row.duplicate_of.as_deref().unwrap_or_default();
+            row.reasons.push(format!(
+                "duplicate of {original}: R1 and R2 are byte for byte that entry's, submitted earlier \
+                 (duplicates are left out of the ranking)"
+            ));
+        }
+        // Dropped duplicates right after the ranked entries, before those that missed a requirement.
+        let class = |r: &LeaderboardRow| 2 * r.verdict.ranking_class() + u8::from(dropped(r));
         rows.sort_by(|a, b| {
             class(a)
                 .cmp(&class(b))
@@ -1611,8 +1709,7 @@ impl LeaderboardDoc {
                     let k = |r: &LeaderboardRow| r.k_total.unwrap_or(f64::INFINITY);
                     k(a).total_cmp(&k(b))
                 })
-                .then_with(|| a.name.cmp(&b.name))
-                .then_with(|| a.id.cmp(&b.id))
+                .then_with(|| submission(a).cmp(&submission(b)))
         });
         for (i, row) in rows.iter_mut().filter(|r| class(r) == 0).enumerate() {
             row.rank = Some(i + 1);
@@ -1647,6 +1744,7 @@ impl LeaderboardDoc {
             judge_version: JUDGE_VERSION.into(),
             scenario,
             seeds,
+            duplicates_dropped: options.drop_duplicates,
             entries: rows,
         }
     }
@@ -1680,4 +1778,10 @@ pub struct EntryManifest {
     #[serde(default, skip_serializing_if = "Option::is_none")]
     #[schemars(pattern("^https?://"))]
     pub source_url: Option<String>,
+    /// When the entry was submitted: RFC 3339 in UTC, `2026-03-01T12:00:00Z` (a fraction of a
+    /// second may come before the `Z`). Orders exact ties on the leaderboard, earliest first,
+    /// and tells an original from a later copy; entries without it come after those with it.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[schemars(pattern("^[0-9]{4}-[0-9]{2}-[0-9]{2}T[0-9]{2}:[0-9]{2}:[0-9]{2}(\\.[0-9]{1,9})?Z$"))]
+    pub submitted_at: Option<String>,
 }

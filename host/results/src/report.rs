@@ -141,7 +141,20 @@ pub fn render(entry: &str, evaluation: &Evaluation, options: ReportOptions) -> S
     let verdict = match evaluation.verdict {
         Verdict::Valid => "valid: every requirement met".to_string(),
         Verdict::RequirementMissed => {
-            format!("not valid: {} requirement(s) missed", evaluation.failed_requirements().count())
+            // The first failure by cause: an instability before the settling times it spoils.
+            let failed = evaluation.failed_requirements_by_cause();
+            let first = failed.first().map(|r| match (&r.kind, &r.detail) {
+                (RequirementKind::Stable, Some(detail)) => format!("{} unstable on {}: {detail}", r.controller, r.scope),
+                _ => format!("{} {} on {} ({})", r.controller, r.kind.key(), r.scope, r.model),
+            });
+            match first {
+                Some(first) => format!(
+                    "not valid: {} requirement(s) missed, first by cause: {}",
+                    failed.len(),
+                    crate::sanitise::one_line(&first, crate::sanitise::MAX_REASON_CHARS)
+                ),
+                None => "not valid".to_string(),
+            }
         }
         other => other.label().to_string(),
     };

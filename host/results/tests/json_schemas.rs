@@ -91,6 +91,7 @@ fn entry_doc(name: &str) -> EntryDoc {
         r2: m,
         same_controller: true,
         manifest_sha256: None,
+        submitted_at: None,
     }
 }
 
@@ -152,6 +153,7 @@ fn the_entry_manifest_schema_matches_what_the_batch_reads() {
         r1: "a.wasm".into(),
         r2: Some("b.wasm".into()),
         source_url: Some("https://example.org".into()),
+        submitted_at: Some("2026-03-01T12:00:00.25Z".into()),
     };
     let minimal = EntryManifest {
         name: "PID".into(),
@@ -159,6 +161,7 @@ fn the_entry_manifest_schema_matches_what_the_batch_reads() {
         r1: "a.wasm".into(),
         r2: None,
         source_url: None,
+        submitted_at: None,
     };
     for m in [full, minimal] {
         let v = serde_json::to_value(&m).unwrap();

@@ -16,6 +16,7 @@ fn entry_doc() -> EntryDoc {
         r2: module(),
         same_controller: true,
         manifest_sha256: None,
+        submitted_at: None,
     }
 }
 

@@ -53,3 +53,17 @@ fn a_run_that_did_not_complete_is_listed_with_its_reason() {
     let section = text.split("Runs that did not complete").nth(1).expect("the section");
     assert!(section.contains("R1=R2 on M_nom: diverged: the tool passed"), "{section}");
 }
+
+#[test]
+fn the_verdict_of_a_diverged_controller_names_the_divergence_first() {
+    let e = judge_noise_free(&|| Box::new(Runaway));
+    let text = render("runaway", &e, ReportOptions::default());
+    let verdict = text.lines().find(|l| l.starts_with("Verdict: ")).expect("a verdict line");
+    assert!(
+        verdict.starts_with(&format!(
+            "Verdict: not valid: {} requirement(s) missed, first by cause: R1=R2 unstable on M_nom: diverged",
+            e.failed_requirements().count()
+        )),
+        "{verdict}"
+    );
+}

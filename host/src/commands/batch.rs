@@ -38,6 +38,12 @@ pub struct BatchArgs {
     /// `armbench merge` joins the N shard folders. Run again to resume a killed shard.
     #[arg(long, value_name = "K/N")]
     shard: Option<Shard>,
+    /// Leave duplicates out of the ranking: entries whose R1 and R2 are byte for byte those of
+    /// an entry submitted earlier (`submitted_at`, then id). Without it they rank, marked as
+    /// duplicates, after their original when tied with it. A shard ignores it: give it to
+    /// `armbench merge`.
+    #[arg(long)]
+    drop_duplicates: bool,
 }
 
 pub fn run(args: BatchArgs) -> Result<i32> {
@@ -53,6 +59,7 @@ pub fn run(args: BatchArgs) -> Result<i32> {
         seeds: args.integrity.seeds(),
         jobs: args.jobs.map(usize::from),
         shard: args.shard,
+        drop_duplicates: args.drop_duplicates,
         ..BatchOptions::new(args.entries_dir, args.out)
     };
     let interactive = std::io::stderr().is_terminal();

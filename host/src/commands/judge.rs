@@ -276,6 +276,7 @@ pub fn run(args: JudgeArgs) -> Result<i32> {
         r2: r2_doc,
         same_controller: read.same_controller(),
         manifest_sha256: None,
+        submitted_at: None,
     };
     let doc = ResultDoc::new(entry_doc, &evaluation).versus(&evaluation, &example);
     if args.json {

@@ -110,6 +110,7 @@ pub fn entry(name: &str, team: Option<&str>, url: Option<&str>, same: bool) -> E
         r2: builtin(),
         same_controller: same,
         manifest_sha256: None,
+        submitted_at: None,
     }
 }
 
