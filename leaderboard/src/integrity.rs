@@ -24,6 +24,8 @@ use armbench_results::{
     SpreadDoc, TieDoc,
 };
 
+use armbench_core::evaluation::Verdict;
+
 use crate::html::{data_num, esc, esc_multiline_attr, num};
 use crate::load::LoadedEntry;
 
@@ -189,10 +191,19 @@ pub fn spread_line(spread: Option<&SpreadDoc>) -> String {
     }
 }
 
+/// Why two entries with the same results are not "tied", for tooltips and the entry page.
+pub const SAME_RESULTS: &str = "The two entries gave the same torque in every run, bit for \
+    bit: their K are equal on every noise seed, so no seed can reverse their order. The entry \
+    earlier in submission order (submitted_at, then id) ranks first.";
+
 /// The "vs next" cell of a ranked row: tied or apart from the next ranked entry, with the
 /// difference of their K_total over the seeds; empty for the last ranked entry, unranked ones
 /// and rows without a tie. `rank_of` finds the next entry's rank by its id.
-pub fn tie_cell(row: &LeaderboardRow, rank_of: impl Fn(&str) -> Option<usize>) -> String {
+pub fn tie_cell(
+    row: &LeaderboardRow,
+    next_row: Option<&LeaderboardRow>,
+    rank_of: impl Fn(&str) -> Option<usize>,
+) -> String {
     let Some(t) = &row.tie_with_next else {
         return "<td class=\"tie\"></td>".into();
     };
@@ -201,6 +212,18 @@ pub fn tie_cell(row: &LeaderboardRow, rank_of: impl Fn(&str) -> Option<usize>) -
         None => esc(&t.next_id),
     };
     let d = &t.difference;
+    if next_row.is_some_and(|n| n.id == t.next_id && crate::copies::same_results(row, n)) {
+        // Equal on every seed because the runs are the same: the order is the submission
+        // order, which no seed can reverse.
+        return format!(
+            "<td class=\"tie identical\" data-tied=\"false\" data-identical=\"true\" data-next=\"{}\" \
+             title=\"{}\"><span class=\"badge copy\">= same results as {next}</span><br>\
+             <small>Δ {} on every seed</small></td>",
+            esc(&t.next_id),
+            esc_multiline_attr(SAME_RESULTS),
+            esc(&signed(d.mean)),
+        );
+    }
     let title = format!(
         "K_total of this entry minus the next's, seed by seed {}. {}",
         spread_title(d),
@@ -318,11 +341,13 @@ pub struct Neighbours<'a> {
     pub next: Option<Tie<'a>>,
     /// The entry ranked just above (whose `tie_with_next` names this entry).
     pub previous: Option<Tie<'a>>,
+    /// Every entry (to find copies).
+    pub all: &'a [&'a LoadedEntry],
 }
 
 impl<'a> Neighbours<'a> {
     /// `e`'s neighbours among `all`, found by id.
-    pub fn of(e: &'a LoadedEntry, all: &[&'a LoadedEntry]) -> Neighbours<'a> {
+    pub fn of(e: &'a LoadedEntry, all: &'a [&'a LoadedEntry]) -> Neighbours<'a> {
         let next = e.row.tie_with_next.as_ref().and_then(|doc| {
             all.iter()
                 .find(|o| o.row.id == doc.next_id)
@@ -335,7 +360,7 @@ impl<'a> Neighbours<'a> {
                 .filter(|t| t.next_id == e.row.id)
                 .map(|doc| Tie { doc, other: o })
         });
-        Neighbours { next, previous }
+        Neighbours { next, previous, all }
     }
 }
 
@@ -398,7 +423,11 @@ fn audit_row(t: &AuditTestDoc) -> String {
 
 fn audit_part(doc: &ResultDoc) -> String {
     let Some(a): Option<&AuditDoc> = doc.audit.as_ref() else {
-        return if doc.options.audit {
+        return if doc.options.audit && doc.verdict == Verdict::NotJudged {
+            "<p class=\"note\" id=\"audit-none\">Not audited: the entry was not judged (the \
+             batch was judged with <code>--audit</code>).</p>"
+                .into()
+        } else if doc.options.audit {
             "<p class=\"note\" id=\"audit-none\">Audited, but the entry has no K<sub>total</sub>, \
              so the audit's tests did not run.</p>"
                 .into()
@@ -475,9 +504,16 @@ fn spread_row(label: &str, judged: Option<f64>, spread: Option<&SpreadDoc>) -> S
 
 fn spread_part(doc: &ResultDoc) -> String {
     let Some(n): Option<&NoiseSpreadDoc> = doc.noise_spread.as_ref() else {
-        return "<p class=\"note\" id=\"spread-none\">No noise spread: the batch was judged \
-                without <code>--seeds</code>.</p>"
-            .into();
+        return match doc.options.seeds {
+            0 => "<p class=\"note\" id=\"spread-none\">No noise spread: the batch was judged \
+                  without <code>--seeds</code>.</p>"
+                .into(),
+            seeds => format!(
+                "<p class=\"note\" id=\"spread-none\">No noise spread: the entry was {} (the \
+                 batch was judged with <code>--seeds {seeds}</code>).</p>",
+                if doc.verdict == Verdict::NotJudged { "not judged" } else { "not judged to the end" }
+            ),
+        };
     };
     let mut s = format!(
         "<p class=\"note\">The costs on {} more noise seeds (the same seeds for every entry of \
@@ -519,8 +555,23 @@ fn spread_part(doc: &ResultDoc) -> String {
 
 /// One sentence on a comparison with a neighbour: `above` when the other entry is ranked
 /// above this one (the difference is then the other's K_total minus this one's).
-fn tie_line(t: &Tie<'_>, above: bool) -> String {
+fn tie_line(this: &LeaderboardRow, t: &Tie<'_>, above: bool) -> String {
     let other = &t.other.row;
+    if crate::copies::same_results(this, other) {
+        let (what, id) = if above {
+            ("the entry ranked above", "tie-previous")
+        } else {
+            ("the next entry", "tie-next")
+        };
+        return format!(
+            "<li class=\"identical\" id=\"{id}\" data-tied=\"false\" data-identical=\"true\">\
+             <span class=\"badge copy\">= same results</span> as <b>{what}</b>, {}<a href=\"{}.html\">{}</a>: {}</li>",
+            esc(&other.rank.map(|r| format!("#{r} ")).unwrap_or_default()),
+            esc(&other.id),
+            esc(&other.name),
+            esc(SAME_RESULTS)
+        );
+    }
     let rank = other.rank.map(|r| format!("#{r} ")).unwrap_or_default();
     let d = &t.doc.difference;
     let (what, id) = if above {
@@ -591,8 +642,8 @@ pub fn entry_section(e: &LoadedEntry, neighbours: &Neighbours<'_>) -> String {
     s.push_str("<h3>Noise spread</h3>");
     s.push_str(&spread_part(r));
     let ties: Vec<String> = [
-        neighbours.previous.as_ref().map(|t| tie_line(t, true)),
-        neighbours.next.as_ref().map(|t| tie_line(t, false)),
+        neighbours.previous.as_ref().map(|t| tie_line(&e.row, t, true)),
+        neighbours.next.as_ref().map(|t| tie_line(&e.row, t, false)),
     ]
     .into_iter()
     .flatten()
@@ -604,6 +655,7 @@ pub fn entry_section(e: &LoadedEntry, neighbours: &Neighbours<'_>) -> String {
             ties.concat()
         );
     }
+    s.push_str(&crate::copies::entry_part(e, neighbours.all));
     let _ = writeln!(
         s,
         "<p class=\"note\">What this is for: the rule <q>{}</q> and how armbench enforces it, \

@@ -14,6 +14,9 @@
 //!                               controllers' Bode and Nyquist plots and loop margins
 //! OUT/site/entries/zoom/<id>.html  written: the entry's nominal run (R1 on M_nom), zoomable
 //! OUT/site/style.css            written
+//! OUT/site/data/results/<id>.json, OUT/site/data/traces/<id>.json
+//!                               copied: the documents the entry pages link to, so that the
+//!                               site folder alone can be published and its links work
 //! ```
 //!
 //! The pages are plain HTML with inline SVG plots drawn here; they load nothing from the
@@ -60,6 +63,7 @@ use std::path::{Path, PathBuf};
 use anyhow::{Context, Result};
 
 mod analysis;
+mod copies;
 mod csp_hash;
 mod explain;
 mod freq_plot;
@@ -75,6 +79,10 @@ pub use load::LEADERBOARD_FILE;
 
 /// The site's folder inside the batch folder.
 pub const SITE_DIR: &str = "site";
+
+/// The folder inside the site that holds copies of the documents its pages link to (by the
+/// leaderboard's relative paths: `data/results/<id>.json`, `data/traces/<id>.json`).
+pub const DATA_DIR: &str = "data";
 
 /// The style sheet shared by every page.
 pub const STYLE_CSS: &str = include_str!("style.css");
@@ -201,6 +209,42 @@ fn remove_stale_temps(dir: &Path) -> Result<()> {
     Ok(())
 }
 
+/// Copies each entry's result and traces into `site/data/` under the leaderboard's relative
+/// paths (which [`load::load_batch`] checked stay inside the batch folder), and removes copies
+/// of entries no longer there: the pages link to these, never outside the site.
+fn copy_data(out_dir: &Path, site: &Path, all: &[&load::LoadedEntry]) -> Result<()> {
+    let data = site.join(DATA_DIR);
+    let mut kept = std::collections::HashSet::new();
+    for e in all {
+        for rel in std::iter::once(&e.row.result_file).chain(e.row.traces_file.as_ref()) {
+            let (from, to) = (out_dir.join(rel), data.join(rel));
+            let folder = to.parent().unwrap_or(&data);
+            std::fs::create_dir_all(folder)
+                .with_context(|| format!("{}: cannot create", folder.display()))?;
+            let bytes =
+                std::fs::read(&from).with_context(|| format!("{}: cannot read", from.display()))?;
+            write_atomic(&to, &bytes).with_context(|| format!("{}: cannot write", to.display()))?;
+            kept.insert(to);
+        }
+    }
+    for folder in ["results", "traces"].map(|f| data.join(f)) {
+        if !folder.is_dir() {
+            continue;
+        }
+        remove_stale_temps(&folder)?;
+        let listing = std::fs::read_dir(&folder)
+            .with_context(|| format!("{}: cannot list", folder.display()))?;
+        for item in listing.flatten() {
+            let path = item.path();
+            if path.extension().is_some_and(|x| x == "json") && !kept.contains(&path) {
+                std::fs::remove_file(&path)
+                    .with_context(|| format!("{}: cannot remove", path.display()))?;
+            }
+        }
+    }
+    Ok(())
+}
+
 /// Reads `out_dir/leaderboard.json` and the result and traces files it names, and writes the
 /// site to `out_dir/site`. Entry pages of entries no longer in the leaderboard are removed.
 pub fn render_site(out_dir: &Path) -> Result<SiteSummary> {
@@ -269,6 +313,7 @@ pub fn render_site(out_dir: &Path) -> Result<SiteSummary> {
         }
     }
     zoom::remove_others(&zoom_dir, &zoom_pages)?;
+    copy_data(out_dir, &site, &all)?;
     Ok(SiteSummary {
         site_dir: site,
         index,

@@ -6,10 +6,11 @@ use armbench_core::criteria::Criterion;
 use armbench_core::evaluation::{RequirementKind, Roles, Scope, Verdict};
 use armbench_core::model::{ModelId, ModelSet};
 use armbench_results::{
-    CriteriaDoc, FuelDoc, LeaderboardDoc, ModuleDoc, RequirementDoc, ResultDoc, RunDoc, RunEnded,
+    CriteriaDoc, FuelDoc, LeaderboardDoc, LeaderboardRow, ModuleDoc, RequirementDoc, ResultDoc, RunDoc, RunEnded,
     SetDoc,
 };
 
+use crate::DATA_DIR;
 use crate::analysis::{self, PLANT_PAGE};
 use crate::explain;
 use crate::html::{data_num, esc, esc_multiline_attr, grouped, head, num, safe_http_url};
@@ -121,7 +122,14 @@ fn requirement_badges(reqs: &[RequirementDoc]) -> String {
     out
 }
 
-fn fuel_cell(fuel: Option<&FuelDoc>) -> String {
+/// The fuel of one controller: mean / max per call of `step`; `native` for a built-in
+/// controller, which runs unmetered; a dash when no call was counted (the entry was not judged,
+/// or its module failed before its first step).
+fn fuel_cell(fuel: Option<&FuelDoc>, module: &ModuleDoc) -> String {
+    if fuel.is_none() && !module.source.starts_with("builtin:") {
+        return "<td class=\"num fuel none\" data-v=\"\" title=\"no call of step was counted\">—</td>"
+            .into();
+    }
     match fuel {
         Some(f) => format!(
             "<td class=\"num fuel\" data-v=\"{}\" title=\"{} calls of step\">{} / {}</td>",
@@ -153,6 +161,10 @@ struct IndexLayout<'a> {
 impl IndexLayout<'_> {
     fn columns(&self) -> usize {
         10 + usize::from(self.spread)
+    }
+
+    fn row_of(&self, id: &str) -> Option<&LeaderboardRow> {
+        self.entries.iter().find(|e| e.row.id == id).map(|e| &e.row)
     }
 
     fn rank_of(&self, id: &str) -> Option<usize> {
@@ -193,13 +205,16 @@ fn index_row(e: &LoadedEntry, order: usize, layout: &IndexLayout<'_>) -> String 
             );
         }
     }
+    // The team also under the name, shown there instead of in its column on a narrow screen.
+    let team = esc(row.team.as_deref().unwrap_or(""));
     let _ = write!(
         s,
-        "<td class=\"name\" data-v=\"{name}\"><a href=\"entries/{}.html\">{name}</a>{}</td>\
-         <td class=\"team\">{}</td>",
+        "<td class=\"name\" data-v=\"{name}\"><a href=\"entries/{}.html\">{name}</a>{}{}{}</td>\
+         <td class=\"team\">{team}</td>",
         esc(&row.id),
+        if team.is_empty() { String::new() } else { format!("<span class=\"team-inline\">{team}</span>") },
         integrity::flag_badge(row),
-        esc(row.team.as_deref().unwrap_or("")),
+        crate::copies::badge(row, layout.entries, "entries/"),
         name = esc(&row.name),
     );
     let _ = write!(
@@ -210,7 +225,8 @@ fn index_row(e: &LoadedEntry, order: usize, layout: &IndexLayout<'_>) -> String 
         integrity::spread_line(row.noise_spread.as_ref())
     );
     if layout.spread {
-        s.push_str(&integrity::tie_cell(row, |id| layout.rank_of(id)));
+        let next = row.tie_with_next.as_ref().and_then(|t| layout.row_of(&t.next_id));
+        s.push_str(&integrity::tie_cell(row, next, |id| layout.rank_of(id)));
     }
     s.push_str(&k_cell(row.k_nom, "k"));
     s.push_str(&k_cell(row.k1, "k"));
@@ -227,7 +243,11 @@ fn index_row(e: &LoadedEntry, order: usize, layout: &IndexLayout<'_>) -> String 
         );
     }
     s.push_str(&requirement_badges(&e.result.requirements));
-    let reasons = explain::index_reasons(&e.result);
+    let mut reasons = explain::index_reasons(&e.result);
+    if !ranked && row.valid {
+        // Valid but not ranked: a duplicate the organisers left out, with the leaderboard's reason.
+        reasons.extend(row.reasons.iter().map(|text| explain::Reason { kind: "duplicate", text: text.clone() }));
+    }
     if !ranked && !reasons.is_empty() {
         s.push_str("<ul class=\"reasons\">");
         for r in &reasons {
@@ -236,8 +256,8 @@ fn index_row(e: &LoadedEntry, order: usize, layout: &IndexLayout<'_>) -> String 
         s.push_str("</ul>");
     }
     s.push_str("</td>");
-    s.push_str(&fuel_cell(row.fuel.r1.as_ref()));
-    s.push_str(&fuel_cell(row.fuel.r2.as_ref()));
+    s.push_str(&fuel_cell(row.fuel.r1.as_ref(), &e.result.entry.r1));
+    s.push_str(&fuel_cell(row.fuel.r2.as_ref(), &e.result.entry.r2));
     s.push_str("</tr>\n");
     s
 }
@@ -275,7 +295,7 @@ pub fn index_page(entries: &[&LoadedEntry], board: &LeaderboardDoc, script_hash:
         "<div class=\"table-scroll\"><table id=\"ranking\" class=\"board\">\n<thead><tr>\
          <th class=\"num\" data-sort=\"num\" aria-sort=\"ascending\">#</th>\
          <th data-sort=\"text\" aria-sort=\"none\">Entry</th>\
-         <th data-sort=\"text\" aria-sort=\"none\">Team</th>\
+         <th class=\"team\" data-sort=\"text\" aria-sort=\"none\">Team</th>\
          <th class=\"num\" data-sort=\"num\" aria-sort=\"none\">K<sub>total</sub></th>",
     );
     if layout.spread {
@@ -315,8 +335,9 @@ pub fn index_page(entries: &[&LoadedEntry], board: &LeaderboardDoc, script_hash:
     if !unranked.is_empty() {
         let _ = write!(
             s,
-            "<tbody class=\"section\"><tr><th colspan=\"{columns}\">Not ranked: missed a requirement, \
+            "<tbody class=\"section\"><tr><th colspan=\"{columns}\">Not ranked: {}missed a requirement, \
              disqualified (a controller failed in a run) or not judged (could not be loaded)</th></tr></tbody>\n<tbody class=\"rows unranked\">\n",
+            if board.duplicates_dropped { "a duplicate left out of the ranking, " } else { "" }
         );
         for (i, e) in unranked.iter().enumerate() {
             s.push_str(&index_row(e, ranked.len() + i, &layout));
@@ -837,7 +858,7 @@ fn footer(e: &LoadedEntry, judge_version: &str) -> String {
     let (r, row) = (&e.result, &e.row);
     format!(
         "</main>\n<footer class=\"wrap\">Judged by armbench {} (this site: {}) on the {} with noise {}, \
-         integrator {} and {} step(s) per sample. Data: <a href=\"../../{}\">result</a>{}.</footer>\n</body>\n</html>\n",
+         integrator {} and {} step(s) per sample. Data: <a href=\"../{DATA_DIR}/{}\">result</a>{}.</footer>\n</body>\n</html>\n",
         esc(&r.judge_version),
         esc(judge_version),
         integrity::scenario_html(&r.scenario),
@@ -847,7 +868,7 @@ fn footer(e: &LoadedEntry, judge_version: &str) -> String {
         esc(&row.result_file),
         row.traces_file
             .as_ref()
-            .map(|t| format!(", <a href=\"../../{}\">traces</a>", esc(t)))
+            .map(|t| format!(", <a href=\"../{DATA_DIR}/{}\">traces</a>", esc(t)))
             .unwrap_or_default()
     )
 }
@@ -888,6 +909,8 @@ pub fn entry_page(
             &format!("{rank} <small>of {ranked_count}</small>"),
             "status ok",
         ),
+        // Valid, not ranked: a duplicate the organisers left out of the ranking.
+        (None, Verdict::Valid) if row.duplicate_of.is_some() => card("not ranked", "duplicate", "status bad"),
         // Not ranked: the verdict's own words (requirement missed, disqualified, not judged).
         (None, v) => card("not ranked", &esc(v.label()), "status bad"),
     };

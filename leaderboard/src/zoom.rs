@@ -177,9 +177,10 @@ pub fn page(e: &LoadedEntry, judge_version: &str, script_hash: &str) -> Option<S
     let _ = write!(
         s,
         "</main>\n<footer class=\"wrap\">Judged by armbench {} (this site: {}). Data: <a \
-         href=\"../../../{}\">traces</a>.</footer>\n<script>{ZOOM_JS}</script>\n</body>\n</html>\n",
+         href=\"../../{}/{}\">traces</a>.</footer>\n<script>{ZOOM_JS}</script>\n</body>\n</html>\n",
         esc(&r.judge_version),
         esc(judge_version),
+        crate::DATA_DIR,
         esc(e.row.traces_file.as_deref().unwrap_or_default())
     );
     Some(s)

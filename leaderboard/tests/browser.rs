@@ -424,3 +424,268 @@ fn site_works_in_headless_chromium() {
     );
     drop(batch);
 }
+
+// ---- a ranking to publish: copies, narrow screens, every fault of the issue ----
+
+/// Seeds of the fabricated noise spreads of [`copies_batch`]: a `--seeds 20` batch.
+const COPY_SEEDS: usize = 20;
+
+/// `k` on each of the seeds, `k + wobble(i)`, as a result's noise spread.
+fn spread(k: f64, wobble: impl Fn(usize) -> f64) -> armbench_results::NoiseSpreadDoc {
+    let per_seed: Vec<f64> = (0..COPY_SEEDS).map(|i| k + wobble(i)).collect();
+    let n = per_seed.len() as f64;
+    let mean = per_seed.iter().sum::<f64>() / n;
+    let std = (per_seed.iter().map(|v| (v - mean).powi(2)).sum::<f64>() / (n - 1.0)).sqrt();
+    let (min, max) = per_seed
+        .iter()
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), &v| (lo.min(v), hi.max(v)));
+    let s = armbench_results::SpreadDoc {
+        n: per_seed.len(),
+        mean,
+        std,
+        min,
+        max,
+        interval: [mean - 2.1 * std, mean + 2.1 * std],
+    };
+    armbench_results::NoiseSpreadDoc {
+        seeds: (1..=COPY_SEEDS as u64).collect(),
+        k_total: Some(s),
+        k_nom: None,
+        k1: None,
+        k2: None,
+        k_total_per_seed: per_seed.into_iter().map(Some).collect(),
+    }
+}
+
+/// The issue's batch: "Original Authors" and "A stolen copy" (id `zz-copy`, the same modules,
+/// submitted a day later), a copy with other module bytes but the same runs, another team's
+/// PID pair, and an upload that could not be judged; all of a `--seeds 20` batch.
+fn copies_batch() -> common::Documents {
+    use armbench_results::{ModuleDoc, OptionsDoc, ResultDoc, ScenarioDoc, SubmittedAt};
+    let shared = documents();
+    let result_of = |id: &str| -> ResultDoc {
+        let (_, text, _) = shared.entries.iter().find(|(i, _, _)| i == id).unwrap();
+        serde_json::from_str(text).unwrap()
+    };
+    let traces_of = |id: &str| -> armbench_results::TracesDoc {
+        let (_, _, traces) = shared.entries.iter().find(|(i, _, _)| i == id).unwrap();
+        serde_json::from_str(traces.as_ref().unwrap()).unwrap()
+    };
+    let module = |path: &str, digit: &str| ModuleDoc { source: path.into(), sha256: Some(digit.repeat(64)) };
+    let at = |t: &str| Some(t.parse::<SubmittedAt>().unwrap());
+    let with = |mut r: ResultDoc, name: &str, team: &str, modules: (&str, &str), submitted: &str| {
+        r.entry.name = name.into();
+        r.entry.team = Some(team.into());
+        r.entry.r1 = module("pid.wasm", modules.0);
+        r.entry.r2 = module("pid.wasm", modules.1);
+        r.entry.submitted_at = at(submitted);
+        r.options.seeds = COPY_SEEDS;
+        r
+    };
+    let pid = result_of("example-pid");
+    let k = pid.k_total.unwrap();
+    let mut original = with(pid.clone(), "Original Authors", "Authors of the Original", ("1", "1"), "2026-03-01T09:00:00Z");
+    original.noise_spread = Some(spread(k, |i| (i as f64 * 0.7).sin()));
+    let mut copy = original.clone();
+    copy.entry.name = "A stolen copy".into();
+    copy.entry.team = Some("Copycats".into());
+    copy.entry.submitted_at = at("2026-03-02T09:00:00Z");
+    let mut renamed = original.clone();
+    renamed.entry.name = "Renamed exports".into();
+    renamed.entry.team = Some("Copycats Incorporated".into());
+    renamed.entry.r1 = module("renamed.wasm", "2");
+    renamed.entry.r2 = module("renamed.wasm", "2");
+    renamed.entry.submitted_at = at("2026-03-03T09:00:00Z");
+    let mut tuned = with(result_of("tuned-pid"), "Tuned pair", "Independent Engineers", ("3", "4"), "2026-02-27T09:00:00Z");
+    tuned.noise_spread = Some(spread(tuned.k_total.unwrap(), |i| (i as f64 * 1.3).cos()));
+    let mut broken = ResultDoc::not_judged(
+        common::entry("Broken upload", Some("Copycats"), None, true),
+        OptionsDoc { seeds: COPY_SEEDS, ..OptionsDoc::from(armbench_core::JudgeOptions::default()) },
+        ScenarioDoc::standard(),
+        "module \"broken.wasm\": not a WebAssembly module".into(),
+    );
+    broken.entry.r1 = module("broken.wasm", "5");
+    broken.entry.r2 = module("broken.wasm", "5");
+    let judged = vec![
+        ("original".to_string(), original, Some(traces_of("example-pid"))),
+        ("zz-copy".to_string(), copy, Some(traces_of("example-pid"))),
+        ("renamed".to_string(), renamed, Some(traces_of("example-pid"))),
+        ("tuned-pid".to_string(), tuned, Some(traces_of("tuned-pid"))),
+        ("broken".to_string(), broken, None),
+    ];
+    common::Documents::of(&judged)
+}
+
+/// Loads the ranking at 1400 and 390 px in frames, sorts the 390 px one by K1, and reports what
+/// a reader would see: where K_total is, which words broke across lines, the rank colours.
+const COPIES_CHECK_PAGE: &str = r#"<!DOCTYPE html>
+<html><head><meta charset="utf-8"><title>ranking check</title></head><body>
+<iframe id="wide" src="site/index.html" width="1400" height="900"></iframe>
+<iframe id="phone" src="site/index.html" width="390" height="844"></iframe>
+<pre id="result">pending</pre>
+<script>
+window.addEventListener('load', function () {
+  var out = {};
+  function each(list, f) { Array.prototype.forEach.call(list, f); }
+  function look(doc) {
+    var view = { width: doc.documentElement.clientWidth, ktotal_right: [], broken_words: [] };
+    each(doc.querySelectorAll('#ranking tbody.rows tr'), function (row) {
+      view.ktotal_right.push(row.querySelector('td.ktotal').getBoundingClientRect().right);
+    });
+    each(doc.querySelectorAll('#ranking td.name a, #ranking td.team, #ranking .team-inline, #ranking .badge.copy'), function (el) {
+      if (el.getClientRects().length === 0) { return; }
+      var walker = doc.createTreeWalker(el, NodeFilter.SHOW_TEXT), node;
+      while ((node = walker.nextNode())) {
+        var re = /\S+/g, m;
+        while ((m = re.exec(node.data))) {
+          var range = doc.createRange();
+          range.setStart(node, m.index);
+          range.setEnd(node, m.index + m[0].length);
+          var lines = {};
+          each(range.getClientRects(), function (r) { if (r.width > 0) { lines[Math.round(r.top)] = 1; } });
+          if (Object.keys(lines).length > 1) { view.broken_words.push(m[0]); }
+        }
+      }
+    });
+    return view;
+  }
+  function gold(doc) {
+    var rows = [];
+    each(doc.querySelectorAll('#ranking tbody.ranked tr'), function (row) {
+      rows.push({ rank: row.getAttribute('data-rank'),
+                  color: doc.defaultView.getComputedStyle(row.querySelector('td.rank')).color });
+    });
+    return rows;
+  }
+  try {
+    var wide = document.getElementById('wide').contentDocument;
+    var phone = document.getElementById('phone').contentDocument;
+    out.wide = look(wide);
+    out.phone = look(phone);
+    out.gold_initial = gold(phone);
+    var k1 = Array.prototype.filter.call(phone.querySelectorAll('#ranking thead th'), function (h) {
+      return h.textContent.trim().indexOf('K1') === 0;
+    })[0];
+    // Sort by K1 in the direction that takes rank 1 off the top.
+    k1.click();
+    if (phone.querySelector('#ranking tbody.ranked tr').getAttribute('data-rank') === '1') { k1.click(); }
+    out.gold_sorted = gold(phone);
+    out.fuel = {};
+    each(wide.querySelectorAll('#ranking tbody.rows tr'), function (row) {
+      out.fuel[row.getAttribute('data-id')] = Array.prototype.map.call(row.querySelectorAll('td.fuel'), function (c) {
+        return c.textContent.trim();
+      });
+    });
+  } catch (e) {
+    out.error = String(e);
+  }
+  document.getElementById('result').textContent = JSON.stringify(out);
+});
+</script>
+</body></html>
+"#;
+
+/// Every `href` of a page that is not a link to elsewhere (`http(s):`) or an anchor.
+fn local_links(html: &str) -> Vec<String> {
+    html.split("href=\"")
+        .skip(1)
+        .map(|rest| rest[..rest.find('"').unwrap()].to_string())
+        .map(|h| h.split('#').next().unwrap().to_string())
+        .filter(|h| !h.is_empty() && !h.starts_with("http://") && !h.starts_with("https://"))
+        .collect()
+}
+
+#[test]
+fn a_published_ranking_shows_copies_as_copies_and_reads_right_at_1400_and_390_px() {
+    if !skip_or_require_chromium() {
+        return;
+    }
+    let docs = copies_batch();
+    let board = &docs.ranked;
+    let order: Vec<(&str, Option<usize>)> = board.entries.iter().map(|r| (r.id.as_str(), r.rank)).collect();
+    let original_first = order.iter().position(|(id, _)| *id == "original").unwrap();
+    assert_eq!(order[original_first + 1].0, "zz-copy", "the copy right after its original: {order:?}");
+    let row = |id: &str| board.entries.iter().find(|r| r.id == id).unwrap();
+    assert_eq!(row("zz-copy").duplicate_of.as_deref(), Some("original"));
+    assert_eq!(row("renamed").identical_results_to.as_deref(), Some("original"));
+    assert_eq!(row("renamed").duplicate_of, None);
+
+    let batch = TempBatch::of("copies", &docs);
+    let summary = render_site(&batch.dir).expect("the site renders");
+    let site = &summary.site_dir;
+    let index = read(&summary.index);
+    // Copies say what they are, and their order is not called luck.
+    assert!(index.contains("≡ duplicate of"), "the duplicate is marked");
+    assert!(index.contains("= identical results to"), "the identical result is marked");
+    assert_eq!(index.matches("⇅ tied with").count(), 0, "no copy is 'tied'");
+    assert_eq!(index.matches("= same results as").count(), 2, "original–copy and copy–renamed");
+    let copy_page = read(&site.join("entries/zz-copy.html"));
+    assert!(copy_page.contains("id=\"repeats\"") && copy_page.contains("Duplicate of"));
+    assert!(!copy_page.contains("could reverse their order"), "no luck between identical modules");
+    // A not-judged entry of a --seeds 20 batch says why it has no spread.
+    let broken_page = read(&site.join("entries/broken.html"));
+    assert!(!broken_page.contains("without <code>--seeds</code>"));
+    assert!(broken_page.contains("the entry was not judged (the batch was judged with <code>--seeds 20</code>)"));
+    // Every link of every page stays inside the site and leads to a file.
+    for page in summary.entry_pages.iter().chain(&summary.zoom_pages).chain([&summary.index]) {
+        for href in local_links(&read(page)) {
+            let target = page.parent().unwrap().join(&href);
+            let target = target.canonicalize().unwrap_or_else(|e| panic!("{}: {href}: {e}", page.display()));
+            assert!(target.starts_with(site), "{}: {href} leads outside the site", page.display());
+        }
+    }
+
+    let work = batch.path("chromium");
+    std::fs::create_dir_all(&work).unwrap();
+    std::fs::write(batch.path("check.html"), COPIES_CHECK_PAGE).unwrap();
+    let shots = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("leaderboard-screenshots");
+    std::fs::create_dir_all(&shots).unwrap();
+    let index_url = summary.index_url();
+    let copy_url = file_url(&site.join("entries/zz-copy.html"));
+    let check_url = file_url(&batch.path("check.html"));
+    let check = std::thread::scope(|s| {
+        let work = &work;
+        for (name, url, size) in [
+            ("ranking-1400", &index_url, "1400,900"),
+            ("ranking-390", &index_url, "390,844"),
+            ("copy-entry-1400", &copy_url, "1400,1400"),
+            ("copy-entry-390", &copy_url, "390,1400"),
+        ] {
+            let png = shots.join(format!("{name}.png"));
+            s.spawn(move || screenshot(work, &format!("shot-{name}"), url, size, &png));
+        }
+        s.spawn(|| dump_dom(work, "copies-check", &check_url, &["--allow-file-access-from-files"]))
+            .join()
+            .unwrap()
+    });
+    let dom = &check.stdout;
+    let json = &dom[dom.find("<pre id=\"result\">").expect("a result") + 17..];
+    let json = json[..json.find("</pre>").unwrap()]
+        .replace("&quot;", "\"")
+        .replace("&lt;", "<")
+        .replace("&gt;", ">")
+        .replace("&amp;", "&");
+    let out: serde_json::Value = serde_json::from_str(&json).unwrap_or_else(|e| panic!("{e}: {json}"));
+    assert!(out.get("error").is_none(), "check page: {}", out["error"]);
+    for view in ["wide", "phone"] {
+        let v = &out[view];
+        let width = v["width"].as_f64().unwrap();
+        let rights: Vec<f64> = v["ktotal_right"].as_array().unwrap().iter().map(|x| x.as_f64().unwrap()).collect();
+        assert_eq!(rights.len(), board.entries.len(), "{view}: {v}");
+        assert!(rights.iter().all(|&r| r <= width), "{view}: K_total is cut off at {width} px: {rights:?}");
+        assert_eq!(v["broken_words"], serde_json::json!([]), "{view}: words broken across lines");
+    }
+    // Gold is rank 1's, wherever sorting puts it.
+    const GOLD: &str = "rgb(162, 116, 0)";
+    for key in ["gold_initial", "gold_sorted"] {
+        for r in out[key].as_array().unwrap() {
+            let gold = r["color"] == GOLD;
+            assert_eq!(gold, r["rank"] == "1", "{key}: {r}");
+        }
+    }
+    let sorted_first = &out["gold_sorted"][0];
+    assert_ne!(sorted_first["rank"], "1", "sorting by K1 moved rank 1 down: {out}");
+    // Fuel: none counted for the upload that was not judged, never "native".
+    assert_eq!(out["fuel"]["broken"], serde_json::json!(["—", "—"]), "{out}");
+    eprintln!("screenshots: {}", shots.display());
+}

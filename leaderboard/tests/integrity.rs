@@ -59,6 +59,8 @@ fn shifted(
     let mut doc = base.clone();
     doc.entry.name = name.into();
     doc.k_total = doc.k_total.map(k);
+    // Other figures, so other runs: not the base's fingerprint (which would mark a copy).
+    doc.torque_fingerprint_sha256 = Some(format!("{:0>64}", name.len()));
     let spread = doc.noise_spread.as_mut().unwrap();
     for (i, v) in spread.k_total_per_seed.iter_mut().enumerate() {
         *v = v.map(|v| seed(i, v));

@@ -85,6 +85,10 @@ fn a_secret_batch_with_seeds_and_the_audit_marks_ties_and_flags_on_the_leaderboa
         if same_module {
             assert!(tie.tied, "{} and {}", pair[0].id, pair[1].id);
             assert_eq!(tie.difference.mean, 0.0);
+            // The later copy (by id: no submission times) is marked as one of the first.
+            let first = format!("{}-a", module(&pair[0].id));
+            assert_eq!(pair[1].duplicate_of.as_deref(), Some(first.as_str()), "{}", pair[1].id);
+            assert_eq!(pair[1].identical_results_to.as_deref(), Some(first.as_str()), "{}", pair[1].id);
             copies_tied += 1;
         }
     }
@@ -100,10 +104,20 @@ fn a_secret_batch_with_seeds_and_the_audit_marks_ties_and_flags_on_the_leaderboa
     // Row marks, not the legend (which names both on every page with seeds and an audit).
     let flags = index.matches("data-audit=\"flagged\"").count();
     assert_eq!(flags, 8, "the site flags the two rule-breakers' four copies each");
-    let ties = index.matches("⇅ tied with").count();
-    let tied_rows = board.entries.iter().filter(|r| r.tie_with_next.as_ref().is_some_and(|t| t.tied)).count();
-    assert_eq!(ties, tied_rows, "the site marks every tie of the leaderboard");
-    assert!(ties >= 9);
+    // Copies of one module are equal on every seed: the site says so, never "tied" (which
+    // would call their order luck); every other tie of the leaderboard it marks as tied.
+    let row = |id: &str| board.entries.iter().find(|r| r.id == id).unwrap();
+    let (copies, tied_rows): (Vec<&armbench::output::LeaderboardRow>, Vec<_>) = board
+        .entries
+        .iter()
+        .filter(|r| r.tie_with_next.as_ref().is_some_and(|t| t.tied))
+        .partition(|r| {
+            let next = row(&r.tie_with_next.as_ref().unwrap().next_id);
+            r.duplicate_of.as_ref().unwrap_or(&r.id) == next.duplicate_of.as_ref().unwrap_or(&next.id)
+        });
+    assert_eq!(index.matches("⇅ tied with").count(), tied_rows.len(), "the site marks every other tie");
+    assert_eq!(index.matches("= same results as").count(), copies.len(), "and every pair of copies");
+    assert!(copies.len() >= 9);
     assert!(!index.contains(SECRET));
     std::fs::remove_dir_all(&root).unwrap();
 }
