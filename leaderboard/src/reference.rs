@@ -68,6 +68,7 @@ fn reference_entry() -> EntryDoc {
         r2: module,
         same_controller: true,
         manifest_sha256: None,
+        submitted_at: None,
     }
 }
 

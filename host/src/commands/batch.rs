@@ -43,6 +43,12 @@ pub struct BatchArgs {
     /// folder altered by anyone without the key.
     #[arg(long, value_name = "FILE", requires = "shard")]
     shard_key: Option<PathBuf>,
+    /// Leave duplicates out of the ranking: entries whose R1 and R2 are byte for byte those of
+    /// an entry submitted earlier (`submitted_at`, then id). Without it they rank, marked as
+    /// duplicates, after their original when tied with it. A shard ignores it: give it to
+    /// `armbench merge`.
+    #[arg(long)]
+    drop_duplicates: bool,
 }
 
 pub fn run(args: BatchArgs) -> Result<i32> {
@@ -59,6 +65,7 @@ pub fn run(args: BatchArgs) -> Result<i32> {
         jobs: args.jobs.map(usize::from),
         shard: args.shard,
         shard_key: args.shard_key.as_deref().map(ShardKey::from_file).transpose()?,
+        drop_duplicates: args.drop_duplicates,
         ..BatchOptions::new(args.entries_dir, args.out)
     };
     let interactive = std::io::stderr().is_terminal();

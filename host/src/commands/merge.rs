@@ -24,12 +24,18 @@ pub struct MergeArgs {
     /// Check every shard.json's signature with the key in FILE (the shards' --shard-key).
     #[arg(long, value_name = "FILE")]
     shard_key: Option<PathBuf>,
+    /// Leave duplicates out of the ranking, as `armbench batch --drop-duplicates` (give the
+    /// merge what the one-machine batch would get: its leaderboard is then byte for byte that
+    /// batch's).
+    #[arg(long)]
+    drop_duplicates: bool,
 }
 
 pub fn run(args: MergeArgs) -> Result<i32> {
     let options = MergeOptions {
         entries_dir: args.entries,
         shard_key: args.shard_key.as_deref().map(ShardKey::from_file).transpose()?,
+        drop_duplicates: args.drop_duplicates,
         ..MergeOptions::new(args.shard_dirs, args.out)
     };
     let summary = run_merge(&options, &|p| eprintln!("{p}"))?;
