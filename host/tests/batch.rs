@@ -534,3 +534,28 @@ fn bad_arguments_exit_with_2() {
     assert!(stdout.contains("0 entries"), "{stdout}");
     assert!(read_leaderboard(&out).entries.is_empty());
 }
+
+#[test]
+fn a_result_judged_without_margins_is_judged_again_for_a_batch_with_them() {
+    let tmp = tempfile::tempdir().unwrap();
+    let entries = tmp.path().join("entries");
+    single(&entries, "pid", PID_WAT);
+    let out = tmp.path().join("out");
+    let batch = |margins: bool| {
+        let options = BatchOptions { noise: false, keep_traces: false, margins, ..BatchOptions::new(&entries, &out) };
+        let summary = run_batch(&options, &|_| {}).expect("the batch runs to the end");
+        let result: ResultDoc = serde_json::from_slice(&std::fs::read(out.join("results/pid.json")).unwrap()).unwrap();
+        ((summary.judged(), summary.reused()), result)
+    };
+    let (counts, fast) = batch(false);
+    assert_eq!(counts, (1, 0));
+    assert!(!fast.options.margins && fast.margins.is_empty());
+    let (counts, full) = batch(true);
+    assert_eq!(counts, (1, 0), "judged again: the stored result has no margins");
+    assert!(full.options.margins && !full.margins.is_empty());
+    assert_eq!((full.k_total, full.verdict), (fast.k_total, fast.verdict));
+    let (counts, _) = batch(true);
+    assert_eq!(counts, (0, 1), "a result with margins is reused for a batch with them");
+    let (counts, _) = batch(false);
+    assert_eq!(counts, (1, 0), "and not for one without");
+}

@@ -229,3 +229,28 @@ fn the_report_and_the_document_show_the_differences_from_the_example_pid() {
     assert!((versus["example_k_nom"].as_f64().unwrap() - 80.0034).abs() < 1e-3, "{versus}");
     assert_eq!(versus["delta_contributions"]["m1"]["e4"], 0.0);
 }
+
+#[test]
+fn fast_judges_the_same_costs_and_verdict_without_margins_or_the_example_comparison() {
+    use armbench_results::ResultDoc;
+    let judge = |extra: &[&str]| -> ResultDoc {
+        let mut args = vec!["judge", "--builtin", "pid", "--json"];
+        args.extend_from_slice(extra);
+        let (code, out, err) = armbench(&args);
+        assert_eq!(code, armbench::exit_code::VALID, "{err}");
+        serde_json::from_str(&out).unwrap()
+    };
+    let (full, fast) = (judge(&[]), judge(&["--fast"]));
+    assert!(full.options.margins && !fast.options.margins, "the options record the mode");
+    assert_eq!(fast.inputs().options.margins, false, "a batch tells the two apart");
+    assert_eq!((fast.k_nom, fast.k1, fast.k2, fast.k_total), (full.k_nom, full.k1, full.k2, full.k_total));
+    assert_eq!((&fast.sets, &fast.requirements, &fast.runs), (&full.sets, &full.requirements, &full.runs));
+    assert_eq!((fast.verdict, &fast.fuel), (full.verdict, &full.fuel));
+    assert!(!full.margins.is_empty() && !full.controllers.is_empty() && full.versus_example_pid.is_some());
+    assert!(fast.margins.is_empty() && fast.controllers.is_empty() && fast.versus_example_pid.is_none());
+
+    let (code, report, _) = armbench(&["judge", "--builtin", "pid", "--fast"]);
+    assert_eq!(code, armbench::exit_code::VALID);
+    assert!(report.contains("Loop margins not computed (cost-only mode, --fast)"), "{report}");
+    assert!(!report.contains("Versus the example PID") && report.contains("K_total"), "{report}");
+}

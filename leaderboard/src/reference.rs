@@ -35,8 +35,8 @@ pub enum Comparison<'a> {
 }
 
 /// The options the example PID is judged with for an entry judged with `o`: the same physics
-/// and noise, without the entry's audit or noise spread (which the comparison does not use).
-/// `None` on a secret scenario: the site does not have the secret.
+/// and noise, without the entry's audit, noise spread or linear analysis (which the comparison
+/// does not use). `None` on a secret scenario: the site does not have the secret.
 fn judge_options(o: OptionsDoc) -> Option<JudgeOptions> {
     Some(JudgeOptions {
         noise: o.noise,
@@ -46,12 +46,13 @@ fn judge_options(o: OptionsDoc) -> Option<JudgeOptions> {
         noise_seed: o.noise_seed?,
         audit: false,
         seeds: 0,
+        margins: false,
     })
 }
 
 /// The part of an entry's options the comparison depends on.
 fn comparison_key(o: OptionsDoc) -> OptionsDoc {
-    OptionsDoc { audit: false, seeds: 0, ..o }
+    OptionsDoc { audit: false, seeds: 0, margins: false, ..o }
 }
 
 fn reference_entry() -> EntryDoc {

@@ -109,6 +109,9 @@ pub struct BatchOptions {
     pub audit: bool,
     /// Judge every entry's costs on this many more noise seeds (the same for all), to mark ties.
     pub seeds: usize,
+    /// The linear analysis of every entry's controllers ([`JudgeOptions::margins`]); a result
+    /// judged without it is never reused for a batch with it, nor the other way round.
+    pub margins: bool,
     /// Entries judged at once; `None`: rayon's thread count.
     pub jobs: Option<usize>,
     /// Judge only this shard's entries and write `shard.json` instead of the leaderboard.
@@ -129,6 +132,7 @@ impl BatchOptions {
             secret: None,
             audit: false,
             seeds: 0,
+            margins: true,
             jobs: None,
             shard: None,
         }
@@ -148,6 +152,7 @@ impl BatchOptions {
             noise_seed: self.noise_seed,
             audit: self.audit,
             seeds: self.seeds,
+            margins: self.margins,
         }
     }
 }

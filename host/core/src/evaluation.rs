@@ -160,6 +160,11 @@ pub struct JudgeOptions {
     /// Judge the entry's costs on this many more noise seeds ([`crate::noise_spread`]); 0 or 1:
     /// no spread.
     pub seeds: usize,
+    /// The linear analysis of each controller (identification by probing and the loop margins
+    /// of SPEC §9, [`Evaluation::analysis`]). It never enters K or the verdict, so an optimiser
+    /// that only reads the costs turns it off (`armbench judge --fast`); every run, figure and
+    /// verdict is the same either way.
+    pub margins: bool,
 }
 
 impl JudgeOptions {
@@ -183,6 +188,7 @@ impl Default for JudgeOptions {
             noise_seed: crate::noise::BENCHMARK_SEED,
             audit: false,
             seeds: 0,
+            margins: true,
         }
     }
 }
@@ -752,10 +758,11 @@ impl Judge {
     /// Judges an entry: every run in parallel (rayon), then costs and requirements. The result
     /// does not depend on the number of threads: runs are independent and collected in order.
     ///
-    /// The linear analysis of each controller runs alongside; it probes fresh instances of its
-    /// own and does not enter the verdict.
+    /// The linear analysis of each controller runs alongside when [`JudgeOptions::margins`] is
+    /// set; it probes fresh instances of its own and does not enter the verdict.
     pub fn evaluate(&self, entry: Entry<'_>) -> Evaluation {
-        let (runs, analysis) = rayon::join(|| self.judged_runs(entry), || Self::analyse(entry));
+        let analysis = || if self.options.margins { Self::analyse(entry) } else { Vec::new() };
+        let (runs, analysis) = rayon::join(|| self.judged_runs(entry), analysis);
         let mut evaluation = score(self.options, runs);
         evaluation.scenario = self.scenario.kind.clone();
         evaluation.analysis = analysis;
@@ -778,9 +785,10 @@ impl Judge {
     }
 
     /// The options the example PID is judged with beside an entry judged with `options`: the
-    /// same, less what the comparison with it never reads (its audit, its spread, its traces).
+    /// same, less what the comparison with it never reads (its audit, its spread, its traces,
+    /// its linear analysis).
     pub fn example_options(options: JudgeOptions) -> JudgeOptions {
-        JudgeOptions { audit: false, seeds: 0, keep_traces: false, ..options }
+        JudgeOptions { audit: false, seeds: 0, keep_traces: false, margins: false, ..options }
     }
 
     /// The organisers' example PID (SPEC §7) judged on this judge's scenario with
@@ -797,6 +805,7 @@ impl Judge {
         Evaluation {
             options: Self::example_options(evaluation.options),
             runs: evaluation.runs.iter().map(|r| RunResult { trace: None, ..r.clone() }).collect(),
+            analysis: Vec::new(),
             audit: None,
             noise_spread: None,
             ..evaluation.clone()

@@ -84,3 +84,34 @@ fn a_judge_judges_the_same_bits_twice_with_reused_buffers() {
     let second = judge.evaluate(Entry::single(&pid));
     assert_eq!(format!("{first:?}"), format!("{second:?}"));
 }
+
+/// Everything of an evaluation that is not its linear analysis, as exact bits.
+fn without_analysis(e: &armbench_core::evaluation::Evaluation) -> String {
+    format!(
+        "{:?} {:?} {:?} {:?} {:?} {:?} {:?} {:?} {:?} {:?}",
+        e.verdict, e.runs, e.nominal, e.r2_nominal, e.m1, e.m2, e.requirements, e.disqualification, e.fuel_r1, e.fuel_r2
+    )
+}
+
+#[test]
+fn without_margins_the_runs_costs_and_verdict_are_the_same_and_there_is_no_linear_analysis() {
+    let (a, b) = (ExamplePid::new, ExamplePid::new);
+    for entry in [Entry::single(&a), Entry::pair(&a, &b)] {
+        let full = Judge::new(JudgeOptions::default()).evaluate(entry);
+        let fast = Judge::new(JudgeOptions { margins: false, ..JudgeOptions::default() }).evaluate(entry);
+        assert_eq!(without_analysis(&fast), without_analysis(&full));
+        assert!(!full.analysis.is_empty(), "the default judges the linear analysis");
+        assert!(fast.analysis.is_empty());
+        assert!(!fast.options.margins && full.options.margins, "each records how it was judged");
+    }
+}
+
+#[test]
+fn the_example_pid_read_off_its_own_evaluation_is_the_example_judged_beside_an_entry() {
+    let judge = Judge::new(JudgeOptions { margins: true, ..JudgeOptions::default() });
+    let beside = judge.evaluate_example();
+    let own = Judge::example_from_own(&judge.evaluate(Entry::single(&ExamplePid::new)));
+    assert_eq!(format!("{own:?}"), format!("{beside:?}"));
+    // The comparison reads its costs alone: it is judged without the linear analysis.
+    assert!(beside.analysis.is_empty() && !beside.options.margins);
+}

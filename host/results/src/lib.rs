@@ -742,6 +742,16 @@ pub struct OptionsDoc {
     /// Noise seeds of the noise spread (0: none; the result has a `noise_spread` from 2 on).
     #[serde(default)]
     pub seeds: usize,
+    /// The linear analysis was done (the result's `controllers` and `margins`); false in the
+    /// cost-only mode (`armbench judge --fast`), whose runs, costs and verdict are the same. A
+    /// batch never reuses a result judged without it for one with it.
+    #[serde(default = "margins_by_default")]
+    pub margins: bool,
+}
+
+/// Documents from before the option was recorded were all judged with the linear analysis.
+fn margins_by_default() -> bool {
+    true
 }
 
 impl From<JudgeOptions> for OptionsDoc {
@@ -762,6 +772,7 @@ impl OptionsDoc {
             noise_seed: matches!(scenario, ScenarioKind::Standard).then_some(o.noise_seed),
             audit: o.audit,
             seeds: if o.seeds >= 2 { o.seeds } else { 0 },
+            margins: o.margins,
         }
     }
 }

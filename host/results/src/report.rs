@@ -154,6 +154,10 @@ pub fn render(entry: &str, evaluation: &Evaluation, options: ReportOptions) -> S
 fn margins_section(out: &mut String, evaluation: &Evaluation) {
     use armbench_core::identification::Identification;
     use armbench_core::margins::MarginRow;
+    if !evaluation.options.margins {
+        let _ = writeln!(out, "\nLoop margins not computed (cost-only mode, --fast)");
+        return;
+    }
     if evaluation.analysis.is_empty() {
         return;
     }

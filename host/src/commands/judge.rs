@@ -48,6 +48,12 @@ pub struct JudgeArgs {
     /// Also list every model of M1 and M2 in the report.
     #[arg(long)]
     per_model: bool,
+    /// The cost-only mode, for optimisers: the same runs, costs and verdict, without what
+    /// enters neither: the linear analysis (identification and loop margins) and the example
+    /// PID judged alongside for the comparison (the result's `options.margins` is false and
+    /// its `versus_example_pid` null).
+    #[arg(long)]
+    fast: bool,
     /// Write every run's tool position and torque (min/max per 50 ms) to this JSON file.
     #[arg(long, value_name = "FILE")]
     traces: Option<PathBuf>,
@@ -233,12 +239,18 @@ pub fn run(args: JudgeArgs) -> Result<i32> {
         noise_seed: args.seed,
         audit: args.integrity.audit(),
         seeds: args.integrity.seeds(),
+        margins: !args.fast,
     };
     let scenario = args.integrity.scenario()?.unwrap_or_else(|| Scenario::standard(args.seed));
     let judge = Judge::on(options, scenario);
     // The example PID judged alike, for the differences the report and the document show.
     let is_example = [&r1_source, &r2_source].iter().all(|s| matches!(s, ControllerSource::Builtin(Builtin::Pid)));
-    let (evaluation, example) = judge.evaluate_with_example(loaded.entry(), is_example);
+    let (evaluation, example) = if args.fast {
+        (judge.evaluate(loaded.entry()), None)
+    } else {
+        let (evaluation, example) = judge.evaluate_with_example(loaded.entry(), is_example);
+        (evaluation, Some(example))
+    };
     if let Some(host) = loaded.host_failure() {
         // Not the module's fault: no verdict, no document (exit code 2 with the reason).
         bail!("{host}");
@@ -259,11 +271,15 @@ pub fn run(args: JudgeArgs) -> Result<i32> {
         same_controller: read.same_controller(),
         manifest_sha256: None,
     };
-    let doc = ResultDoc::new(entry_doc, &evaluation).versus(&evaluation, &example);
+    let doc = ResultDoc::new(entry_doc, &evaluation);
+    let doc = match &example {
+        Some(example) => doc.versus(&evaluation, example),
+        None => doc,
+    };
     if args.json {
         println!("{}", serde_json::to_string_pretty(&doc).context("encoding the result")?);
     } else {
-        print!("{}", report::render(&description, &evaluation, ReportOptions { per_model: args.per_model, example: Some(&example) }));
+        print!("{}", report::render(&description, &evaluation, ReportOptions { per_model: args.per_model, example: example.as_ref() }));
     }
     if let Some(path) = &args.traces {
         let written = serde_json::to_string(&TracesDoc::new(&evaluation, doc.inputs()))
