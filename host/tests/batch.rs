@@ -559,3 +559,31 @@ fn a_result_judged_without_margins_is_judged_again_for_a_batch_with_them() {
     let (counts, _) = batch(false);
     assert_eq!(counts, (1, 0), "and not for one without");
 }
+
+#[test]
+fn an_entry_may_hand_in_a_controller_document_which_is_judged_as_its_built_module() {
+    let tmp = tempfile::tempdir().unwrap();
+    let entries = tmp.path().join("entries");
+    let design = std::fs::read(concat!(env!("CARGO_MANIFEST_DIR"), "/../docs/examples/designed-pid.json")).unwrap();
+    entry(&entries, "document", r#"{"name": "document", "r1": "controller.json"}"#, &[("controller.json", &design)]);
+    let module = armbench_codegen::build(std::str::from_utf8(&design).unwrap()).unwrap();
+    entry(&entries, "module", r#"{"name": "module", "r1": "controller.wasm"}"#, &[("controller.wasm", &module)]);
+    entry(&entries, "not-a-document", r#"{"name": "not", "r1": "controller.json"}"#, &[("controller.json", b"{\"a\": 1}")]);
+    let out = tmp.path().join("out");
+    let options = BatchOptions { noise: false, keep_traces: false, margins: false, ..BatchOptions::new(&entries, &out) };
+    let summary = run_batch(&options, &|_| {}).expect("the batch runs to the end");
+    assert_eq!(summary.judged(), 3, "{summary}");
+    let result = |id: &str| -> ResultDoc { serde_json::from_slice(&std::fs::read(out.join(format!("results/{id}.json"))).unwrap()).unwrap() };
+    let (document, built) = (result("document"), result("module"));
+    assert_eq!(document.entry.r1.source, "controller.json");
+    assert_eq!(document.entry.r1.sha256.as_deref(), Some(armbench_batch::submission::sha256_hex(&module).as_str()));
+    assert_eq!((document.verdict, document.k_total), (built.verdict, built.k_total));
+    assert_eq!(document.verdict, Verdict::Valid);
+    let refused = result("not-a-document");
+    assert_eq!(refused.verdict, Verdict::NotJudged);
+    let reason = &refused.disqualified.as_ref().unwrap().reason;
+    assert!(reason.contains("controller.json") && reason.contains("controller document: a: unknown field"), "{reason}");
+    // Run again: the document's result is reused, as a module's is (its built module's hash).
+    let again = run_batch(&options, &|_| {}).expect("the batch runs to the end");
+    assert_eq!((again.judged(), again.reused()), (1, 2), "{again}");
+}

@@ -116,6 +116,8 @@ pub fn read_manifest_bytes(entry_dir: &Path) -> Result<Vec<u8>, ManifestError> {
         fail(match e {
             ReadProblem::TooLarge { size, limit } => ManifestProblem::TooLarge { size, limit },
             ReadProblem::Unreadable(message) => ManifestProblem::Unreadable(message),
+            // The capped reader reads bytes; only a module's reading builds a document.
+            ReadProblem::ControllerDocument(e) => ManifestProblem::Unreadable(e.to_string()),
         })
     })
 }

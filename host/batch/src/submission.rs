@@ -3,6 +3,13 @@
 //! decide whether R1 and R2 are one controller, then compile and check. This is the
 //! file-reading edge of the judge; the physics never sees a path.
 //!
+//! A file may also be a controller document (`armbench-controller/v1`, recognised by its
+//! content: a JSON object with that `schema`). It is built with `armbench-codegen` into the
+//! module `armbench build-controller` writes for it, byte for byte, and that module is what is
+//! hashed, compared and judged: a document and its built module are one controller with one
+//! result. A file named `.json` that is not such a document is refused with the codegen's
+//! one-line reason, not read as WebAssembly.
+//!
 //! Reading and compiling are two steps on purpose: a batch decides from the hashes alone
 //! whether a stored result can be reused, before paying for a compilation.
 
@@ -78,6 +85,38 @@ pub enum ReadProblem {
     Unreadable(String),
     #[error("the module is {size} bytes, over the limit of {limit} bytes")]
     TooLarge { size: u64, limit: u64 },
+    /// A controller document (or a `.json` file) that the codegen refuses: `field: reason`
+    /// (not a source: the line says it whole).
+    #[error("controller document: {0}")]
+    ControllerDocument(armbench_codegen::SpecError),
+}
+
+impl From<armbench_codegen::SpecError> for ReadProblem {
+    fn from(e: armbench_codegen::SpecError) -> Self {
+        ReadProblem::ControllerDocument(e)
+    }
+}
+
+/// The bytes hold a controller document: a JSON object whose `schema` is
+/// [`armbench_codegen::SCHEMA`]. A WebAssembly module (binary or text) never is one.
+fn is_controller_document(bytes: &[u8]) -> bool {
+    let starts_as_object = bytes.iter().find(|b| !b.is_ascii_whitespace()) == Some(&b'{');
+    starts_as_object
+        && serde_json::from_slice::<serde_json::Value>(bytes)
+            .is_ok_and(|v| v.get("schema").and_then(serde_json::Value::as_str) == Some(armbench_codegen::SCHEMA))
+}
+
+/// The module to judge for a file's bytes: a controller document's built module (see the
+/// module's documentation), a `.json` file's refusal, or the bytes themselves.
+fn module_bytes(path: &Path, bytes: Vec<u8>) -> Result<Vec<u8>, ReadProblem> {
+    let named_json = path.extension().is_some_and(|e| e.eq_ignore_ascii_case("json"));
+    if !is_controller_document(&bytes) && !named_json {
+        return Ok(bytes);
+    }
+    let text = std::str::from_utf8(&bytes).map_err(|e| {
+        armbench_codegen::SpecError { field: "(document)".into(), reason: format!("not UTF-8 text: {e}") }
+    })?;
+    Ok(armbench_codegen::build(text)?)
 }
 
 /// Reads at most `limit` bytes of a file: a larger (or endless: a pipe, `/dev/zero`) file is
@@ -97,8 +136,9 @@ pub enum ReadController {
     Module {
         /// As the entry named it.
         given: String,
+        /// The module: the file's bytes, or the module built from a controller document.
         bytes: Vec<u8>,
-        /// SHA-256 of `bytes`.
+        /// SHA-256 of `bytes` (of the built module for a controller document).
         sha256: String,
     },
 }
@@ -108,7 +148,7 @@ impl ReadController {
         match source {
             ControllerSource::Builtin(b) => Ok(ReadController::Builtin(*b)),
             ControllerSource::Module { given, path } => {
-                let bytes = read_capped(path, limit)?;
+                let bytes = module_bytes(path, read_capped(path, limit)?)?;
                 Ok(ReadController::Module { given: given.clone(), sha256: sha256_hex(&bytes), bytes })
             }
         }

@@ -19,13 +19,14 @@ use armbench::sandbox::WasmEngine;
 
 #[derive(Args)]
 pub struct JudgeArgs {
-    /// A module to judge as both R1 and R2.
+    /// A module (.wasm, .wat) or a controller document (armbench-controller/v1 JSON, built into
+    /// the module `armbench build-controller` writes) to judge as both R1 and R2.
     #[arg(conflicts_with_all = ["r1", "r2", "builtin"])]
     entry: Option<PathBuf>,
-    /// The module judged as R1 (M_nom).
+    /// The module or controller document judged as R1 (M_nom).
     #[arg(long, requires = "r2")]
     r1: Option<PathBuf>,
-    /// The module judged as R2 (M_nom, M1, M2).
+    /// The module or controller document judged as R2 (M_nom, M1, M2).
     #[arg(long, requires = "r1")]
     r2: Option<PathBuf>,
     /// A built-in controller as R1 and R2: `pid` (the organisers' example, SPEC §7).
@@ -216,7 +217,7 @@ fn sources(args: &JudgeArgs) -> Result<(ControllerSource, ControllerSource)> {
     match (&args.entry, &args.r1, &args.r2) {
         (Some(e), None, None) => Ok((ControllerSource::module_file(e), ControllerSource::module_file(e))),
         (None, Some(a), Some(b)) => Ok((ControllerSource::module_file(a), ControllerSource::module_file(b))),
-        _ => bail!("name what to judge: ENTRY.wasm, --r1 A.wasm --r2 B.wasm, or --builtin pid"),
+        _ => bail!("name what to judge: ENTRY.wasm (or a controller's JSON), --r1 A.wasm --r2 B.wasm, or --builtin pid"),
     }
 }
 
