@@ -20,6 +20,14 @@
 //! 3. with `output_limits_nm = [lo, hi]`: the result is `lo` if `u < lo`, `hi` if `u > hi`,
 //!    else `u` (the state never sees the clamp).
 //!
+//! With `anti_windup_gain = L` (n numbers; it requires `output_limits_nm`) the state is told
+//! the clamped output instead: `u_raw` is step 1's `u`, `u = clamp(u_raw)` as in step 3, the
+//! difference `δ = u − u_raw` is rounded once, and step 2 becomes
+//! `x'ᵢ = (((aᵢ₀·x₀ + …) + aᵢ,ₙ₋₁·xₙ₋₁) + bᵢ·v) + Lᵢ·δ`. `L = B/D` (`Lᵢ = bᵢ/d`) is the
+//! conditioned form of Hanus et al.: the state evolves as if its input had been the one that
+//! gives the clamped output. Without the field the arithmetic is the one above, with no
+//! `Lᵢ·δ` term at all.
+//!
 //! Every product is rounded, then added to the running sum, left to right; no term is skipped,
 //! zeros included. A transfer function is first made a state space ([`LinearController`]
 //! documents the realisation), then follows the same steps.
@@ -100,6 +108,9 @@ pub struct LinearController {
     pub d: f64,
     /// `[lo, hi]`, Nm, `lo < hi`.
     pub output_limits_nm: Option<(f64, f64)>,
+    /// `L`, one gain per state, present only with `output_limits_nm`: the state is told the
+    /// clamped output (see the crate documentation).
+    pub anti_windup_gain: Option<Vec<f64>>,
 }
 
 impl LinearController {
@@ -152,7 +163,7 @@ impl LinearController {
         if n > 0 {
             c[0] = 1.0;
         }
-        LinearController { input, form: Form::TransferFunction, a, b, c, d: b0, output_limits_nm }
+        LinearController { input, form: Form::TransferFunction, a, b, c, d: b0, output_limits_nm, anti_windup_gain: None }
     }
 }
 
@@ -173,16 +184,27 @@ impl Reference {
             Input::Y => y,
             Input::Error => 0.0 - y,
         };
-        let u = dot(&k.c, &self.x, k.d, v);
-        for i in 0..n {
-            self.next[i] = dot(&k.a[i * n..(i + 1) * n], &self.x, k.b[i], v);
+        let u_raw = dot(&k.c, &self.x, k.d, v);
+        let u = match k.output_limits_nm {
+            Some((lo, _)) if u_raw < lo => lo,
+            Some((_, hi)) if u_raw > hi => hi,
+            _ => u_raw,
+        };
+        match &k.anti_windup_gain {
+            None => {
+                for i in 0..n {
+                    self.next[i] = dot(&k.a[i * n..(i + 1) * n], &self.x, k.b[i], v);
+                }
+            }
+            Some(l) => {
+                let difference = u - u_raw;
+                for i in 0..n {
+                    self.next[i] = dot(&k.a[i * n..(i + 1) * n], &self.x, k.b[i], v) + l[i] * difference;
+                }
+            }
         }
         std::mem::swap(&mut self.x, &mut self.next);
-        match k.output_limits_nm {
-            Some((lo, _)) if u < lo => lo,
-            Some((_, hi)) if u > hi => hi,
-            _ => u,
-        }
+        u
     }
 
     /// The state `x`.

@@ -8,7 +8,7 @@ use crate::{Input, LinearController, MAX_ORDER, SAMPLE_TIME_TOLERANCE_S, SCHEMA,
 use armbench_controller_abi::SAMPLE_TIME_S;
 
 const TOP_FIELDS: &[&str] =
-    &["schema", "sample_time_s", "input", "state_space", "transfer_function", "output_limits_nm"];
+    &["schema", "sample_time_s", "input", "state_space", "transfer_function", "output_limits_nm", "anti_windup_gain"];
 const STATE_SPACE_FIELDS: &[&str] = &["a", "b", "c", "d"];
 const TRANSFER_FUNCTION_FIELDS: &[&str] = &["num", "den"];
 
@@ -60,7 +60,7 @@ pub fn parse(json: &str) -> Result<LinearController> {
         Some(v) => Some(limits(v)?),
     };
 
-    match (top.get("state_space"), top.get("transfer_function")) {
+    let controller = match (top.get("state_space"), top.get("transfer_function")) {
         (Some(_), Some(_)) => Err(SpecError::new(
             "state_space",
             "give either state_space or transfer_function, not both",
@@ -71,7 +71,42 @@ pub fn parse(json: &str) -> Result<LinearController> {
         )),
         (Some(ss), None) => state_space(ss, input, output_limits_nm),
         (None, Some(tf)) => transfer_function(tf, input, output_limits_nm),
+    }?;
+    match top.get("anti_windup_gain") {
+        None => Ok(controller),
+        Some(v) => {
+            let gain = anti_windup_gain(v, &controller)?;
+            Ok(LinearController { anti_windup_gain: Some(gain), ..controller })
+        }
     }
+}
+
+/// `L`: one finite number per state, and only with a clamp to tell the state about.
+fn anti_windup_gain(value: &Value, controller: &LinearController) -> Result<Vec<f64>> {
+    let field = "anti_windup_gain";
+    if controller.output_limits_nm.is_none() {
+        return Err(SpecError::new(
+            field,
+            "needs output_limits_nm: the anti-windup tells the state the clamped output, and there is no clamp",
+        ));
+    }
+    let gain = numbers(value, field)?;
+    let n = controller.order();
+    if gain.len() != n {
+        let states = match controller.form {
+            crate::Form::StateSpace => "",
+            crate::Form::TransferFunction => " (of the transfer function's realisation, one per order)",
+        };
+        return Err(SpecError::new(
+            field,
+            format!(
+                "{}, but the controller has {}{states}: one gain per state",
+                plural(gain.len(), "entry", "entries"),
+                plural(n, "state", "states")
+            ),
+        ));
+    }
+    Ok(gain)
 }
 
 fn state_space(value: &Value, input: Input, output_limits_nm: Option<(f64, f64)>) -> Result<LinearController> {
@@ -122,7 +157,7 @@ fn state_space(value: &Value, input: Input, output_limits_nm: Option<(f64, f64)>
         ));
     }
     let d = number(d_value, "state_space.d")?;
-    Ok(LinearController { input, form: crate::Form::StateSpace, a, b, c, d, output_limits_nm })
+    Ok(LinearController { input, form: crate::Form::StateSpace, a, b, c, d, output_limits_nm, anti_windup_gain: None })
 }
 
 fn transfer_function(value: &Value, input: Input, output_limits_nm: Option<(f64, f64)>) -> Result<LinearController> {

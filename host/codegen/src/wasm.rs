@@ -90,8 +90,72 @@ pub(crate) fn encode(k: &LinearController) -> Vec<u8> {
 }
 
 /// `step`'s body. Locals: 0 = the parameter (overwritten by v = 0 - y for an error input),
-/// 1 = u, 2 .. 2+n = the next state.
+/// 1 = u (`u_raw` with an anti-windup), 2 .. 2+n = the next state; with an anti-windup also
+/// 2+n = the clamped u and 3+n = their difference (without one, the body is what it was before
+/// the anti-windup existed, byte for byte).
 fn step_body(k: &LinearController) -> Vec<u8> {
+    let Some(gain) = &k.anti_windup_gain else { return plain_step_body(k) };
+    let (lo, hi) = k.output_limits_nm.expect("an anti-windup comes with a clamp");
+    let n = k.order();
+    const V: u64 = 0;
+    const U_RAW: u64 = 1;
+    let next = |i: usize| 2 + i as u64;
+    let clamped = 2 + n as u64;
+    let difference = 3 + n as u64;
+    let mut f = Vec::new();
+    uleb(&mut f, 1); // one run of locals
+    uleb(&mut f, 3 + n as u64);
+    f.push(F64);
+
+    if k.input == Input::Error {
+        f64_const(&mut f, 0.0);
+        op_index(&mut f, LOCAL_GET, V);
+        f.push(F64_SUB);
+        op_index(&mut f, LOCAL_SET, V);
+    }
+    dot(&mut f, &k.c, k.d);
+    op_index(&mut f, LOCAL_SET, U_RAW);
+    clamp(&mut f, U_RAW, lo, hi);
+    op_index(&mut f, LOCAL_SET, clamped);
+    op_index(&mut f, LOCAL_GET, clamped);
+    op_index(&mut f, LOCAL_GET, U_RAW);
+    f.push(F64_SUB);
+    op_index(&mut f, LOCAL_SET, difference);
+    for i in 0..n {
+        dot(&mut f, &k.a[i * n..(i + 1) * n], k.b[i]);
+        f64_const(&mut f, gain[i]);
+        op_index(&mut f, LOCAL_GET, difference);
+        f.push(F64_MUL);
+        f.push(F64_ADD);
+        op_index(&mut f, LOCAL_SET, next(i));
+    }
+    for i in 0..n {
+        op_index(&mut f, LOCAL_GET, next(i));
+        op_index(&mut f, GLOBAL_SET, i as u64);
+    }
+    op_index(&mut f, LOCAL_GET, clamped);
+    f.push(END);
+    f
+}
+
+/// Leaves `local u` clamped to `[lo, hi]` on the stack: `u < lo ? lo : (u > hi ? hi : u)`
+/// (`select(a, b, c)` is `c ? a : b`).
+fn clamp(f: &mut Vec<u8>, u: u64, lo: f64, hi: f64) {
+    f64_const(f, lo);
+    f64_const(f, hi);
+    op_index(f, LOCAL_GET, u);
+    op_index(f, LOCAL_GET, u);
+    f64_const(f, hi);
+    f.push(F64_GT);
+    f.push(SELECT);
+    op_index(f, LOCAL_GET, u);
+    f64_const(f, lo);
+    f.push(F64_LT);
+    f.push(SELECT);
+}
+
+/// `step`'s body without an anti-windup.
+fn plain_step_body(k: &LinearController) -> Vec<u8> {
     let n = k.order();
     const V: u64 = 0;
     const U: u64 = 1;
@@ -119,20 +183,7 @@ fn step_body(k: &LinearController) -> Vec<u8> {
     }
     match k.output_limits_nm {
         None => op_index(&mut f, LOCAL_GET, U),
-        Some((lo, hi)) => {
-            // select(a, b, c) is c ? a : b.  u < lo ? lo : (u > hi ? hi : u)
-            f64_const(&mut f, lo);
-            f64_const(&mut f, hi);
-            op_index(&mut f, LOCAL_GET, U);
-            op_index(&mut f, LOCAL_GET, U);
-            f64_const(&mut f, hi);
-            f.push(F64_GT);
-            f.push(SELECT);
-            op_index(&mut f, LOCAL_GET, U);
-            f64_const(&mut f, lo);
-            f.push(F64_LT);
-            f.push(SELECT);
-        }
+        Some((lo, hi)) => clamp(&mut f, U, lo, hi),
     }
     f.push(END);
     f

@@ -42,6 +42,11 @@ fn inputs(count: usize) -> Vec<f64> {
 /// A stable-ish random state space of order `n` as a document (coefficients with full
 /// mantissas, so any change of the order of operations shows in the bits).
 fn random_state_space(n: usize, input: &str, limits: Option<(f64, f64)>, seed: u64) -> String {
+    random_state_space_with(n, input, limits, false, seed)
+}
+
+/// [`random_state_space`], with a random anti-windup gain when `anti_windup` is set.
+fn random_state_space_with(n: usize, input: &str, limits: Option<(f64, f64)>, anti_windup: bool, seed: u64) -> String {
     let mut rng = Rng(seed);
     let scale = 0.9 / (n.max(1) as f64).sqrt();
     let a: Vec<Vec<f64>> = (0..n).map(|_| (0..n).map(|_| scale * rng.uniform()).collect()).collect();
@@ -56,6 +61,10 @@ fn random_state_space(n: usize, input: &str, limits: Option<(f64, f64)>, seed: u
     });
     if let Some((lo, hi)) = limits {
         doc["output_limits_nm"] = serde_json::json!([lo, hi]);
+    }
+    if anti_windup {
+        let gain: Vec<f64> = (0..n).map(|_| 0.05 * rng.uniform()).collect();
+        doc["anti_windup_gain"] = serde_json::json!(gain);
     }
     doc.to_string()
 }
@@ -96,6 +105,20 @@ fn state_spaces_of_several_orders_and_inputs() {
         let doc = random_state_space(n, input, limits, 0x1234_5678 + i as u64);
         let controller = parse(&doc).unwrap();
         assert_bit_exact(&format!("order {n}, input {input}, limits {limits:?}"), &controller, 4000);
+    }
+}
+
+#[test]
+fn state_spaces_with_an_anti_windup_that_is_often_active() {
+    // Tight limits: the clamp acts on a good share of the samples, so the L·(u − u_raw) term
+    // is exercised with both signs and is zero on the others.
+    for (i, (n, input, limits)) in
+        [(1, "error", (-0.05, 0.05)), (4, "y", (-0.5, 0.25)), (12, "error", (-2.0, 3.0))].into_iter().enumerate()
+    {
+        let doc = random_state_space_with(n, input, Some(limits), true, 0x5eed_0000 + i as u64);
+        let controller = parse(&doc).unwrap();
+        assert!(controller.anti_windup_gain.is_some());
+        assert_bit_exact(&format!("order {n}, input {input}, limits {limits:?}, anti-windup"), &controller, 4000);
     }
 }
 
@@ -160,4 +183,31 @@ fn the_transfer_function_realisation_is_the_documented_one() {
     assert_eq!(k.b, [3.0 - (-0.5) * 1.0, 0.0 - 0.25 * 1.0]);
     assert_eq!(k.c, [1.0, 0.0]);
     assert_eq!(k.d, 1.0);
+}
+
+/// With an anti-windup the reference is the documented arithmetic too: the clamped output is
+/// what the state is told, the difference rounded once.
+#[test]
+fn the_reference_with_an_anti_windup_follows_the_documented_order() {
+    let doc = r#"{"schema": "armbench-controller/v1", "sample_time_s": 0.0005, "input": "error",
+        "state_space": {"a": [[0.1, 0.7], [0.3, 0.9]], "b": [0.11, 0.13], "c": [1.7, 1.9], "d": 2.3},
+        "output_limits_nm": [-1.5, 1.25], "anti_windup_gain": [0.37, -0.41]}"#;
+    let controller = parse(doc).unwrap();
+    let mut reference = controller.reference();
+    let mut x = [0.0f64; 2];
+    let mut clamped = 0;
+    for y in [0.3, -0.7, 1.1, 0.0, 2.9, -0.2, -1.3, 0.05] {
+        let v = 0.0 - y;
+        let u_raw = (1.7 * x[0] + 1.9 * x[1]) + 2.3 * v;
+        let u = u_raw.clamp(-1.5, 1.25);
+        clamped += usize::from(u != u_raw);
+        let delta = u - u_raw;
+        x = [
+            ((0.1 * x[0] + 0.7 * x[1]) + 0.11 * v) + 0.37 * delta,
+            ((0.3 * x[0] + 0.9 * x[1]) + 0.13 * v) + -0.41 * delta,
+        ];
+        assert_eq!(reference.step(y).to_bits(), u.to_bits());
+        assert_eq!(reference.state(), x);
+    }
+    assert!(clamped >= 3, "the clamp acted on {clamped} samples only");
 }

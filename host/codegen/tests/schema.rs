@@ -50,6 +50,11 @@ fn the_schema_refuses_what_it_can_see() {
         ("d an array", Box::new(|d| d["state_space"]["d"] = json!([[1.0]]))),
         ("b nested", Box::new(|d| d["state_space"]["b"] = json!([[1.0], [2.0], [3.0]]))),
         ("one limit", Box::new(|d| d["output_limits_nm"] = json!([1.0]))),
+        ("an anti-windup without limits", Box::new(|d| d["anti_windup_gain"] = json!([0.1, 0.2, 0.3]))),
+        ("an anti-windup gain not a list", Box::new(|d| {
+            d["output_limits_nm"] = json!([-20.0, 20.0]);
+            d["anti_windup_gain"] = json!(0.1);
+        })),
         ("missing input", Box::new(|d| { d.as_object_mut().unwrap().remove("input"); })),
     ];
     for (what, edit) in edits {

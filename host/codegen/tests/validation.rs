@@ -61,7 +61,7 @@ fn the_document_itself() {
     refused("{\"x\": 1e400}", "(document) line 1, column 11: not a finite number: beyond the range of f64");
     refused(
         &doc(|v| v["gain"] = 1.into()),
-        "gain: unknown field (known: schema, sample_time_s, input, state_space, transfer_function, output_limits_nm)",
+        "gain: unknown field (known: schema, sample_time_s, input, state_space, transfer_function, output_limits_nm, anti_windup_gain)",
     );
     refused(
         &doc(|v| {
@@ -176,4 +176,35 @@ fn output_limits() {
     refused(&doc(|v| v["output_limits_nm"] = serde_json::json!({"lo": -5.0})), "output_limits_nm: expected an array, found an object");
     let k = parse(&doc(|v| v["output_limits_nm"] = serde_json::json!([-5, 5.5]))).unwrap();
     assert_eq!(k.output_limits_nm, Some((-5.0, 5.5)));
+}
+
+#[test]
+fn an_anti_windup_gain_needs_the_clamp_and_one_finite_gain_per_state() {
+    refused(
+        &doc(|v| v["anti_windup_gain"] = serde_json::json!([0.2, 0.4])),
+        "anti_windup_gain: needs output_limits_nm: the anti-windup tells the state the clamped output, and there is no clamp",
+    );
+    let limited = |gain: serde_json::Value| {
+        doc(move |v| {
+            v["output_limits_nm"] = serde_json::json!([-5.0, 5.0]);
+            v["anti_windup_gain"] = gain;
+        })
+    };
+    refused(&limited(serde_json::json!([0.2])), "anti_windup_gain: 1 entry, but the controller has 2 states: one gain per state");
+    refused(&limited(serde_json::json!([0.2, "x"])), "anti_windup_gain[1]: expected a number, found a string");
+    refused(&limited(serde_json::json!(0.2)), "anti_windup_gain: expected an array, found a number");
+    let k = parse(&limited(serde_json::json!([0.2, 0.4]))).unwrap();
+    assert_eq!(k.anti_windup_gain, Some(vec![0.2, 0.4]));
+    assert_eq!(parse(&doc(|_| {})).unwrap().anti_windup_gain, None, "optional: old documents have none");
+
+    let tf_limited = doc(|v| {
+        v.as_object_mut().unwrap().remove("state_space");
+        v["transfer_function"] = serde_json::json!({"num": [1.0, 0.5], "den": [1.0, -1.0]});
+        v["output_limits_nm"] = serde_json::json!([-5.0, 5.0]);
+        v["anti_windup_gain"] = serde_json::json!([0.1, 0.2]);
+    });
+    refused(
+        &tf_limited,
+        "anti_windup_gain: 2 entries, but the controller has 1 state (of the transfer function's realisation, one per order): one gain per state",
+    );
 }

@@ -67,9 +67,10 @@ fn describe(k: &LinearController) -> String {
         Form::StateSpace => "state space",
         Form::TransferFunction => "transfer function",
     };
-    let limits = match k.output_limits_nm {
-        Some((lo, hi)) => format!("output clamped to [{lo}, {hi}] Nm"),
-        None => "no output clamp".to_string(),
+    let limits = match (k.output_limits_nm, &k.anti_windup_gain) {
+        (Some((lo, hi)), None) => format!("output clamped to [{lo}, {hi}] Nm"),
+        (Some((lo, hi)), Some(_)) => format!("output clamped to [{lo}, {hi}] Nm, the state told the clamped output (anti-windup)"),
+        (None, _) => "no output clamp".to_string(),
     };
     format!("{form}, {} states, input {}, {limits}", k.order(), k.input.key())
 }
