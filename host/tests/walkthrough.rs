@@ -64,3 +64,57 @@ fn from_the_definition_to_an_explained_report_without_writing_code() {
     assert!((v["k_total"].as_f64().unwrap() - v["versus_example_pid"]["example_k_total"].as_f64().unwrap() - delta).abs() < 1e-9);
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+/// The README's block, as a reader copies it: every line run from a fresh directory outside the
+/// repository, with `$REPO` the repository's root (the build line is what made the binary this
+/// test runs, and `less` is for reading).
+#[test]
+fn the_readme_no_code_block_runs_as_written_from_any_directory() {
+    let readme = std::fs::read_to_string(root().join("README.md")).unwrap();
+    let section = readme
+        .split("## From the definition to an explained report, without writing code")
+        .nth(1)
+        .expect("the README has the no-code section");
+    let block = section.split("```sh\n").nth(1).and_then(|b| b.split("```").next()).expect("its sh block");
+    let lines: Vec<&str> = block
+        .lines()
+        .map(|l| l.split(" # ").next().unwrap().trim())
+        .filter(|l| !l.is_empty() && !l.starts_with('#'))
+        .collect();
+    assert!(lines[0].starts_with("REPO="), "the block first says where the repository is: {lines:?}");
+    assert!(
+        lines[1].starts_with("cargo build --release -p armbench "),
+        "the block builds the judge before using it: {lines:?}"
+    );
+    let dir = tempfile::tempdir().unwrap();
+    let repo = root();
+    let mut judged = 0;
+    for line in &lines[2..] {
+        let words: Vec<String> = line
+            .split_whitespace()
+            .map(|w| w.trim_matches('"').replace("$REPO", repo.to_str().unwrap()))
+            .collect();
+        assert!(
+            words.iter().all(|w| !w.contains("docs/") && !w.contains("target/") || Path::new(w).is_absolute()),
+            "a path relative to the repository only works from its root: {line}"
+        );
+        if words[0] == "less" {
+            assert!(Path::new(&words[1]).is_file(), "{line}");
+            continue;
+        }
+        assert_eq!(words[0], repo.join("target/release/armbench").to_str().unwrap(), "{line}");
+        let out = std::process::Command::new(env!("CARGO_BIN_EXE_armbench"))
+            .args(&words[1..])
+            .current_dir(dir.path())
+            .output()
+            .unwrap();
+        let stdout = String::from_utf8_lossy(&out.stdout);
+        assert!(out.status.success(), "{line}: {}\n{stdout}", String::from_utf8_lossy(&out.stderr));
+        if words[1] == "judge" {
+            assert!(stdout.contains("Verdict: valid") && stdout.contains("K_total"), "{line}:\n{stdout}");
+            judged += 1;
+        }
+    }
+    assert!(dir.path().join("plant.json").is_file() && dir.path().join("designed.wasm").is_file());
+    assert_eq!(judged, 2, "the block judges the module and the document");
+}
