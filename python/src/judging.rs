@@ -130,6 +130,7 @@ impl Pair {
             r2,
             same_controller: self.r2.is_none(),
             manifest_sha256: None,
+            submitted_at: None,
         }
     }
 
