@@ -14,7 +14,7 @@ cd "$root"
 venv="$root/target/python-venv"
 python3 -m venv --clear "$venv"
 "$venv/bin/pip" install --quiet --upgrade pip
-"$venv/bin/pip" install --quiet "maturin>=1.9,<2" numpy pytest scipy control pandas matplotlib
+"$venv/bin/pip" install --quiet "maturin>=1.9,<2" numpy pytest scipy control pandas matplotlib cma
 rm -rf target/wheels
 "$venv/bin/maturin" build --quiet --profile dev --manifest-path python/Cargo.toml --out target/wheels \
     --interpreter "$venv/bin/python"
