@@ -145,10 +145,7 @@ def main() -> None:
     k, best_f = search(args.budget, args.seed, args.popsize, args.sigma, checkpoint)
     args.out.with_suffix(".partial.json").unlink(missing_ok=True)
     ctrl = make(k)
-    g.write_controller(ctrl, args.out)
-    result = armbench.judge(ctrl, noise=True, margins=True)
-    g.print_breakdown(result)
-    g.print_signals(ctrl)
+    g.publish(ctrl, args.out)
 
 
 if __name__ == "__main__":

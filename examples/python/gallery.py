@@ -75,6 +75,16 @@ def write_controller(ctrl, path: pathlib.Path) -> None:
     print(f"wrote {path.name}")
 
 
+def publish(ctrl, path: pathlib.Path):
+    """What every design ends with: its document written, then judged as the leaderboard judges
+    it (noise on, the linear analysis included) and explained, with its nominal run's signals."""
+    write_controller(ctrl, path)
+    result = armbench.judge(ctrl, noise=True, margins=True)
+    print_breakdown(result)
+    print_signals(ctrl)
+    return result
+
+
 def print_breakdown(result) -> None:
     """K_total and its parts, the criteria of each set, the verdict and the loop margins."""
     print(f"verdict {result.verdict}: K_total {result.k_total:.3f} = 0.6 K_nom + K1 + 0.3 K2 "

@@ -127,10 +127,7 @@ def main() -> None:
     if radius >= g.DECAY_RADIUS:
         raise SystemExit(f"lqg: a frozen-slope loop decays too slowly (|pole| {radius:.6f}); not written")
     ctrl = armbench.Controller.state_space(*k, input="y")
-    g.write_controller(ctrl, args.out)
-    result = armbench.judge(ctrl, noise=True, margins=True)
-    g.print_breakdown(result)
-    g.print_signals(ctrl)
+    g.publish(ctrl, args.out)
 
 
 if __name__ == "__main__":

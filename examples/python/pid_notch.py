@@ -82,10 +82,7 @@ def main() -> None:
     print(f"notch at {notch_hz:.2f} Hz; largest gain with every loop decaying {gain_limit:.4f}, used {gain:.4f}; "
           f"largest |pole| {radius:.6f} ({model}, slope {slope:.4g} Nm/rad)")
     ctrl = armbench.Controller.from_control(cd)
-    g.write_controller(ctrl, args.out)
-    result = armbench.judge(ctrl, noise=True, margins=True)
-    g.print_breakdown(result)
-    g.print_signals(ctrl)
+    g.publish(ctrl, args.out)
 
 
 if __name__ == "__main__":

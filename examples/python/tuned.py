@@ -98,10 +98,7 @@ def main() -> None:
     print("tuned numbers: " + ", ".join(f"{k} {v:.6g}" for k, v in values(best).items()))
     k, _ = controller(best)
     ctrl = armbench.Controller.state_space(*k, input="y")
-    g.write_controller(ctrl, args.out)
-    result = armbench.judge(ctrl, noise=True, margins=True)
-    g.print_breakdown(result)
-    g.print_signals(ctrl)
+    g.publish(ctrl, args.out)
 
 
 if __name__ == "__main__":
