@@ -73,7 +73,7 @@ impl SubmittedAt {
             fraction => {
                 let digits = fraction.strip_prefix('.').unwrap_or_default();
                 if digits.is_empty() || digits.len() > 9 || !digits.bytes().all(|c| c.is_ascii_digit()) {
-                    return fail(format!("the fraction of a second {fraction:?} is not 1 to 9 digits after a point"));
+                    return fail("the fraction of a second is not 1 to 9 digits after a point".into());
                 }
                 digits.parse::<u32>().unwrap_or(0) * 10u32.pow(9 - digits.len() as u32)
             }
@@ -221,6 +221,11 @@ mod tests {
             assert!(e.contains(why), "{text}: {e}");
             assert!(e.len() < 120 && !e.contains('\n'), "{e}");
         }
+        // The entry's own text is never echoed by the reason (the manifest error shows a bounded
+        // fragment of it): a long fraction full of bidi controls gives a short, clean line.
+        let hostile = format!("2026-03-01T12:00:00.{}Z", "\u{202e}1".repeat(100_000));
+        let e = at(&hostile).expect_err("not a fraction");
+        assert!(e.len() < 120 && !e.contains('\u{202e}'), "{e}");
         assert!(at("2024-02-29T00:00:00Z").is_ok() && at("2000-02-29T00:00:00Z").is_ok());
         assert!(serde_json::from_str::<SubmittedAt>("\"yesterday\"").is_err());
     }
