@@ -111,27 +111,11 @@ impl Pair {
         }
     }
 
-    /// As `armbench judge` describes the entry in the report and the document.
-    fn description(&self) -> String {
-        match &self.r2 {
-            None => format!("{} as R1 and R2", self.r1.source),
-            Some(r2) => format!("R1 {}, R2 {}", self.r1.source, r2.source),
-        }
-    }
-
+    /// The entry as `armbench judge` records it (its name is the report's description).
     fn entry_doc(&self) -> EntryDoc {
         let r1 = self.r1.module_doc();
         let r2 = self.r2.as_ref().map_or_else(|| r1.clone(), NativeController::module_doc);
-        EntryDoc {
-            name: self.description(),
-            team: None,
-            source_url: None,
-            r1,
-            r2,
-            same_controller: self.r2.is_none(),
-            manifest_sha256: None,
-            submitted_at: None,
-        }
+        EntryDoc::judged(r1, r2, self.r2.is_none())
     }
 
     fn is_example(&self) -> bool {
@@ -146,7 +130,6 @@ impl Pair {
 /// One judged entry: its result document, and the evaluations the report is drawn from.
 #[pyclass(frozen, name = "_Result", module = "armbench._armbench")]
 pub struct NativeResult {
-    description: String,
     document: ResultDoc,
     evaluation: Evaluation,
     example: Arc<Evaluation>,
@@ -162,7 +145,7 @@ impl NativeResult {
     /// The text report `armbench judge` prints.
     #[pyo3(signature = (per_model = false))]
     fn report(&self, per_model: bool) -> String {
-        report::render(&self.description, &self.evaluation, ReportOptions { per_model, example: Some(&self.example) })
+        report::render(&self.document.entry.name, &self.evaluation, ReportOptions { per_model, example: Some(&self.example) })
     }
 }
 
@@ -178,7 +161,7 @@ fn evaluate(judge: &Judge, pair: &Pair) -> PyResult<NativeResult> {
     }
     let example = example.unwrap_or_else(|| Arc::new(Judge::example_from_own(&evaluation)));
     let document = ResultDoc::new(pair.entry_doc(), &evaluation).versus(&evaluation, &example);
-    Ok(NativeResult { description: pair.description(), document, evaluation, example })
+    Ok(NativeResult { document, evaluation, example })
 }
 
 fn secret_bytes(secret: Option<&Bound<'_, PyAny>>) -> PyResult<Option<Vec<u8>>> {

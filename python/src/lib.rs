@@ -64,7 +64,6 @@ fn _armbench(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<controller::NativeController>()?;
     m.add_class::<judging::NativeResult>()?;
     m.add_function(wrap_pyfunction!(model::models, m)?)?;
-    m.add_function(wrap_pyfunction!(model::model_label, m)?)?;
     m.add_function(wrap_pyfunction!(model::model_document, m)?)?;
     m.add_function(wrap_pyfunction!(model::criteria_table, m)?)?;
     m.add_function(wrap_pyfunction!(judging::judge, m)?)?;

@@ -33,12 +33,6 @@ pub fn models(margin_runs: bool) -> Vec<String> {
         .collect()
 }
 
-/// The label people read (`M_nom`, `M1 #3`) for a model key.
-#[pyfunction]
-pub fn model_label(key: &str) -> PyResult<String> {
-    Ok(model_of(key)?.to_string())
-}
-
 #[derive(Serialize)]
 struct ModelWithGrid {
     frequency_hz: Vec<f64>,

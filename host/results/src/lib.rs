@@ -729,6 +729,19 @@ pub struct EntryDoc {
     pub submitted_at: Option<SubmittedAt>,
 }
 
+impl EntryDoc {
+    /// The entry of a one-off judgement (`armbench judge`, the Python package): no manifest,
+    /// named after its controllers' sources as the report names it.
+    pub fn judged(r1: ModuleDoc, r2: ModuleDoc, same_controller: bool) -> Self {
+        let name = if same_controller {
+            format!("{} as R1 and R2", r1.source)
+        } else {
+            format!("R1 {}, R2 {}", r1.source, r2.source)
+        };
+        EntryDoc { name, team: None, source_url: None, r1, r2, same_controller, manifest_sha256: None, submitted_at: None }
+    }
+}
+
 /// How the entry was judged.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, JsonSchema)]
 #[schemars(deny_unknown_fields)]

@@ -258,21 +258,8 @@ pub fn run(args: JudgeArgs) -> Result<i32> {
     }
 
     let (r1_doc, r2_doc) = read.docs();
-    let description = if read.same_controller() {
-        format!("{} as R1 and R2", r1_doc.source)
-    } else {
-        format!("R1 {}, R2 {}", r1_doc.source, r2_doc.source)
-    };
-    let entry_doc = EntryDoc {
-        name: description.clone(),
-        team: None,
-        source_url: None,
-        r1: r1_doc,
-        r2: r2_doc,
-        same_controller: read.same_controller(),
-        manifest_sha256: None,
-        submitted_at: None,
-    };
+    let entry_doc = EntryDoc::judged(r1_doc, r2_doc, read.same_controller());
+    let description = entry_doc.name.clone();
     let doc = ResultDoc::new(entry_doc, &evaluation);
     let doc = match &example {
         Some(example) => doc.versus(&evaluation, example),
