@@ -184,6 +184,17 @@ def test_plots_draw_the_judges_figures():
     armbench.plot.nyquist(k)
 
 
+def test_the_drawn_loop_margins_are_the_result_documents():
+    # loop_response is a second path to SPEC §9's figures: it must give the judge's rows exactly.
+    k = lqg_controller(10)
+    judged = [m for m in armbench.judge(k, noise=False).margins if m.model in ("M_nom", "nom")]
+    drawn = [r["margins"] for r in armbench.loop_response(k, "nom")]
+    assert len(judged) == len(drawn) == 5
+    for a, b in zip(judged, drawn):
+        assert (a.spring_slope_nm_per_rad, a.gain_margin, a.phase_margin_deg, a.delay_margin_s, a.sensitivity_peak) == (
+            b.spring_slope_nm_per_rad, b.gain_margin, b.phase_margin_deg, b.delay_margin_s, b.sensitivity_peak)
+
+
 # -- refusals ------------------------------------------------------------------------------
 
 
