@@ -301,10 +301,23 @@ fn largest_magnitude(values: &[f64]) -> f64 {
 
 /// Time from the window's start to the first sample after the last one outside the band.
 fn settling_time_s(z_mm: &[f64], window: std::ops::RangeInclusive<usize>, centre_mm: f64, band_mm: f64) -> f64 {
+    settling_samples(z_mm, window, centre_mm, band_mm) as f64 * SAMPLE_TIME_S
+}
+
+/// Samples from the window's start to the first one after the last outside the band (0: none
+/// outside).
+fn settling_samples(z_mm: &[f64], window: std::ops::RangeInclusive<usize>, centre_mm: f64, band_mm: f64) -> usize {
     // rposition counts from the window's start, so `last_outside + 1` samples have elapsed.
-    match z_mm[window].iter().rposition(|z| (z - centre_mm).abs() > band_mm) {
-        Some(last_outside) => (last_outside + 1) as f64 * SAMPLE_TIME_S,
-        None => 0.0,
+    z_mm[window].iter().rposition(|z| (z - centre_mm).abs() > band_mm).map_or(0, |last_outside| last_outside + 1)
+}
+
+impl BandCentre {
+    /// The band's centre on a run's tool position, mm.
+    fn of(self, z_mm: &[f64]) -> f64 {
+        match self {
+            BandCentre::Zero => 0.0,
+            BandCentre::FinalValue => z_mm[z_mm.len() - 1],
+        }
     }
 }
 
@@ -362,11 +375,7 @@ impl Measure {
         match self {
             ToolPeakToPeak { from_s, to_s } => peak_to_peak(&z[window(from_s, to_s)]),
             SettlingTime { from_s, until_s, centre } => {
-                let centre_mm = match centre {
-                    BandCentre::Zero => 0.0,
-                    BandCentre::FinalValue => z[z.len() - 1],
-                };
-                settling_time_s(z, window(from_s, until_s), centre_mm, set.settling_band_mm())
+                settling_time_s(z, window(from_s, until_s), centre.of(z), set.settling_band_mm())
             }
             Measure::TorquePeakToPeak { windows_s } => windows_s
                 .iter()
@@ -381,6 +390,65 @@ impl Measure {
             }
         }
     }
+}
+
+/// When a run's figure of a criterion happened, on the benchmark's clock
+/// ([`Schedule::benchmark_time_s`]: a secret schedule's pauses do not show), s. What a reader
+/// needs to find the figure in the traces:
+/// - a peak-to-peak: the instants of its two extremes, in order;
+/// - a settling time: the event's window start and the instant the tool settled;
+/// - T_NOISE: the extremes in its worst quiet window; T_MAX: the peak, `from_s == to_s`;
+/// - T_RMS: the whole run it is taken over.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Span {
+    pub from_s: f64,
+    pub to_s: f64,
+}
+
+impl Measure {
+    /// When [`Measure::evaluate`]'s figure happened on this run ([`Span`]).
+    pub fn span(self, trace: &Trace, set: ModelSet, schedule: &Schedule) -> Span {
+        let z = &trace.tool_position_mm;
+        let u = &trace.motor_torque_nm;
+        let at = |j: usize| schedule.benchmark_time_s(j);
+        // The first samples of a window's smallest and largest values, as run indices.
+        let extremes = |values: &[f64], window: std::ops::RangeInclusive<usize>| {
+            let first = *window.start();
+            let part = &values[window];
+            let (lo, hi) = part.iter().enumerate().fold((0, 0), |(lo, hi), (i, &v)| {
+                (if v < part[lo] { i } else { lo }, if v > part[hi] { i } else { hi })
+            });
+            let (a, b) = (first + lo.min(hi), first + lo.max(hi));
+            Span { from_s: at(a), to_s: at(b) }
+        };
+        match self {
+            ToolPeakToPeak { from_s, to_s } => extremes(z, schedule.window(from_s, to_s)),
+            SettlingTime { from_s, until_s, centre } => {
+                // The instant is the figure's own: the window's start plus the settling time.
+                let window = schedule.window(from_s, until_s);
+                let first = *window.start();
+                let settled = first + settling_samples(z, window, centre.of(z), set.settling_band_mm());
+                Span { from_s: at(first), to_s: at(settled) }
+            }
+            Measure::TorquePeakToPeak { windows_s } => {
+                // The first window with the largest peak-to-peak, as the figure's fold keeps it.
+                let windows = windows_s.iter().map(|&(a, b)| schedule.window(a, b));
+                let worst = windows
+                    .clone()
+                    .map(|w| peak_to_peak(&u[w]))
+                    .enumerate()
+                    .fold((0, f64::NEG_INFINITY), |(i, m), (j, v)| if v > m { (j, v) } else { (i, m) })
+                    .0;
+                extremes(u, windows.clone().nth(worst).expect("a torque-noise window"))
+            }
+            Measure::TorquePeak => {
+                let peak = u.iter().enumerate().fold(0, |k, (j, v)| if v.abs() > u[k].abs() { j } else { k });
+                Span { from_s: at(peak), to_s: at(peak) }
+            }
+            Measure::TorqueRms => Span { from_s: 0.0, to_s: sample_time_s(SAMPLES - 1) },
+        }
+    }
+
 }
 
 /// The criteria of one run, indexed by [`Criterion`].
@@ -451,6 +519,32 @@ impl Criteria {
             m
         })
     }
+}
+
+/// When each criterion's figure of one run happened ([`Span`]), indexed by [`Criterion`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Spans([Span; Criterion::COUNT]);
+
+impl Spans {
+    /// The spans of a complete run of a model of `set` on `schedule`.
+    pub fn of_run_on(trace: &Trace, set: ModelSet, schedule: &Schedule) -> Spans {
+        Spans(CRITERIA.map(|spec| spec.measure.span(trace, set, schedule)))
+    }
+}
+
+impl Index<Criterion> for Spans {
+    type Output = Span;
+    fn index(&self, c: Criterion) -> &Span {
+        &self.0[c.index()]
+    }
+}
+
+/// Where a set's figure of a criterion came from: the model whose run gave the set's maximum
+/// (the first in table order among equals) and when it happened in that run.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Worst {
+    pub model: crate::model::ModelId,
+    pub span: Span,
 }
 
 impl Index<Criterion> for Criteria {
@@ -588,6 +682,46 @@ mod tests {
                 assert_eq!(peak_to_peak(&values).to_bits(), peak_to_peak_in_order(&values).to_bits(), "{values:?}");
                 assert_eq!(largest_magnitude(&values).to_bits(), fold.to_bits(), "{values:?}");
             }
+        }
+    }
+
+    /// A run at rest but for a few marked samples: a tool swing in e2's window, a torque peak,
+    /// a late excursion after the tool step, and torque ripple in the second quiet window.
+    fn marked_run(schedule: &Schedule) -> Trace {
+        let n = schedule.samples();
+        let at = |t: f64| schedule.run_index_of_s(t);
+        let mut z = vec![0.0; n];
+        let mut u = vec![0.0; n];
+        z[at(6.25)] = 3.0;
+        z[at(6.0)] = -1.0;
+        z[at(29.0)] = 0.5;
+        u[at(12.0)] = -7.5;
+        u[at(54.5)] = 0.8;
+        u[at(54.25)] = -0.4;
+        Trace { tool_position_mm: z, motor_torque_nm: u, motor_angle_rad: vec![0.0; n], gear_deflection_rad: vec![0.0; n] }
+    }
+
+    #[test]
+    fn each_figure_says_when_it_happened_on_the_benchmark_s_clock() {
+        use crate::schedule::Pause;
+        let paused = Schedule::with_pauses([
+            Pause { before: crate::scenario::sample_index(5.0), samples: 1234 },
+            Pause { before: crate::scenario::sample_index(27.0), samples: 77 },
+        ])
+        .unwrap();
+        for schedule in [Schedule::standard(), paused] {
+            let spans = Spans::of_run_on(&marked_run(&schedule), ModelSet::M1, &schedule);
+            let span = |c: Criterion| (spans[c].from_s, spans[c].to_s);
+            // A peak-to-peak: its two extremes in order (the trough at 6 s, the peak at 6.25 s).
+            assert_eq!(span(Criterion::E2), (6.0, 6.25));
+            // A settling time: from its window's start (the last sample before the event) to the
+            // first sample after the last one outside the band (at 29 s, against z(55 s) = 0).
+            assert_eq!(span(Criterion::Ts3), (27.4995, 29.0005));
+            // At rest throughout: settled at its window's start.
+            assert_eq!(span(Criterion::Ts1), (0.4995, 0.4995));
+            assert_eq!(span(Criterion::TMax), (12.0, 12.0));
+            assert_eq!(span(Criterion::TNoise), (54.25, 54.5));
+            assert_eq!(span(Criterion::TRms), (0.0, 55.0));
         }
     }
 

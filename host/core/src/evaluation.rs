@@ -9,7 +9,7 @@ use rayon::prelude::*;
 
 use crate::closed_loop::{self, Integration, Lane, RunEnd, RunRecord, Trace};
 use crate::controller::{ControllerFactory, ControllerFault, StepCost};
-use crate::criteria::{Criteria, Criterion, LIMIT_CYCLE_THRESHOLD_MM};
+use crate::criteria::{Criteria, Criterion, LIMIT_CYCLE_THRESHOLD_MM, Spans, Worst};
 pub use crate::criteria::TORQUE_NOISE_LIMIT_NM;
 use crate::audit::Audit;
 use crate::margins::{ControllerAnalysis, analyse};
@@ -217,6 +217,8 @@ pub struct RunResult {
     pub stability: Stability,
     /// Present when the run completed.
     pub criteria: Option<Criteria>,
+    /// When each criterion's figure happened; present when the run completed.
+    pub spans: Option<Spans>,
     pub step_cost: Option<StepCost>,
     /// Present when [`JudgeOptions::keep_traces`] is set.
     pub trace: Option<Trace>,
@@ -250,17 +252,30 @@ pub struct SetScore {
     pub models: Vec<Option<Criteria>>,
     /// Criterion by criterion, the maximum over the models (for M_nom, its one run).
     pub worst: Option<Criteria>,
+    /// Criterion by criterion, the run `worst` came from and when it happened there.
+    pub worst_at: Option<[Worst; Criterion::COUNT]>,
     pub k: Option<f64>,
 }
 
 impl SetScore {
-    fn new(set: ModelSet, models: Vec<Option<Criteria>>) -> Self {
+    /// The set's score from its models' runs, in table order (`None`: a run that is missing).
+    fn of_runs(set: ModelSet, runs: &[(ModelId, Option<&RunResult>)]) -> Self {
+        let models: Vec<Option<Criteria>> = runs.iter().map(|(_, r)| r.and_then(|r| r.criteria)).collect();
         let worst = models
             .iter()
             .copied()
             .collect::<Option<Vec<Criteria>>>()
             .and_then(|all| Criteria::worst_of(&all));
-        SetScore { set, k: worst.map(|c| c.cost()), models, worst }
+        let worst_at = worst.and_then(|worst| {
+            let spans: Option<Vec<Spans>> = runs.iter().map(|(_, r)| r.and_then(|r| r.spans)).collect();
+            let spans = spans?;
+            Some(Criterion::ALL.map(|c| {
+                // `worst_of` keeps one of the values, so one model has it exactly.
+                let i = models.iter().position(|m| m.is_some_and(|m| m[c] == worst[c])).unwrap_or(0);
+                Worst { model: runs[i].0, span: spans[i][c] }
+            }))
+        });
+        SetScore { set, k: worst.map(|c| c.cost()), models, worst, worst_at }
     }
 }
 
@@ -798,8 +813,10 @@ impl Judge {
             Some(failed @ RunEnd::ControllerFailed { .. }) if record.end == RunEnd::Completed => failed.clone(),
             _ => record.end.clone(),
         };
-        let criteria =
-            (end == RunEnd::Completed).then(|| Criteria::of_run_on(&record.trace, planned.model.set(), schedule));
+        let completed = end == RunEnd::Completed;
+        let set = planned.model.set();
+        let criteria = completed.then(|| Criteria::of_run_on(&record.trace, set, schedule));
+        let spans = completed.then(|| Spans::of_run_on(&record.trace, set, schedule));
         let step_cost = match (record.step_cost, companion.as_ref().and_then(|c| c.step_cost)) {
             (Some(a), Some(b)) => Some(a.merge(b)),
             (a, b) => a.or(b),
@@ -814,7 +831,7 @@ impl Judge {
             record.trace.recycle();
             None
         };
-        RunResult { model: planned.model, roles: planned.roles, end, stability, criteria, step_cost, trace, torque_sha256 }
+        RunResult { model: planned.model, roles: planned.roles, end, stability, criteria, spans, step_cost, trace, torque_sha256 }
     }
 
     /// Runs [`Judge::runs`] steps in one pass: with the noise on a run and its companion fill
@@ -995,17 +1012,14 @@ fn score(options: JudgeOptions, runs: Vec<RunResult>) -> Evaluation {
         runs.iter().find(|r| r.model == model && r.roles.includes(role))
     };
     let set_score = |set: ModelSet| {
-        let models = ModelId::all_of(set)
-            .into_iter()
-            .map(|m| find(m, ControllerRole::R2).and_then(|r| r.criteria))
-            .collect();
-        SetScore::new(set, models)
+        let models: Vec<_> = ModelId::all_of(set).into_iter().map(|m| (m, find(m, ControllerRole::R2))).collect();
+        SetScore::of_runs(set, &models)
     };
     let nominal_r1 = find(ModelId::Nominal, ControllerRole::R1).expect("R1 runs on M_nom");
-    let nominal = SetScore::new(ModelSet::Nominal, vec![nominal_r1.criteria]);
+    let nominal = SetScore::of_runs(ModelSet::Nominal, &[(ModelId::Nominal, Some(nominal_r1))]);
     let r2_nominal_run = find(ModelId::Nominal, ControllerRole::R2).expect("R2 runs on M_nom");
     let r2_nominal = (r2_nominal_run.roles != Roles::Both)
-        .then(|| SetScore::new(ModelSet::Nominal, vec![r2_nominal_run.criteria]));
+        .then(|| SetScore::of_runs(ModelSet::Nominal, &[(ModelId::Nominal, Some(r2_nominal_run))]));
 
     let disqualification = runs.iter().find_map(|r| match &r.end {
         RunEnd::ControllerFailed { sample, fault } => Some(Disqualification {

@@ -145,6 +145,18 @@ impl Schedule {
         self.locate(j).ok().filter(|&m| m < SAMPLES)
     }
 
+    /// The benchmark's time of the run's sample `j`, s: its own sample's time, or for a sample
+    /// in a pause the time of the benchmark's last sample before the event the pause precedes
+    /// (the pause holds that moment). What the report says a figure happened at: the benchmark's
+    /// clock, so that a run on a secret schedule tells nothing of its pauses.
+    pub fn benchmark_time_s(&self, j: usize) -> f64 {
+        let m = match self.locate(j) {
+            Ok(m) => m.min(SAMPLES - 1),
+            Err(p) => p.before.saturating_sub(1),
+        };
+        crate::scenario::sample_time_s(m)
+    }
+
     /// Where the run's interval `[t_j, t_j+1)` takes its disturbances from: a pause repeats the
     /// benchmark's (constant) interval just before the event it precedes.
     pub fn interval_source(&self, j: usize) -> IntervalSource {
@@ -224,6 +236,20 @@ mod tests {
         assert_eq!(s.interval_sources().count(), SAMPLES - 1);
         assert!(s.interval_sources().enumerate().all(|(j, src)| src == IntervalSource::Benchmark(j)));
         assert_eq!(s.noise_rad(2004), crate::noise::benchmark_noise());
+    }
+
+    #[test]
+    fn a_run_sample_s_benchmark_time_hides_the_pauses() {
+        let s = example();
+        // Every benchmark sample reads its own time back, wherever the pauses moved it.
+        for m in [0, 1, 9_999, 10_000, 85_999, 86_000, SAMPLES - 1] {
+            assert_eq!(s.benchmark_time_s(s.run_index(m)), crate::scenario::sample_time_s(m), "{m}");
+        }
+        // A pause holds the moment just before its event (the start, for the first one).
+        assert_eq!(s.benchmark_time_s(0), 0.0);
+        let before_5 = s.run_index(sample_index(5.0)) - 1;
+        assert_eq!(s.benchmark_time_s(before_5), crate::scenario::sample_time_s(sample_index(5.0) - 1));
+        assert_eq!(Schedule::standard().benchmark_time_s(12_345), crate::scenario::sample_time_s(12_345));
     }
 
     #[test]
