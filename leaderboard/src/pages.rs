@@ -82,7 +82,7 @@ fn requirement_line(r: &RequirementDoc) -> String {
         if r.passed { "✓" } else { "✗" },
         r.controller,
         requirement_label(r.name),
-        r.model,
+        r.model_label,
         value,
         r.limit
     )
@@ -546,7 +546,7 @@ fn requirements_table(doc: &ResultDoc) -> String {
             esc(r.name.label()),
             esc(r.controller.key()),
             esc(&r.scope.label()),
-            esc(&r.model.to_string()),
+            esc(&r.model_label.to_string()),
             esc(&value),
             r.limit,
             if r.passed {

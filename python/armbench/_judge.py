@@ -29,12 +29,14 @@ class Requirement:
     name: str
     controller: str
     scope: str
+    #: The model with the worst figure, by key (``"nom"``, ``"m1.3"``).
     model: str
+    #: Its label (``"M_nom"``, ``"M1 #3"``), for people.
+    model_label: str
     passed: bool
     value: Optional[float]
     limit: float
     detail: Optional[str]
-    model_label: Optional[str] = None
 
 
 @dataclass(frozen=True)
@@ -42,7 +44,10 @@ class Margin:
     """The loop margins of one controller on one model frozen at one slope (SPEC §9)."""
 
     controller: str
+    #: The model's key (``"nom"``, ``"m1.3"``, ``"nom.gain_x2.5"``).
     model: str
+    #: Its label (``"M_nom"``, ``"M1 #3"``), for people.
+    model_label: str
     spring_slope_nm_per_rad: float
     linear: bool
     closed_loop_stable: Optional[bool]
@@ -52,7 +57,6 @@ class Margin:
     sensitivity_peak: Optional[float]
     gain_crossover_hz: Optional[float]
     phase_crossover_hz: Optional[float]
-    model_label: Optional[str] = None
 
 
 class Result:
@@ -92,22 +96,41 @@ class Result:
         sets = self.document["sets"]
         return {s: (dict(sets[s]["criteria"]) if sets[s]["criteria"] is not None else None) for s in SETS}
 
+    @property
+    def worst_runs(self) -> Dict[str, Optional[Dict[str, Dict[str, Any]]]]:
+        """Per set and criterion, where the set's figure came from: ``model`` (key),
+        ``model_label``, and ``from_s``/``to_s``, when it happened on the benchmark's clock (a
+        peak-to-peak's two extremes, a settling time's window start and settling instant,
+        T_MAX's peak twice, T_RMS's whole run); None for a set that was not scored."""
+        sets = self.document["sets"]
+        return {
+            s: ({w["criterion"]: {k: v for k, v in w.items() if k != "criterion"} for w in sets[s]["worst_runs"]}
+                if sets[s]["worst_runs"] is not None else None)
+            for s in SETS
+        }
+
     def criteria_frame(self):
         """:attr:`criteria` as a pandas DataFrame: one row per criterion (heading, unit, weight)
-        and one column per set, with each set's contribution to its K beside it."""
+        and one column per set, with each set's contribution to its K beside it, and the model
+        and the time that gave it (:attr:`worst_runs`)."""
         try:
             import pandas as pd
         except ImportError:
             raise ImportError("Result.criteria_frame needs pandas: pip install pandas") from None
         table = _armbench.criteria_table()
         sets = self.document["sets"]
+        worst_runs = self.worst_runs
         rows = []
         for c in table:
             row: Dict[str, Any] = {"criterion": c["key"], "heading": c["heading"], "unit": c["unit"], "weight": c["weight"]}
             for s in SETS:
-                crit, contrib = sets[s]["criteria"], sets[s]["contributions"]
+                crit, contrib, worst = sets[s]["criteria"], sets[s]["contributions"], worst_runs[s]
                 row[s] = crit[c["key"]] if crit else None
                 row[f"{s}_contribution"] = contrib[c["key"]] if contrib else None
+                where = worst[c["key"]] if worst else {}
+                row[f"{s}_model"] = where.get("model")
+                row[f"{s}_from_s"] = where.get("from_s")
+                row[f"{s}_to_s"] = where.get("to_s")
             rows.append(row)
         return pd.DataFrame(rows).set_index("criterion")
 

@@ -161,11 +161,35 @@ def test_a_result_explains_itself():
     assert r.verdict == "valid" and r.k_total == pytest.approx(182.6, abs=0.05)
     assert r.k_total == pytest.approx(0.6 * r.k_nom + r.k1 + 0.3 * r.k2, rel=1e-15)
     assert all(q.passed for q in r.requirements)
-    assert {m.model for m in r.margins} >= {"M_nom"} or {m.model for m in r.margins} >= {"nom"}
+    # One model vocabulary: keys everywhere, with labels beside them.
+    assert {(m.model, m.model_label) for m in r.margins} >= {("nom", "M_nom"), ("m2.10", "M2 #10")}
+    assert {(q.model, q.model_label) for q in r.requirements} >= {("nom", "M_nom"), ("m1.5", "M1 #5")}
+    assert {run["model"] for run in r.document["runs"]} >= {"nom", "m1.1"}
     assert "K_total" in r.report()
     frame = r.criteria_frame()
     assert list(frame.index[:3]) == ["e1", "e2", "e3"] and frame.loc["t_rms", "weight"] == 5.0
     assert frame["nom_contribution"].sum() == pytest.approx(r.k_nom, rel=1e-12)
+
+
+def test_each_figure_names_the_model_and_the_time_that_gave_it():
+    r = armbench.judge(armbench.Controller.builtin("pid"), noise=False, margins=False)
+    where = r.worst_runs
+    for s in ("nom", "m1", "m2"):
+        assert set(where[s]) == set(r.criteria[s])
+        for c, w in where[s].items():
+            assert 0.0 <= w["from_s"] <= w["to_s"] <= 55.0, (s, c, w)
+            # The named model's own figure is the set's.
+            doc = r.document["sets"][s]
+            own = doc if s == "nom" else next(m for m in doc["models"] if m["model"] == w["model"])
+            assert own["criteria"][c] == r.criteria[s][c], (s, c)
+    assert where["nom"]["t_max"]["model"] == "nom" and where["m1"]["e1"]["model"].startswith("m1.")
+    # T_MAX's instant is its peak, in the nominal run's trace.
+    t_max = where["nom"]["t_max"]["from_s"]
+    sim = armbench.simulate(armbench.Controller.builtin("pid"), "nom", noise=False)
+    k = int(round(t_max / 0.0005))
+    assert abs(sim.u[k]) == r.criteria["nom"]["t_max"]
+    frame = r.criteria_frame()
+    assert frame.loc["t_max", "m1_model"] == where["m1"]["t_max"]["model"]
 
 
 def test_plots_draw_the_judges_figures():
@@ -187,7 +211,7 @@ def test_plots_draw_the_judges_figures():
 def test_the_drawn_loop_margins_are_the_result_documents():
     # loop_response is a second path to SPEC §9's figures: it must give the judge's rows exactly.
     k = lqg_controller(10)
-    judged = [m for m in armbench.judge(k, noise=False).margins if m.model in ("M_nom", "nom")]
+    judged = [m for m in armbench.judge(k, noise=False).margins if m.model == "nom"]
     drawn = [r["margins"] for r in armbench.loop_response(k, "nom")]
     assert len(judged) == len(drawn) == 5
     for a, b in zip(judged, drawn):

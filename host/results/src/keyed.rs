@@ -6,6 +6,7 @@
 use schemars::{Schema, SchemaGenerator, json_schema};
 use serde::{Deserialize, Deserializer, Serializer, de};
 
+use armbench_core::criteria::Criterion;
 use armbench_core::evaluation::{RequirementKind, Roles, Scope, Verdict};
 use armbench_core::model::ModelId;
 
@@ -75,7 +76,21 @@ impl Keyed for Scope {
     }
 }
 
-/// A model by its key: `nom`, `m1.3`, `nom.gain_x2.5` (runs, traces).
+impl Keyed for Criterion {
+    const WHAT: &'static str = "a criterion";
+    fn all() -> Vec<Self> {
+        Criterion::ALL.to_vec()
+    }
+    fn to_key(&self) -> String {
+        self.key().into()
+    }
+    fn from_key(key: &str) -> Option<Self> {
+        Criterion::from_key(key)
+    }
+}
+
+/// A model by its key: `nom`, `m1.3`, `nom.gain_x2.5`: what every `model` field of a document
+/// holds.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
 pub struct ModelKey(pub ModelId);
 
@@ -98,7 +113,8 @@ impl std::fmt::Display for ModelKey {
     }
 }
 
-/// A model by its label: `M_nom`, `M1 #3`, `M_nom, delay x4` (requirements' worst model).
+/// A model by its label: `M_nom`, `M1 #3`, `M_nom, delay x4`, for people: a document's
+/// `model_label`, beside the key in `model`.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
 pub struct ModelLabel(pub ModelId);
 
@@ -182,6 +198,7 @@ mod tests {
         Scope::all().for_each(round_trip);
         ModelId::all().map(ModelKey).for_each(round_trip);
         ModelId::all().map(ModelLabel).for_each(round_trip);
+        Criterion::ALL.into_iter().for_each(round_trip);
     }
 
     #[test]

@@ -285,7 +285,7 @@ fn hex(bytes: &[u8]) -> String {
 }
 
 /// `schema` of a result document.
-pub const RESULT_SCHEMA: &str = "armbench-result/v4";
+pub const RESULT_SCHEMA: &str = "armbench-result/v5";
 /// `schema` of a trace document.
 pub const TRACES_SCHEMA: &str = "armbench-traces/v3";
 /// `schema` of a leaderboard.
@@ -418,6 +418,10 @@ pub struct ModelScoreDoc {
     #[serde(with = "keyed")]
     #[schemars(schema_with = "keyed::schema::<ModelKey>")]
     pub model: ModelKey,
+    /// `M1 #1` … `M2 #10`, for people.
+    #[serde(with = "keyed")]
+    #[schemars(schema_with = "keyed::schema::<ModelLabel>")]
+    pub model_label: ModelLabel,
     /// The run cost K of the model's run; null if the run was not scored.
     pub k: Option<f64>,
     /// The run's criteria; null if the run was not scored.
@@ -436,9 +440,57 @@ pub struct SetDoc {
     pub contributions: Option<CriteriaDoc>,
     /// Each criterion's share of k (its contribution over k).
     pub shares: Option<CriteriaDoc>,
+    /// Criterion by criterion in table order, the run `criteria` took its figure from and when
+    /// it happened there; null if a run of the set was not scored.
+    pub worst_runs: Option<Vec<WorstRunDoc>>,
     /// For M1/M2, every model in table order.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub models: Option<Vec<ModelScoreDoc>>,
+}
+
+/// Where a set's figure of one criterion came from: the model whose run gave it (for M1/M2
+/// the maximum over the ten; the first in table order among equals) and when, on the
+/// benchmark's clock (a secret schedule's pauses do not show).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[schemars(deny_unknown_fields)]
+pub struct WorstRunDoc {
+    /// `e1` … `t_rms`.
+    #[serde(with = "keyed")]
+    #[schemars(schema_with = "keyed::schema::<Criterion>")]
+    pub criterion: Criterion,
+    /// The run's model key (`nom`, `m1.3`, …).
+    #[serde(with = "keyed")]
+    #[schemars(schema_with = "keyed::schema::<ModelKey>")]
+    pub model: ModelKey,
+    /// Its label (`M_nom`, `M1 #3`, …), for people.
+    #[serde(with = "keyed")]
+    #[schemars(schema_with = "keyed::schema::<ModelLabel>")]
+    pub model_label: ModelLabel,
+    /// When the figure starts, s: a peak-to-peak's first extreme, a settling time's window
+    /// start, T_MAX's peak, T_RMS's 0.
+    pub from_s: f64,
+    /// When it ends, s: a peak-to-peak's second extreme, the instant the tool settled, T_MAX's
+    /// peak again, T_RMS's 55.
+    pub to_s: f64,
+}
+
+impl WorstRunDoc {
+    fn of(score: &SetScore) -> Option<Vec<WorstRunDoc>> {
+        let worst_at = score.worst_at.as_ref()?;
+        Some(
+            Criterion::ALL
+                .iter()
+                .zip(worst_at)
+                .map(|(&criterion, w)| WorstRunDoc {
+                    criterion,
+                    model: ModelKey(w.model),
+                    model_label: ModelLabel(w.model),
+                    from_s: w.span.from_s,
+                    to_s: w.span.to_s,
+                })
+                .collect(),
+        )
+    }
 }
 
 /// The score of each model set.
@@ -472,10 +524,14 @@ pub struct RequirementDoc {
     #[serde(with = "keyed")]
     #[schemars(schema_with = "keyed::schema::<Scope>")]
     pub scope: Scope,
-    /// The model with the worst figure (`M_nom`, `M1 #3`, …).
+    /// The model with the worst figure, by key (`nom`, `m1.3`, …).
+    #[serde(with = "keyed")]
+    #[schemars(schema_with = "keyed::schema::<ModelKey>")]
+    pub model: ModelKey,
+    /// Its label (`M_nom`, `M1 #3`, …), for people.
     #[serde(with = "keyed")]
     #[schemars(schema_with = "keyed::schema::<ModelLabel>")]
-    pub model: ModelLabel,
+    pub model_label: ModelLabel,
     /// The worst figure is below the limit.
     pub passed: bool,
     /// The worst figure (s, Nm, or mm of sustained oscillation); null if a run gave none.
@@ -492,7 +548,8 @@ impl From<&Requirement> for RequirementDoc {
             name: r.kind,
             controller: r.controller,
             scope: r.scope,
-            model: ModelLabel(r.model),
+            model: ModelKey(r.model),
+            model_label: ModelLabel(r.model),
             passed: r.passed,
             value: r.value,
             limit: r.limit,
@@ -568,6 +625,10 @@ pub struct RunDoc {
     #[serde(with = "keyed")]
     #[schemars(schema_with = "keyed::schema::<ModelKey>")]
     pub model: ModelKey,
+    /// Its label (`M_nom`, `M1 #1`, `M_nom, loop gain x2.5`, …), for people.
+    #[serde(with = "keyed")]
+    #[schemars(schema_with = "keyed::schema::<ModelLabel>")]
+    pub model_label: ModelLabel,
     /// The controller that ran: `R1`, `R2` or `R1=R2`.
     #[serde(with = "keyed")]
     #[schemars(schema_with = "keyed::schema::<Roles>")]
@@ -676,6 +737,7 @@ impl From<&RunResult> for RunDoc {
     fn from(r: &RunResult) -> Self {
         RunDoc {
             model: ModelKey(r.model),
+            model_label: ModelLabel(r.model),
             controller: r.roles,
             ended: match r.end {
                 RunEnd::Completed => RunEnded::Completed,
@@ -995,7 +1057,7 @@ impl ResultInputs {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
 #[schemars(deny_unknown_fields)]
 pub struct ResultDoc {
-    /// Always `armbench-result/v4` ([`RESULT_SCHEMA`]).
+    /// Always `armbench-result/v5` ([`RESULT_SCHEMA`]).
     #[schemars(extend("const" = RESULT_SCHEMA))]
     pub schema: String,
     /// The judge's version ([`JUDGE_VERSION`]).
@@ -1170,10 +1232,14 @@ pub struct MarginDoc {
     #[serde(with = "keyed")]
     #[schemars(schema_with = "keyed::schema::<Roles>")]
     pub controller: Roles,
-    /// `M_nom`, `M1 #3`, `M_nom, loop gain x2.5`, …
+    /// `nom`, `m1.3`, `nom.gain_x2.5`, …
+    #[serde(with = "keyed")]
+    #[schemars(schema_with = "keyed::schema::<ModelKey>")]
+    pub model: ModelKey,
+    /// Its label (`M_nom`, `M1 #3`, `M_nom, loop gain x2.5`, …), for people.
     #[serde(with = "keyed")]
     #[schemars(schema_with = "keyed::schema::<ModelLabel>")]
-    pub model: ModelLabel,
+    pub model_label: ModelLabel,
     /// The slope the gear spring was frozen at, Nm/rad.
     pub spring_slope_nm_per_rad: f64,
     /// The controller was identified as linear; if not, every figure is null.
@@ -1201,7 +1267,8 @@ impl MarginDoc {
     pub fn of(controller: Roles, model: armbench_core::model::ModelId, m: &armbench_core::margins::LoopMargins) -> Self {
         MarginDoc {
             controller,
-            model: ModelLabel(model),
+            model: ModelKey(model),
+            model_label: ModelLabel(model),
             spring_slope_nm_per_rad: m.spring_slope_nm_per_rad,
             linear: true,
             closed_loop_stable: Some(m.closed_loop_stable),
@@ -1253,7 +1320,8 @@ fn analysis_docs(evaluation: &Evaluation) -> (Vec<ControllerDoc>, Vec<MarginDoc>
                 for plant in LinearPlant::at_every_slope(&model.parameters()) {
                     margins.push(MarginDoc {
                         controller: *roles,
-                        model: ModelLabel(model),
+                        model: ModelKey(model),
+                        model_label: ModelLabel(model),
                         spring_slope_nm_per_rad: plant.spring_slope_nm_per_rad,
                         linear: false,
                         closed_loop_stable: None,
@@ -1277,12 +1345,14 @@ fn set_doc(score: &SetScore, with_models: bool) -> SetDoc {
         criteria: score.worst.as_ref().map(CriteriaDoc::from),
         contributions: score.worst.as_ref().map(|c| c.contributions().into()),
         shares: score.worst.as_ref().map(|c| c.shares().into()),
+        worst_runs: WorstRunDoc::of(score),
         models: with_models.then(|| {
             armbench_core::model::ModelId::all_of(score.set)
                 .into_iter()
                 .zip(&score.models)
                 .map(|(id, c)| ModelScoreDoc {
                     model: ModelKey(id),
+                    model_label: ModelLabel(id),
                     k: c.map(|c| c.cost()),
                     criteria: c.as_ref().map(CriteriaDoc::from),
                 })
@@ -1346,7 +1416,7 @@ impl ResultDoc {
     /// the entry (import names, paths, its manifest): it is made [one line](sanitise::one_line).
     pub fn not_judged(entry: EntryDoc, options: OptionsDoc, scenario: ScenarioDoc, reason: String) -> Self {
         let reason = sanitise::one_line(&reason, sanitise::MAX_REASON_CHARS);
-        let empty = || SetDoc { k: None, criteria: None, contributions: None, shares: None, models: None };
+        let empty = || SetDoc { k: None, criteria: None, contributions: None, shares: None, worst_runs: None, models: None };
         ResultDoc {
             schema: RESULT_SCHEMA.into(),
             judge_version: JUDGE_VERSION.into(),

@@ -93,6 +93,7 @@ pub fn render(entry: &str, evaluation: &Evaluation, options: ReportOptions) -> S
     );
 
     breakdown(&mut out, evaluation);
+    where_section(&mut out, evaluation);
     if let Some(example) = options.example {
         versus(&mut out, evaluation, example);
     }
@@ -262,6 +263,43 @@ fn breakdown(out: &mut String, evaluation: &Evaluation) {
             let _ = write!(out, "{:>7.1}%", shares[c] * 100.0);
         }
         let _ = writeln!(out);
+    }
+}
+
+/// Where each set's figure of each criterion came from: the model (for M1 and M2, the one of
+/// the ten that gave the maximum) and when, on the benchmark's clock: what to look for in the
+/// traces.
+fn where_section(out: &mut String, evaluation: &Evaluation) {
+    let sets: Vec<(&str, &SetScore)> = [("M_nom", &evaluation.nominal), ("M1 (max)", &evaluation.m1), ("M2 (max)", &evaluation.m2)]
+        .into_iter()
+        .filter(|(_, s)| s.worst_at.is_some())
+        .collect();
+    if sets.is_empty() {
+        return;
+    }
+    let _ = writeln!(
+        out,
+        "\nWhen each figure happened, s on the benchmark's clock, and on which model (e: its two extremes; \
+         Ts: the event and the settling; T_NOISE: its worst window's extremes; T_MAX: the peak)"
+    );
+    let mut line = format!("{:<14}", "");
+    for (label, _) in &sets {
+        line += &format!("{label:<26}");
+    }
+    let _ = writeln!(out, "{}", line.trim_end());
+    for c in Criterion::ALL {
+        let mut line = format!("{:<14}", c.heading());
+        for (_, score) in &sets {
+            let w = score.worst_at.as_ref().expect("filtered")[c as usize];
+            let when = if w.span.from_s == w.span.to_s {
+                format!("{:.4}", w.span.from_s)
+            } else {
+                format!("{:.4}–{:.4}", w.span.from_s, w.span.to_s)
+            };
+            let cell = if score.set == armbench_core::model::ModelSet::Nominal { when } else { format!("{} {when}", w.model) };
+            line += &format!("{cell:<26}");
+        }
+        let _ = writeln!(out, "{}", line.trim_end());
     }
 }
 

@@ -30,7 +30,7 @@ use crate::{
 /// leaderboard, entry manifest.
 pub fn schemas() -> Vec<(&'static str, Value)> {
     vec![
-        ("result-v4.json", written::<ResultDoc>(RESULT_SCHEMA, "armbench result of one entry")),
+        ("result-v5.json", written::<ResultDoc>(RESULT_SCHEMA, "armbench result of one entry")),
         (
             "traces-v3.json",
             written::<TracesDoc>(TRACES_SCHEMA, "armbench plot traces of one entry"),

@@ -30,8 +30,10 @@ fn the_example_pid_has_a_row_per_model_and_slope_with_section_9s_figures() {
     let d = document(&armbench_sdk::ExamplePid::new);
     let rows = d["margins"].as_array().unwrap();
     assert_eq!(rows.len(), ModelId::all().count() * 5);
-    let nominal: Vec<_> = rows.iter().filter(|r| r["model"] == "M_nom").collect();
+    // One vocabulary across the result: the model's key, with its label beside it.
+    let nominal: Vec<_> = rows.iter().filter(|r| r["model"] == "nom").collect();
     assert_eq!(nominal.len(), 5);
+    assert!(nominal.iter().all(|r| r["model_label"] == "M_nom"));
     let (soft, stiff) = (nominal[0], nominal[4]);
     assert!((soft["spring_slope_nm_per_rad"].as_f64().unwrap() - 100.0 / 6.0).abs() < 1e-9);
     assert_eq!(stiff["spring_slope_nm_per_rad"], 100.0);

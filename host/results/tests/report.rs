@@ -67,3 +67,33 @@ fn the_verdict_of_a_diverged_controller_names_the_divergence_first() {
         "{verdict}"
     );
 }
+
+#[test]
+fn each_sets_figure_names_the_run_that_gave_it_and_when() {
+    let factory = armbench_sdk::ExamplePid::new;
+    let e = Judge::new(JudgeOptions { noise: false, keep_traces: true, ..Default::default() })
+        .evaluate(Entry::single(&factory));
+    for score in [&e.nominal, &e.m1, &e.m2] {
+        let worst = score.worst.unwrap();
+        let worst_at = score.worst_at.expect("every run completed");
+        for c in Criterion::ALL {
+            let w = worst_at[c as usize];
+            let run = e.runs.iter().find(|r| r.model == w.model).expect("the named model's run");
+            // The named run has the set's figure itself: it is the maximum's source.
+            assert_eq!(run.criteria.unwrap()[c], worst[c], "{c:?} of {:?}", score.set);
+            assert!(w.span.from_s <= w.span.to_s && (0.0..=55.0).contains(&w.span.to_s));
+        }
+        // T_MAX's instant is the sample of the run's largest torque (no pause: run time is
+        // benchmark time).
+        let w = worst_at[Criterion::TMax as usize];
+        let run = e.runs.iter().find(|r| r.model == w.model).unwrap();
+        let u = &run.trace.as_ref().unwrap().motor_torque_nm;
+        let k = (w.span.from_s / 0.0005).round() as usize;
+        assert_eq!(u[k].abs(), worst[Criterion::TMax], "{:?}", score.set);
+    }
+    let text = render("pid", &e, ReportOptions::default());
+    let section = text.split("When each figure happened").nth(1).expect("the section");
+    let w = e.m1.worst_at.unwrap()[Criterion::TMax as usize];
+    let line = section.lines().find(|l| l.starts_with("T_MAX")).expect("a T_MAX row");
+    assert!(line.contains(&format!("{} {:.4}", w.model, w.span.from_s)), "{line}");
+}
