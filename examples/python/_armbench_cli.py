@@ -128,7 +128,7 @@ class Controller:
         self._doc = doc
 
     @staticmethod
-    def state_space(a, b, c, d, input: str = "error", output_limits=None) -> "Controller":
+    def state_space(a, b, c, d, input: str = "error", output_limits=None, anti_windup_gain=None) -> "Controller":
         a = np.atleast_2d(np.asarray(a, dtype=float))
         body = {
             "a": a.tolist() if a.size else [],
@@ -136,7 +136,10 @@ class Controller:
             "c": np.asarray(c, dtype=float).ravel().tolist(),
             "d": float(np.asarray(d, dtype=float).ravel()[0]),
         }
-        return Controller._with(input, output_limits, state_space=body)
+        ctrl = Controller._with(input, output_limits, state_space=body)
+        if anti_windup_gain is not None:
+            ctrl._doc["anti_windup_gain"] = np.asarray(anti_windup_gain, dtype=float).ravel().tolist()
+        return ctrl
 
     @staticmethod
     def transfer_function(num, den, input: str = "error", output_limits=None) -> "Controller":
