@@ -12,31 +12,61 @@ entries="$root/target/sample-entries"
 
 scripts/build-sample-controllers.sh "$modules"
 cargo build --release -p armbench -p armbench-leaderboard
-armbench="$root/target/release/armbench"
+# Cargo's own target directory (it honours CARGO_TARGET_DIR), as build-sample-controllers.sh finds it.
+target_dir="$(cargo metadata --no-deps --format-version 1 |
+    sed -n 's/.*"target_directory":"\([^"]*\)".*/\1/p')"
+[ -n "$target_dir" ] || { echo "error: could not find cargo's target directory" >&2; exit 1; }
+armbench="$target_dir/release/armbench"
 
 # One entry folder per sample controller: the module next to its manifest.
 rm -rf "$entries"
-make_entry() { # id name file
-    mkdir -p "$entries/$1"
-    cp "$modules/$3" "$entries/$1/"
+write_manifest() { # id name file team source_url
     cat > "$entries/$1/entry.json" <<JSON
 {
   "name": "$2",
-  "team": "armbench samples",
+  "team": "$4",
   "r1": "$3",
   "r2": "$3",
-  "source_url": "https://example.invalid/armbench/sample-controllers"
+  "source_url": "$5"
 }
 JSON
+}
+make_entry() { # id name file
+    mkdir -p "$entries/$1"
+    cp "$modules/$3" "$entries/$1/"
+    write_manifest "$1" "$2" "$3" "armbench samples" "https://example.invalid/armbench/sample-controllers"
 }
 make_entry pid-rust "Example PID (Rust, armbench SDK)" sample_pid.wasm
 make_entry pid-wat "Example PID (hand-written WAT)" pid.wat
 make_entry filtered-pid "Filtered PID (Rust, armbench SDK)" sample_filtered_pid.wasm
+
+# The Python design gallery's committed documents as reference rows, each built to the module
+# the judge itself builds from a document (so the row's figures are the gallery README's).
+# A search's interrupted checkpoint (*.partial.json) is not a design.
+gallery_name() { # document stem
+    case "$1" in
+        pid_notch) echo "Gallery: loop-shaped PID with notch (Python)" ;;
+        lqg) echo "Gallery: LQG (Python)" ;;
+        tuned) echo "Gallery: LQG tuned by CMA-ES (Python)" ;;
+        best) echo "Gallery: modal CMA-ES, 9.5 Nm clip (Python)" ;;
+        windup) echo "Gallery: anti-windup, 8.25 Nm clip (Python)" ;;
+        *) echo "Gallery: $1 (Python)" ;;
+    esac
+}
+for doc in "$root"/examples/python/*.json; do
+    stem="$(basename "$doc" .json)"
+    case "$stem" in *.partial) continue ;; esac
+    id="gallery-${stem//_/-}"
+    mkdir -p "$entries/$id"
+    "$armbench" build-controller "$doc" -o "$entries/$id/$stem.wasm"
+    write_manifest "$id" "$(gallery_name "$stem")" "$stem.wasm" "armbench gallery" \
+        "https://example.invalid/armbench/examples/python"
+done
 
 echo "== the Rust sample PID, judged alone =="
 "$armbench" judge "$modules/sample_pid.wasm" || true
 
 echo "== batch of the sample entries =="
 "$armbench" batch "$entries" --out "$out"
-"$root/target/release/armbench-leaderboard" "$out"
+"$target_dir/release/armbench-leaderboard" "$out"
 echo "leaderboard JSON: $out/leaderboard.json"
