@@ -1,5 +1,5 @@
 """best.json's controller with its estimator told the clipped torque, the clip lowered to
-8.25 Nm, and then reshaped by CMA-ES on K_total.
+8.25 Nm, and then reshaped by CMA-ES on K_total averaged over other noise seeds.
 
 best.json clips its torque at 9.5 Nm, but the clip is a plain one: the controller's state moves
 as if the unclipped torque had been applied, so while the clip acts its estimate of the plant
@@ -11,17 +11,21 @@ LQG, reshaped), and its estimate's torque input is the column G = [gu; 0] of the
 applied, which is what it would do had it been designed with the clip in view. Here L is that
 column brought to best.json's modal coordinates, times a scale the search may move.
 
-With the estimator kept honest, the clip can be lowered: T_MAX (the reply to the 5 Nm tool
-pulse while the gear is soft) and T_RMS fall on every model, and the settling of M1/M2 holds
-down to about 7 Nm. OUTPUT_LIMIT_NM is 8.25 Nm: the lowest of the clips tried that scores well
-(7.75 to 9 Nm all score within 1.3 of one another and are all valid), 1.5 Nm above the edge where
-M2 #5 stops settling (6.5 Nm).
+With the estimator kept honest, the clip can be lowered, and T_MAX (the reply to the 5 Nm tool
+pulse while the gear is soft, the largest single cost) falls with it on every model. With
+best.json's controller and L = G, clips of 9.5, 9, 8.75, 8.25 and 7.75 Nm score 127.09, 126.04,
+125.52, 124.92 and 126.16 (all valid; best.json's plain 9.5 Nm clip scores 128.82, and without
+the anti-windup 8.25 Nm misses M1 #7's settling); 7 Nm is still valid (138.0) and 6.75 Nm is
+not (M2 #7 no longer settles). OUTPUT_LIMIT_NM is the best of those, 1.25 Nm above the last
+valid clip tried.
 
 Then CMA-ES (as best.py: every complex pole pair's log(1 - |z|) and log(arg z), every modal C
-entry and D, now relative to best.json's, and the log of L's scale) on the judge's K_total,
-each generation judged together with `armbench.judge_many`; candidates are screened and
-penalised as in tuned.py. The anti-windup changes nothing while the clip does not act, so the
-frozen-slope screen is the same as best.py's.
+entry and D, now relative to best.json's, and the log of L's scale, from START_GAIN_SCALE), each
+generation judged together with `armbench.judge_many`; candidates are screened and penalised as
+in tuned.py, and a candidate's score is its K_total averaged over SEARCH_SEEDS, noise
+realisations other than the benchmark's (see there why). The anti-windup changes nothing while
+the clip does not act, so the frozen-slope screen is best.py's, with the clipped controller
+asked to be stable by itself besides.
 
     python windup.py                # the search that gave the committed windup.json, then the report
     python windup.py --budget 24    # a short search: what CI runs
@@ -46,6 +50,16 @@ armbench = g.armbench
 
 # The torque the controller never asks beyond (see the docstring for the choice).
 OUTPUT_LIMIT_NM = 8.25
+# L's scale the search starts from, relative to G: with best.json's controller and the 8.25 Nm
+# clip, 1.0, 1.1, 1.2, 1.3 and 1.38 score 124.92, 124.85, 124.79, 124.74 and 124.81, and over
+# the audit's eight other noise seeds 125.00, 124.95, 124.92, 124.86 and 124.81 on average;
+# beyond 1.38 the clipped controller is itself unstable (above).
+START_GAIN_SCALE = 1.3
+# The noise realisations the search scores candidates on: never the benchmark's own (2004), and
+# none of the audit's (derived from its key). Scored on the benchmark's seed, as best.py is,
+# the search chose noise: its best candidate scored 124.67 there but 125.04 on average over the
+# audit's eight other seeds, against 124.74 and 124.86 for its start.
+SEARCH_SEEDS = (1, 2, 3, 4)
 
 
 def tuned_added_damping() -> float:
@@ -115,7 +129,7 @@ def dimension(b) -> int:
 
 def candidate(theta: np.ndarray, b, column):
     """The (A, B, C, D) and the anti-windup gain L of the search variables theta (all zero:
-    best.json's controller with L = G)."""
+    best.json's controller with L = G; the search starts at L = START_GAIN_SCALE G)."""
     return best.candidate(theta[:-1], b), column * np.exp(theta[-1])
 
 
@@ -139,19 +153,25 @@ def search(budget: int, seed: int, popsize: int, sigma: float, checkpoint=None):
 
     b, column = base()
     x0 = np.zeros(dimension(b))
+    x0[-1] = np.log(START_GAIN_SCALE)
     es = cma.CMAEvolutionStrategy(x0, sigma, {"seed": seed, "popsize": popsize, "maxfevals": budget, "verbose": -9})
-    # The start itself is judged first: the search returns nothing worse than best.json with L = G.
-    best_x, best_f = x0, tuned.objective(armbench.judge(make(*candidate(x0, b, column)), noise=True, margins=False))
-    print(f"  start (best.json, L = G, clip {OUTPUT_LIMIT_NM} Nm): {best_f:.3f}", flush=True)
+    def scores(ctrls):
+        """Each candidate's objective (tuned.py's) averaged over SEARCH_SEEDS."""
+        runs = [armbench.judge_many(ctrls, noise=True, seed=s, margins=False) for s in SEARCH_SEEDS]
+        return [float(np.mean([tuned.objective(r) for r in rs])) for rs in zip(*runs)]
+
+    # The start itself is judged first: the search returns nothing worse than best.json with its L.
+    best_x, best_f = x0, scores([make(*candidate(x0, b, column))])[0]
+    print(f"  start (best.json, L = {START_GAIN_SCALE} G, clip {OUTPUT_LIMIT_NM} Nm): {best_f:.3f} "
+          f"(mean K_total over seeds {', '.join(map(str, SEARCH_SEEDS))})", flush=True)
     while not es.stop():
         xs = es.ask()
         cands = [candidate(np.asarray(x), b, column) for x in xs]
         slow = [too_slow(*c) for c in cands]
         judged = [i for i, s in enumerate(slow) if s == 0.0]
-        results = armbench.judge_many([make(*cands[i]) for i in judged], noise=True, margins=False)
         fs = [tuned.SLOW_LOOP_PENALTY + 1e5 * s for s in slow]
-        for i, r in zip(judged, results):
-            fs[i] = tuned.objective(r)
+        for i, f in zip(judged, scores([make(*cands[i]) for i in judged])):
+            fs[i] = f
         es.tell(xs, fs)
         i = int(np.argmin(fs))
         if fs[i] < best_f:
@@ -186,10 +206,10 @@ def clip_report(ctrl) -> None:
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--budget", type=int, default=600, help="candidates (default 600)")
+    parser.add_argument("--budget", type=int, default=360, help="candidates (default 360)")
     parser.add_argument("--seed", type=int, default=1, help="CMA-ES seed")
     parser.add_argument("--popsize", type=int, default=12)
-    parser.add_argument("--sigma", type=float, default=0.01, help="initial step (log units / relative)")
+    parser.add_argument("--sigma", type=float, default=0.005, help="initial step (log units / relative)")
     parser.add_argument("--out", type=pathlib.Path, default=g.HERE / "windup.json")
     args = parser.parse_args()
 
