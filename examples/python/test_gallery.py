@@ -20,7 +20,7 @@ import gallery as g
 # Every design script writes the document of its name: the committed results.
 DESIGNS = sorted(p.stem for p in g.HERE.glob("*.json"))
 # The shortest run of each script that still does the whole design.
-SHORT_ARGUMENTS = {"tuned": ["--budget", "24"], "best": ["--budget", "24"]}
+SHORT_ARGUMENTS = {"tuned": ["--budget", "24"], "best": ["--budget", "24"], "windup": ["--budget", "24"]}
 
 
 def readme_k_total() -> dict[str, float]:
