@@ -195,10 +195,12 @@ class Result:
         self.runs = doc["runs"]
 
 
-def _judge_args(noise: bool, audit: bool, seeds: int) -> list[str]:
+def _judge_args(noise: bool, audit: bool, seeds: int, seed=None) -> list[str]:
     args = ["--json"]
     if not noise:
         args.append("--no-noise")
+    if seed is not None:
+        args += ["--seed", str(int(seed))]
     if audit:
         args.append("--audit")
     if seeds >= 2:
@@ -206,22 +208,23 @@ def _judge_args(noise: bool, audit: bool, seeds: int) -> list[str]:
     return args
 
 
-def judge(ctrl: Controller, noise: bool = True, margins: bool = True, audit: bool = False, seeds: int = 0) -> Result:
+def judge(ctrl: Controller, noise: bool = True, margins: bool = True, audit: bool = False, seeds: int = 0,
+          seed=None) -> Result:
     """Judges one controller as R1 and R2. The CLI always computes the margins (`margins` only
     matters to the package, which can skip them)."""
     with tempfile.TemporaryDirectory() as tmp:
         wasm = pathlib.Path(tmp) / "controller.wasm"
         ctrl.to_wasm(wasm)
         # Exit 1 is "judged, a requirement missed": still a result.
-        done = _run(["judge", str(wasm), *_judge_args(noise, audit, seeds)], accept=(0, 1))
+        done = _run(["judge", str(wasm), *_judge_args(noise, audit, seeds, seed)], accept=(0, 1))
         return Result(json.loads(done.stdout))
 
 
-def judge_many(ctrls: list[Controller], noise: bool = True, margins: bool = False) -> list[Result]:
+def judge_many(ctrls: list[Controller], noise: bool = True, margins: bool = False, seed=None) -> list[Result]:
     """judge() of each controller, in order, two processes at a time."""
     workers = max(1, int(os.environ.get("ARMBENCH_JOBS", "2")))
     with concurrent.futures.ThreadPoolExecutor(max_workers=workers) as pool:
-        return list(pool.map(lambda c: judge(c, noise=noise, margins=margins), ctrls))
+        return list(pool.map(lambda c: judge(c, noise=noise, margins=margins, seed=seed), ctrls))
 
 
 def simulate(ctrl: Controller, run: str = "nom", noise: bool = True):
