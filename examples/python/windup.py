@@ -187,10 +187,11 @@ def search(budget: int, seed: int, popsize: int, sigma: float, checkpoint=None):
 def clip_report(ctrl) -> None:
     """Where the clip acts: per run (noise on), the time at the clip, in how many spells, the
     longest, and the torque's sample-to-sample change (RMS and largest); the runs that never
-    reach the clip are counted, not listed."""
+    reach the clip are named together at the end."""
     never = []
     for run in armbench.models():
-        u = np.asarray(armbench.simulate(ctrl, run=run, noise=True).u)
+        _, _, u, *_ = armbench.simulate(ctrl, run=run, noise=True)  # t, y, u, …
+        u = np.asarray(u)
         at = np.abs(u) >= OUTPUT_LIMIT_NM - 1e-12
         if not at.any():
             never.append(run)
