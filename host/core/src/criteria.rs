@@ -246,6 +246,14 @@ fn window(a_s: f64, b_s: f64) -> std::ops::RangeInclusive<usize> {
 /// several zeros may differ, and `hi - lo` does not depend on it unless both are zero. That
 /// case (a result of zero) is done again in order.
 pub(crate) fn peak_to_peak(values: &[f64]) -> f64 {
+    let (lo, hi) = extreme_values(values);
+    let range = hi - lo;
+    if range == 0.0 { peak_to_peak_in_order(values) } else { range }
+}
+
+/// The smallest and largest values (up to the sign of a zero, see [`peak_to_peak`]), in eight
+/// interleaved chains.
+fn extreme_values(values: &[f64]) -> (f64, f64) {
     const CHAINS: usize = 8;
     let mut lo = [f64::INFINITY; CHAINS];
     let mut hi = [f64::NEG_INFINITY; CHAINS];
@@ -264,10 +272,7 @@ pub(crate) fn peak_to_peak(values: &[f64]) -> f64 {
         lo[j] = if v < lo[j] { v } else { lo[j] };
         hi[j] = if v > hi[j] { v } else { hi[j] };
     }
-    let lo = lo.into_iter().fold(f64::INFINITY, f64::min);
-    let hi = hi.into_iter().fold(f64::NEG_INFINITY, f64::max);
-    let range = hi - lo;
-    if range == 0.0 { peak_to_peak_in_order(values) } else { range }
+    (lo.into_iter().fold(f64::INFINITY, f64::min), hi.into_iter().fold(f64::NEG_INFINITY, f64::max))
 }
 
 /// `max - min` folded from the first value to the last: the definition.
@@ -301,14 +306,11 @@ fn largest_magnitude(values: &[f64]) -> f64 {
 
 /// Time from the window's start to the first sample after the last one outside the band.
 fn settling_time_s(z_mm: &[f64], window: std::ops::RangeInclusive<usize>, centre_mm: f64, band_mm: f64) -> f64 {
-    settling_samples(z_mm, window, centre_mm, band_mm) as f64 * SAMPLE_TIME_S
-}
-
-/// Samples from the window's start to the first one after the last outside the band (0: none
-/// outside).
-fn settling_samples(z_mm: &[f64], window: std::ops::RangeInclusive<usize>, centre_mm: f64, band_mm: f64) -> usize {
     // rposition counts from the window's start, so `last_outside + 1` samples have elapsed.
-    z_mm[window].iter().rposition(|z| (z - centre_mm).abs() > band_mm).map_or(0, |last_outside| last_outside + 1)
+    match z_mm[window].iter().rposition(|z| (z - centre_mm).abs() > band_mm) {
+        Some(last_outside) => (last_outside + 1) as f64 * SAMPLE_TIME_S,
+        None => 0.0,
+    }
 }
 
 impl BandCentre {
@@ -406,49 +408,47 @@ pub struct Span {
 }
 
 impl Measure {
-    /// When [`Measure::evaluate`]'s figure happened on this run ([`Span`]).
-    pub fn span(self, trace: &Trace, set: ModelSet, schedule: &Schedule) -> Span {
+    /// When [`Measure::evaluate`]'s figure `value` happened on this run ([`Span`]). Given the
+    /// figure, finding it is a search for where the trace takes it, cheaper than a second
+    /// evaluation.
+    pub fn span(self, value: f64, trace: &Trace, schedule: &Schedule) -> Span {
         let z = &trace.tool_position_mm;
         let u = &trace.motor_torque_nm;
         let at = |j: usize| schedule.benchmark_time_s(j);
-        // The first samples of a window's smallest and largest values, as run indices.
+        let first_at = |values: &[f64], target: f64| values.iter().position(|&v| v == target).unwrap_or(0);
+        // The first samples of a window's smallest and largest values, in order, as times.
         let extremes = |values: &[f64], window: std::ops::RangeInclusive<usize>| {
-            let first = *window.start();
+            let start = *window.start();
             let part = &values[window];
-            let (lo, hi) = part.iter().enumerate().fold((0, 0), |(lo, hi), (i, &v)| {
-                (if v < part[lo] { i } else { lo }, if v > part[hi] { i } else { hi })
-            });
-            let (a, b) = (first + lo.min(hi), first + lo.max(hi));
-            Span { from_s: at(a), to_s: at(b) }
+            let (lo, hi) = extreme_values(part);
+            let (a, b) = (first_at(part, lo), first_at(part, hi));
+            Span { from_s: at(start + a.min(b)), to_s: at(start + a.max(b)) }
         };
         match self {
             ToolPeakToPeak { from_s, to_s } => extremes(z, schedule.window(from_s, to_s)),
-            SettlingTime { from_s, until_s, centre } => {
-                // The instant is the figure's own: the window's start plus the settling time.
-                let window = schedule.window(from_s, until_s);
-                let first = *window.start();
-                let settled = first + settling_samples(z, window, centre.of(z), set.settling_band_mm());
-                Span { from_s: at(first), to_s: at(settled) }
+            SettlingTime { from_s, until_s, .. } => {
+                // The instant is the figure's own: the window's start plus the settling time,
+                // a whole number of samples.
+                let start = *schedule.window(from_s, until_s).start();
+                let settled = start + (value / SAMPLE_TIME_S).round() as usize;
+                Span { from_s: at(start), to_s: at(settled) }
             }
             Measure::TorquePeakToPeak { windows_s } => {
-                // The first window with the largest peak-to-peak, as the figure's fold keeps it.
-                let windows = windows_s.iter().map(|&(a, b)| schedule.window(a, b));
-                let worst = windows
-                    .clone()
-                    .map(|w| peak_to_peak(&u[w]))
-                    .enumerate()
-                    .fold((0, f64::NEG_INFINITY), |(i, m), (j, v)| if v > m { (j, v) } else { (i, m) })
-                    .0;
-                extremes(u, windows.clone().nth(worst).expect("a torque-noise window"))
+                // The first window with the figure, as the figure's fold keeps it.
+                let window = windows_s
+                    .iter()
+                    .map(|&(a, b)| schedule.window(a, b))
+                    .find(|w| peak_to_peak(&u[w.clone()]) == value)
+                    .unwrap_or_else(|| schedule.window(windows_s[0].0, windows_s[0].1));
+                extremes(u, window)
             }
             Measure::TorquePeak => {
-                let peak = u.iter().enumerate().fold(0, |k, (j, v)| if v.abs() > u[k].abs() { j } else { k });
+                let peak = u.iter().position(|v| v.abs() == value).unwrap_or(0);
                 Span { from_s: at(peak), to_s: at(peak) }
             }
             Measure::TorqueRms => Span { from_s: 0.0, to_s: sample_time_s(SAMPLES - 1) },
         }
     }
-
 }
 
 /// The criteria of one run, indexed by [`Criterion`].
@@ -526,9 +526,9 @@ impl Criteria {
 pub struct Spans([Span; Criterion::COUNT]);
 
 impl Spans {
-    /// The spans of a complete run of a model of `set` on `schedule`.
-    pub fn of_run_on(trace: &Trace, set: ModelSet, schedule: &Schedule) -> Spans {
-        Spans(CRITERIA.map(|spec| spec.measure.span(trace, set, schedule)))
+    /// The spans of a complete run on `schedule` whose figures are `criteria`.
+    pub fn of_run_on(trace: &Trace, criteria: &Criteria, schedule: &Schedule) -> Spans {
+        Spans(std::array::from_fn(|i| CRITERIA[i].measure.span(criteria.0[i], trace, schedule)))
     }
 }
 
@@ -710,7 +710,9 @@ mod tests {
         ])
         .unwrap();
         for schedule in [Schedule::standard(), paused] {
-            let spans = Spans::of_run_on(&marked_run(&schedule), ModelSet::M1, &schedule);
+            let run = marked_run(&schedule);
+            let criteria = Criteria::of_run_on(&run, ModelSet::M1, &schedule);
+            let spans = Spans::of_run_on(&run, &criteria, &schedule);
             let span = |c: Criterion| (spans[c].from_s, spans[c].to_s);
             // A peak-to-peak: its two extremes in order (the trough at 6 s, the peak at 6.25 s).
             assert_eq!(span(Criterion::E2), (6.0, 6.25));
