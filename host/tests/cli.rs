@@ -235,7 +235,7 @@ fn the_report_and_the_document_show_the_differences_from_the_example_pid() {
 }
 
 #[test]
-fn fast_judges_the_same_costs_and_verdict_without_margins_or_the_example_comparison() {
+fn fast_judges_the_same_costs_and_verdict_without_margins_the_fingerprint_or_the_example_comparison() {
     use armbench_results::ResultDoc;
     let judge = |extra: &[&str]| -> ResultDoc {
         let mut args = vec!["judge", "--builtin", "pid", "--json"];
@@ -252,6 +252,8 @@ fn fast_judges_the_same_costs_and_verdict_without_margins_or_the_example_compari
     assert_eq!((fast.verdict, &fast.fuel), (full.verdict, &full.fuel));
     assert!(!full.margins.is_empty() && !full.controllers.is_empty() && full.versus_example_pid.is_some());
     assert!(fast.margins.is_empty() && fast.controllers.is_empty() && fast.versus_example_pid.is_none());
+    // The copy mark's fingerprint is a ranking's, not an optimiser's.
+    assert!(full.torque_fingerprint_sha256.is_some() && fast.torque_fingerprint_sha256.is_none());
 
     let (code, report, _) = armbench(&["judge", "--builtin", "pid", "--fast"]);
     assert_eq!(code, armbench::exit_code::VALID);

@@ -47,6 +47,7 @@ fn judge_options(o: OptionsDoc) -> Option<JudgeOptions> {
         audit: false,
         seeds: 0,
         margins: false,
+        fingerprint: false,
     })
 }
 

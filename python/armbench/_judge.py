@@ -174,7 +174,9 @@ def judge(
 ) -> Result:
     """Judges an entry as ``armbench judge`` does: ``r1`` on M_nom, ``r2`` (``r1`` when not
     given) on M_nom, M1 and M2, with every requirement, the stability verdicts and (with
-    ``margins``) the linear analysis. ``noise=False`` gives SPEC §8's deterministic figures;
+    ``margins``) the linear analysis. ``margins=False`` is the CLI's cost-only ``--fast``: the
+    same runs, costs and verdict without the linear analysis and the torque fingerprint
+    (``torque_fingerprint_sha256`` is None). ``noise=False`` gives SPEC §8's deterministic figures;
     ``seed`` another noise realisation; ``audit`` the rule-breaker audit; ``seeds=N`` the spread
     over N more noise seeds; ``secret`` a secret scenario (official judging). The interpreter
     lock is released while judging."""
@@ -200,7 +202,8 @@ def judge_many(
 ) -> List[Result]:
     """Judges a population in one call, in parallel over the machine's cores: what an optimiser
     calls once per generation. Each item is a controller (R1 = R2) or a pair ``(r1, r2)``.
-    ``margins`` is off by default (the linear analysis enters no cost or verdict)."""
+    ``margins`` is off by default: the cost-only mode of :func:`judge` (the linear analysis and
+    the torque fingerprint enter no cost or verdict)."""
     items: List[Tuple[Controller, Optional[Controller]]] = []
     for i, c in enumerate(controllers):
         if isinstance(c, tuple):

@@ -66,6 +66,8 @@ fn request(
         audit,
         seeds: seeds as usize,
         margins,
+        // The cost-only mode (`margins=False`, the CLI's `--fast`) drops the fingerprint too.
+        fingerprint: margins,
         keep_traces,
         ..JudgeOptions::default()
     };

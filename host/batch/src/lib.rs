@@ -166,6 +166,8 @@ impl BatchOptions {
             audit: self.audit,
             seeds: self.seeds,
             margins: self.margins,
+            // A ranking marks copies by it, whatever else is skipped.
+            fingerprint: true,
         }
     }
 }

@@ -165,6 +165,11 @@ pub struct JudgeOptions {
     /// that only reads the costs turns it off (`armbench judge --fast`); every run, figure and
     /// verdict is the same either way.
     pub margins: bool,
+    /// Hash each run's torque ([`RunResult::torque_sha256`], [`Evaluation::torque_fingerprint`]):
+    /// what marks a copy in a ranking. It enters no cost and no verdict, and hashing every
+    /// sample's torque is a sixth of a noise-free judgement's time, so a cost-only judgement
+    /// for an optimiser turns it off; a batch never does.
+    pub fingerprint: bool,
 }
 
 impl JudgeOptions {
@@ -189,6 +194,7 @@ impl Default for JudgeOptions {
             audit: false,
             seeds: 0,
             margins: true,
+            fingerprint: true,
         }
     }
 }
@@ -223,8 +229,9 @@ pub struct RunResult {
     /// Present when [`JudgeOptions::keep_traces`] is set.
     pub trace: Option<Trace>,
     /// SHA-256 of the torque the run applied ([`torque_sha256`]), kept whether or not the
-    /// trace is: what tells two entries whose runs are the same bit for bit.
-    pub torque_sha256: [u8; 32],
+    /// trace is: what tells two entries whose runs are the same bit for bit. `None` when
+    /// [`JudgeOptions::fingerprint`] is off.
+    pub torque_sha256: Option<[u8; 32]>,
 }
 
 /// SHA-256 of a run's torque sequence: every sample's clamped torque as its `f64` bits,
@@ -557,7 +564,8 @@ impl Evaluation {
     /// [`RunResult::torque_sha256`] in the order of [`Evaluation::runs`]. Two entries with the
     /// same fingerprint applied the same torque, bit for bit, in every run (so every figure
     /// and verdict of theirs is the same). `None` for a disqualified entry: runs that stopped
-    /// at a failure say little about the controller, and two broken entries would match.
+    /// at a failure say little about the controller, and two broken entries would match; and
+    /// when judged without [`JudgeOptions::fingerprint`].
     pub fn torque_fingerprint(&self) -> Option<[u8; 32]> {
         use sha2::{Digest, Sha256};
         if self.disqualification.is_some() {
@@ -565,7 +573,7 @@ impl Evaluation {
         }
         let mut hasher = Sha256::new();
         for run in &self.runs {
-            hasher.update(run.torque_sha256);
+            hasher.update(run.torque_sha256?);
         }
         Some(hasher.finalize().into())
     }
@@ -816,7 +824,7 @@ impl Judge {
         let completed = end == RunEnd::Completed;
         let set = planned.model.set();
         let criteria = completed.then(|| Criteria::of_run_on(&record.trace, set, schedule));
-        let spans = completed.then(|| Spans::of_run_on(&record.trace, set, schedule));
+        let spans = criteria.as_ref().map(|c| Spans::of_run_on(&record.trace, c, schedule));
         let step_cost = match (record.step_cost, companion.as_ref().and_then(|c| c.step_cost)) {
             (Some(a), Some(b)) => Some(a.merge(b)),
             (a, b) => a.or(b),
@@ -824,7 +832,7 @@ impl Judge {
         if let Some(companion) = companion {
             companion.trace.recycle();
         }
-        let torque_sha256 = torque_sha256(&record.trace.motor_torque_nm);
+        let torque_sha256 = self.options.fingerprint.then(|| torque_sha256(&record.trace.motor_torque_nm));
         let trace = if self.options.keep_traces {
             Some(record.trace)
         } else {
@@ -880,9 +888,9 @@ impl Judge {
 
     /// The options the example PID is judged with beside an entry judged with `options`: the
     /// same, less what the comparison with it never reads (its audit, its spread, its traces,
-    /// its linear analysis).
+    /// its linear analysis, its fingerprint).
     pub fn example_options(options: JudgeOptions) -> JudgeOptions {
-        JudgeOptions { audit: false, seeds: 0, keep_traces: false, margins: false, ..options }
+        JudgeOptions { audit: false, seeds: 0, keep_traces: false, margins: false, fingerprint: false, ..options }
     }
 
     /// The organisers' example PID (SPEC §7) judged on this judge's scenario with
@@ -898,7 +906,7 @@ impl Judge {
     pub fn example_from_own(evaluation: &Evaluation) -> Evaluation {
         Evaluation {
             options: Self::example_options(evaluation.options),
-            runs: evaluation.runs.iter().map(|r| RunResult { trace: None, ..r.clone() }).collect(),
+            runs: evaluation.runs.iter().map(|r| RunResult { trace: None, torque_sha256: None, ..r.clone() }).collect(),
             analysis: Vec::new(),
             audit: None,
             noise_spread: None,

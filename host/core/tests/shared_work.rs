@@ -3,7 +3,7 @@
 //! taken from the evaluation, reused trace buffers.
 
 use armbench_core::audit::audit;
-use armbench_core::evaluation::{Costs, Entry, Integrator, Judge, JudgeOptions};
+use armbench_core::evaluation::{Costs, Entry, Evaluation, Integrator, Judge, JudgeOptions, RunResult};
 use armbench_core::noise::BENCHMARK_SEED;
 use armbench_core::schedule::Schedule;
 use armbench_core::secret::{Scenario, ScenarioKey, ScenarioKind};
@@ -98,8 +98,13 @@ fn without_margins_the_runs_costs_and_verdict_are_the_same_and_there_is_no_linea
     let (a, b) = (ExamplePid::new, ExamplePid::new);
     for entry in [Entry::single(&a), Entry::pair(&a, &b)] {
         let full = Judge::new(JudgeOptions::default()).evaluate(entry);
-        let fast = Judge::new(JudgeOptions { margins: false, ..JudgeOptions::default() }).evaluate(entry);
-        assert_eq!(without_analysis(&fast), without_analysis(&full));
+        let fast = Judge::new(JudgeOptions { margins: false, fingerprint: false, ..JudgeOptions::default() }).evaluate(entry);
+        let unhashed = |e: &Evaluation| Evaluation {
+            runs: e.runs.iter().map(|r| RunResult { torque_sha256: None, ..r.clone() }).collect(),
+            ..e.clone()
+        };
+        assert_eq!(without_analysis(&fast), without_analysis(&unhashed(&full)));
+        assert!(full.torque_fingerprint().is_some() && fast.torque_fingerprint().is_none());
         assert!(!full.analysis.is_empty(), "the default judges the linear analysis");
         assert!(fast.analysis.is_empty());
         assert!(!fast.options.margins && full.options.margins, "each records how it was judged");

@@ -1112,7 +1112,8 @@ pub struct ResultDoc {
     /// The fingerprint of the torque of every judged run (hex): SHA-256 over, run by run in
     /// the order of `runs`, the SHA-256 of the run's clamped torque, each sample's `f64` bits
     /// little-endian. Two entries with the same fingerprint gave the same torque in every run,
-    /// bit for bit. Null when the entry was disqualified or not judged.
+    /// bit for bit. Null when the entry was disqualified or not judged, or judged cost-only
+    /// (`judge --fast`).
     #[serde(default)]
     pub torque_fingerprint_sha256: Option<String>,
 }

@@ -50,9 +50,10 @@ pub struct JudgeArgs {
     #[arg(long)]
     per_model: bool,
     /// The cost-only mode, for optimisers: the same runs, costs and verdict, without what
-    /// enters neither: the linear analysis (identification and loop margins) and the example
-    /// PID judged alongside for the comparison (the result's `options.margins` is false and
-    /// its `versus_example_pid` null).
+    /// enters neither: the linear analysis (identification and loop margins), the torque
+    /// fingerprint that marks copies in a ranking, and the example PID judged alongside for the
+    /// comparison (the result's `options.margins` is false, its `versus_example_pid` and
+    /// `torque_fingerprint_sha256` null).
     #[arg(long)]
     fast: bool,
     /// Write every run's tool position and torque (min/max per 50 ms) to this JSON file.
@@ -241,6 +242,7 @@ pub fn run(args: JudgeArgs) -> Result<i32> {
         audit: args.integrity.audit(),
         seeds: args.integrity.seeds(),
         margins: !args.fast,
+        fingerprint: !args.fast,
     };
     let scenario = args.integrity.scenario()?.unwrap_or_else(|| Scenario::standard(args.seed));
     let judge = Judge::on(options, scenario);
