@@ -16,7 +16,7 @@ tuned.py does (every frozen-slope loop of all 23 models must decay as fast as th
 stability check asks; a missed requirement costs 1000).
 
     python best.py                  # the search that gave the committed best.json, then the report
-    python best.py --budget 24      # two generations: what CI runs
+    python best.py --budget 12      # one generation: what CI runs
 """
 
 from __future__ import annotations

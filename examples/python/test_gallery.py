@@ -18,9 +18,11 @@ import pytest
 import gallery as g
 
 # Every design script writes the document of its name: the committed results.
-DESIGNS = sorted(p.stem for p in g.HERE.glob("*.json"))
-# The shortest run of each script that still does the whole design.
-SHORT_ARGUMENTS = {"tuned": ["--budget", "24"], "best": ["--budget", "24"], "windup": ["--budget", "24"]}
+# An interrupted search's checkpoint (`*.partial.json`) is not a design.
+DESIGNS = sorted(p.stem for p in g.HERE.glob("*.json") if not p.name.endswith(".partial.json"))
+# The shortest run of each script that still does the whole design: a search's first
+# generation (12 candidates) exercises every step of it.
+SHORT_ARGUMENTS = {"tuned": ["--budget", "12"], "best": ["--budget", "12"], "windup": ["--budget", "12"]}
 
 
 def readme_k_total() -> dict[str, float]:

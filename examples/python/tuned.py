@@ -11,7 +11,7 @@ seed, as the leaderboard judges); one that misses a requirement scores its K_tot
 so the search is pushed back to valid controllers without being told how.
 
     python tuned.py                 # the search that gave the committed tuned.json, then the report
-    python tuned.py --budget 24     # two generations: what CI runs
+    python tuned.py --budget 12     # one generation: what CI runs
 """
 
 from __future__ import annotations

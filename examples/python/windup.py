@@ -28,7 +28,7 @@ the clip does not act, so the frozen-slope screen is best.py's, with the clipped
 asked to be stable by itself besides.
 
     python windup.py                # the search that gave the committed windup.json, then the report
-    python windup.py --budget 24    # a short search: what CI runs
+    python windup.py --budget 12    # one generation: what CI runs
 """
 
 from __future__ import annotations
