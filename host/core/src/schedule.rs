@@ -124,6 +124,27 @@ impl Schedule {
         first..=last
     }
 
+    /// How much later than on the benchmark's clock the event at `t_s` comes in the run, s:
+    /// the pauses before or at it. A scoring window "[a, b)" is drawn at `a + shift, b + shift`.
+    pub fn shift_s(&self, t_s: f64) -> f64 {
+        let m = sample_index(t_s);
+        (self.run_index(m) - m) as f64 * SAMPLE_TIME_S
+    }
+
+    /// Each pause on the run's clock, in order: `(start_s, end_s)`, the run's time of its first
+    /// sample and of the event it precedes (what a plot of the run shades as a pause).
+    pub fn pause_spans_s(&self) -> Vec<(f64, f64)> {
+        let mut shift = 0;
+        self.pauses
+            .iter()
+            .map(|p| {
+                let start = p.before + shift;
+                shift += p.samples;
+                (start as f64 * SAMPLE_TIME_S, (start + p.samples) as f64 * SAMPLE_TIME_S)
+            })
+            .collect()
+    }
+
     /// The run's sample `j`: the benchmark's sample it is (`Ok`), or the pause it falls in.
     fn locate(&self, j: usize) -> Result<usize, &Pause> {
         let mut shift = 0;
@@ -220,6 +241,24 @@ mod tests {
             Pause { before: sample_index(43.0), samples: 11 },
         ])
         .unwrap()
+    }
+
+    #[test]
+    fn pauses_and_shifts_on_the_run_s_clock() {
+        let s = example();
+        let dt = SAMPLE_TIME_S;
+        let spans = s.pause_spans_s();
+        assert_eq!(spans.len(), 3);
+        assert_eq!(spans[0], (0.0, 3.0 * dt));
+        // The second pause starts at 5 s plus the first pause, and ends at the event.
+        assert_eq!(spans[1], ((sample_index(5.0) + 3) as f64 * dt, (sample_index(5.0) + 10) as f64 * dt));
+        assert_eq!(spans[2].1, s.run_index_of_s(43.0) as f64 * dt);
+        assert_eq!(s.shift_s(0.0), 3.0 * dt);
+        assert_eq!(s.shift_s(4.9), 3.0 * dt);
+        assert_eq!(s.shift_s(5.0), 10.0 * dt);
+        assert_eq!(s.shift_s(50.0), 21.0 * dt);
+        assert!(Schedule::standard().pause_spans_s().is_empty());
+        assert_eq!(Schedule::standard().shift_s(43.0), 0.0);
     }
 
     #[test]

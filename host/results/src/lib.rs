@@ -27,6 +27,8 @@ pub mod keyed;
 pub mod model_doc;
 pub use model_doc::{MODEL_SCHEMA, ModelDoc};
 pub mod report;
+pub mod reveal_doc;
+pub use reveal_doc::{PauseDoc, REVEAL_FILE, REVEAL_SCHEMA, RevealDoc, RevealedEntryDoc};
 pub mod schema;
 pub mod shard_doc;
 pub use shard_doc::{BatchEntryDoc, SHARD_ASSIGNMENT, SHARD_SCHEMA, ShardDoc, ShardEntryDoc};

@@ -49,6 +49,7 @@ pub fn schemas() -> Vec<(&'static str, Value)> {
         ),
         ("model-v1.json", written::<crate::ModelDoc>(crate::MODEL_SCHEMA, "armbench plant model")),
         ("shard-v2.json", written::<crate::ShardDoc>(crate::SHARD_SCHEMA, "armbench shard of a batch")),
+        ("reveal-v1.json", written::<crate::RevealDoc>(crate::REVEAL_SCHEMA, "armbench reveal of a secret batch")),
     ]
 }
 
