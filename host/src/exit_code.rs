@@ -18,6 +18,11 @@ pub const OUTPUT_NOT_WRITTEN: i32 = 3;
 /// scenario, entries). Nothing was written; the message names what and where.
 pub const MERGE_REFUSED: i32 = 4;
 
+/// `armbench reveal` refused: the secret is not the batch's (its SHA-256 is not the recorded
+/// commitment), the folder is not a secret batch's, an entry changed or is missing, or a replay
+/// did not reproduce its recorded figures bit for bit. Nothing was written.
+pub const REVEAL_REFUSED: i32 = 5;
+
 /// The exit code of `armbench judge` for a verdict.
 pub fn of_verdict(verdict: Verdict) -> i32 {
     match verdict {
@@ -52,10 +57,13 @@ pub fn of_error(error: &anyhow::Error) -> i32 {
             )
     });
     let merge = error.chain().find_map(|cause| cause.downcast_ref::<armbench_batch::MergeError>());
-    if output_failed || merge.is_some_and(|m| m.is_write_failure()) {
+    let reveal = error.chain().find_map(|cause| cause.downcast_ref::<armbench_batch::RevealError>());
+    if output_failed || merge.is_some_and(|m| m.is_write_failure()) || reveal.is_some_and(|r| r.is_write_failure()) {
         OUTPUT_NOT_WRITTEN
     } else if merge.is_some() {
         MERGE_REFUSED
+    } else if reveal.is_some() {
+        REVEAL_REFUSED
     } else {
         NOT_JUDGED
     }

@@ -47,6 +47,20 @@ enum Command {
     /// judged exactly once. Exit code 0: merged; 4: refused (nothing written); 3: the merged
     /// files could not all be written (run it again).
     Merge(commands::merge::MergeArgs),
+    /// After the deadline of a secret batch (`batch --secret-file`): check the published secret
+    /// against the batch's commitment, judge every entry again on the revealed scenario to keep
+    /// its traces, and build the site with every plot.
+    ///
+    /// `armbench reveal OUT_DIR --secret-file SECRET --entries ENTRIES_DIR`. Refuses, in one line
+    /// naming the file and the reason, and writes nothing, when the secret's SHA-256 is not the
+    /// commitment the batch recorded, an entry's manifest or modules are not the ones its result
+    /// records, or a replay does not give its recorded K_total, verdict and torque fingerprint
+    /// bit for bit. Otherwise it writes OUT_DIR/traces/<id>.json, OUT_DIR/leaderboard.json
+    /// (the same rows, now naming their traces; results are left as they are), OUT_DIR/reveal.json
+    /// (the commitment, the scenario's pauses and noise seed) and the site OUT_DIR/site/, whose
+    /// pages say the secret was revealed and verified. Exit code 0: revealed; 5: refused
+    /// (nothing written); 3: verified, but a file could not be written (run it again).
+    Reveal(commands::reveal::RevealArgs),
     /// Export the plant linearised at every gear-spring slope, for every model: continuous and
     /// 0.5 ms zero-order-hold matrices, the measurement delay's states, poles, frequency responses.
     ///
@@ -85,6 +99,7 @@ fn main() -> ExitCode {
         Command::Merge(args) => commands::merge::run(args),
         Command::BuildController(args) => commands::build_controller::run(args),
         Command::Model(args) => commands::model::run(args),
+        Command::Reveal(args) => commands::reveal::run(args),
     };
     match result {
         Ok(code) => ExitCode::from(code as u8),

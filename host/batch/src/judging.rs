@@ -282,3 +282,46 @@ fn judge_entry(ctx: &Context<'_>, folder: &EntryFolder, files: &EntryFiles) -> O
     let traces = ctx.keep_traces().then(|| Box::new(TracesDoc::new(&evaluation, inputs)));
     Outcome::Fresh { result: ResultDoc::new(entry, &evaluation).versus(&evaluation, ctx.example), traces }
 }
+
+/// An entry of a revealed batch judged again on the now-known scenario, to keep its traces.
+pub(crate) struct Replayed {
+    /// The replay's result (with the judge's own options: no audit, spread or analysis).
+    pub result: ResultDoc,
+    pub traces: TracesDoc,
+}
+
+/// Judges `folder` again, for the reveal: its manifest and modules must be the ones `recorded`
+/// was judged from (the same SHA-256 of each), otherwise the reason in words. The caller
+/// compares the figures with the recorded ones.
+pub(crate) fn replay(ctx: &Context<'_>, folder: &EntryFolder, recorded: &ResultDoc) -> Result<Replayed, String> {
+    check_inside(ctx.entries_dir, folder).map_err(|e| e.to_string())?;
+    let bytes = read_manifest_bytes(&folder.path).map_err(|e| e.to_string())?;
+    let manifest = check_manifest(&folder.path, &bytes).map_err(|e| e.to_string())?;
+    let read = ReadEntry::read(&manifest.r1, &manifest.r2, ctx.engine.limits().max_module_bytes)
+        .map_err(|e| e.to_string())?;
+    let (r1, r2) = read.docs();
+    let recorded_inputs = recorded.inputs();
+    let mut entry = recorded.entry.clone();
+    // What the entry folder holds now, against what the result was judged from.
+    let now = (Some(sha256_hex(&bytes)), r1.sha256.clone(), r2.sha256.clone());
+    let then = (entry.manifest_sha256.clone(), entry.r1.sha256.clone(), entry.r2.sha256.clone());
+    if !recorded_inputs.complete() || now != then {
+        return Err(format!(
+            "its manifest or modules are not the ones its result was judged from (SHA-256 now: manifest {}, r1 {}, r2 {}; recorded: manifest {}, r1 {}, r2 {})",
+            show(&now.0), show(&now.1), show(&now.2), show(&then.0), show(&then.1), show(&then.2)
+        ));
+    }
+    entry.r1 = r1;
+    entry.r2 = r2;
+    let loaded = read.compile(ctx.engine).map_err(|e| e.to_string())?;
+    let evaluation = ctx.judge.evaluate(loaded.entry());
+    if let Some(host) = loaded.host_failure() {
+        return Err(format!("internal error: {host}"));
+    }
+    let traces = TracesDoc::new(&evaluation, recorded_inputs);
+    Ok(Replayed { result: ResultDoc::new(entry, &evaluation), traces })
+}
+
+fn show(hash: &Option<String>) -> String {
+    hash.as_deref().map(|h| h.chars().take(12).collect::<String>()).unwrap_or_else(|| "none".into())
+}

@@ -59,6 +59,7 @@ mod judging;
 pub mod submission;
 pub mod manifest;
 pub mod merge;
+pub mod reveal;
 pub mod shard;
 mod store;
 
@@ -72,6 +73,7 @@ pub use console::ConsoleProgress;
 pub use entries::{EntryFolder, FolderProblem, check_inside, entry_id, list_entries, unique_ids};
 pub use manifest::{MANIFEST_FILE, Manifest, ManifestError, ManifestProblem, load_manifest};
 pub use merge::{MergeError, MergeOptions, MergeProgress, MergeSummary, run_merge};
+pub use reveal::{RevealError, RevealOptions, RevealSummary, run_reveal};
 pub use shard::{SHARD_FILE, Shard, ShardError, ShardKey, ShardKeyError, entry_inputs, shard_of};
 pub use store::{LOCK_FILE, TEMP_PREFIX, write_atomic};
 

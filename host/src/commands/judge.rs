@@ -126,6 +126,19 @@ fn write_trace_csv(path: &std::path::Path, rows: &[TraceRow]) -> std::io::Result
     out.into_inner().map_err(std::io::IntoInnerError::into_error)?.sync_all()
 }
 
+/// The secret in FILE (one trailing newline, or CRLF, is not part of it), checked by the
+/// secret's rule: `judge --secret-file`, `batch --secret-file`, `reveal --secret-file`.
+pub fn read_secret_file(path: &std::path::Path) -> Result<Secret> {
+    let mut bytes = std::fs::read(path).with_context(|| format!("secret file {}: cannot read", path.display()))?;
+    if bytes.ends_with(b"\n") {
+        bytes.pop();
+        if bytes.ends_with(b"\r") {
+            bytes.pop();
+        }
+    }
+    Secret::new(bytes).with_context(|| format!("secret file {}", path.display()))
+}
+
 /// Official judging and its checks (`judge` and `batch`; docs/integrity.md).
 #[derive(Args)]
 pub struct IntegrityArgs {
@@ -151,17 +164,7 @@ impl IntegrityArgs {
     pub fn scenario(&self) -> Result<Option<Scenario>> {
         let secret = match (&self.secret, &self.secret_file) {
             (Some(s), _) => Secret::new(s.as_bytes()).context("--secret")?,
-            (None, Some(path)) => {
-                let mut bytes =
-                    std::fs::read(path).with_context(|| format!("secret file {}: cannot read", path.display()))?;
-                if bytes.ends_with(b"\n") {
-                    bytes.pop();
-                    if bytes.ends_with(b"\r") {
-                        bytes.pop();
-                    }
-                }
-                Secret::new(bytes).with_context(|| format!("secret file {}", path.display()))?
-            }
+            (None, Some(path)) => read_secret_file(path)?,
             (None, None) => return Ok(None),
         };
         Ok(Some(Scenario::secret(&secret)))

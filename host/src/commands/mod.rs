@@ -5,3 +5,4 @@ pub mod inspect;
 pub mod judge;
 pub mod merge;
 pub mod model;
+pub mod reveal;
