@@ -269,6 +269,7 @@ pub fn render_site(out_dir: &Path) -> Result<SiteSummary> {
         &pages::index_page(
             &all,
             &batch.leaderboard,
+            batch.revealed.as_deref(),
             &csp_hash::csp_sha256(pages::SORT_JS),
         ),
     )?;

@@ -9,8 +9,11 @@ use anyhow::{Context, Result, bail, ensure};
 use armbench_core::evaluation::Roles;
 use armbench_core::model::ModelId;
 use armbench_results::{
-    LEADERBOARD_SCHEMA, LeaderboardDoc, LeaderboardRow, RESULT_SCHEMA, ResultDoc, TRACES_SCHEMA,
+    LEADERBOARD_SCHEMA, LeaderboardDoc, LeaderboardRow, RESULT_SCHEMA, REVEAL_FILE, REVEAL_SCHEMA,
+    ResultDoc, RevealDoc, TRACES_SCHEMA,
 };
+
+use crate::plot::Timeline;
 use serde_json::Value;
 
 /// The leaderboard's file name inside the batch folder.
@@ -32,6 +35,16 @@ pub struct RunTrace {
 pub struct Traces {
     pub bucket_s: f64,
     pub runs: Vec<RunTrace>,
+    /// The clock the runs are drawn on: the benchmark's, or the revealed secret scenario's.
+    pub timeline: Timeline,
+}
+
+/// A revealed secret batch (`OUT/reveal.json`, written by `armbench reveal`): the secret was
+/// checked against the commitment and every entry judged again bit for bit.
+#[derive(Debug, Clone)]
+pub struct Revealed {
+    pub doc: RevealDoc,
+    pub timeline: Timeline,
 }
 
 #[derive(Debug, Clone)]
@@ -39,11 +52,16 @@ pub struct LoadedEntry {
     pub row: LeaderboardRow,
     pub result: ResultDoc,
     pub traces: Option<Traces>,
+    /// The batch's reveal, when its secret was revealed and this entry verified (judged again
+    /// bit for bit).
+    pub revealed: Option<std::sync::Arc<Revealed>>,
 }
 
 #[derive(Debug, Clone)]
 pub struct Batch {
     pub leaderboard: LeaderboardDoc,
+    /// `OUT/reveal.json`, when the batch's secret was revealed.
+    pub revealed: Option<std::sync::Arc<Revealed>>,
     /// In the leaderboard's order.
     pub entries: Vec<LoadedEntry>,
 }
@@ -166,7 +184,38 @@ fn parse_traces_text(text: &str) -> Result<Traces> {
             parse().with_context(|| format!("runs[{i}]"))
         })
         .collect::<Result<Vec<_>>>()?;
-    Ok(Traces { bucket_s, runs })
+    Ok(Traces { bucket_s, runs, timeline: Timeline::standard() })
+}
+
+/// `OUT/reveal.json` when there is one: of this batch's secret (the leaderboard's commitment),
+/// with a timeline the core accepts.
+fn load_reveal(out_dir: &Path, leaderboard: &LeaderboardDoc) -> Result<Option<Revealed>> {
+    let path = out_dir.join(REVEAL_FILE);
+    if !path.exists() {
+        return Ok(None);
+    }
+    let text = read(&path)?;
+    let doc: RevealDoc = serde_json::from_str(&text)
+        .with_context(|| format!("{}: not an armbench reveal document", path.display()))?;
+    ensure!(
+        doc.schema == REVEAL_SCHEMA,
+        "{}: schema {:?}, expected {REVEAL_SCHEMA:?}",
+        path.display(),
+        doc.schema
+    );
+    ensure!(
+        leaderboard.scenario.kind == "secret"
+            && leaderboard.scenario.commitment_sha256.as_deref() == Some(doc.commitment_sha256.as_str()),
+        "{}: reveals the secret of commitment {}, but the leaderboard's scenario is {} {}: it is another batch's",
+        path.display(),
+        doc.commitment_sha256,
+        leaderboard.scenario.kind,
+        leaderboard.scenario.commitment_sha256.as_deref().unwrap_or("without a commitment")
+    );
+    let schedule = doc
+        .schedule()
+        .map_err(|why| anyhow::anyhow!("{}: pauses: {why}", path.display()))?;
+    Ok(Some(Revealed { timeline: Timeline::of(&schedule), doc }))
 }
 
 fn parse_traces(path: &Path) -> Result<Traces> {
@@ -188,6 +237,7 @@ pub fn load_batch(out_dir: &Path) -> Result<Batch> {
         path.display(),
         leaderboard.schema
     );
+    let revealed = load_reveal(out_dir, &leaderboard)?.map(std::sync::Arc::new);
     let mut seen = HashSet::new();
     let mut entries = Vec::with_capacity(leaderboard.entries.len());
     for (i, row) in leaderboard.entries.iter().enumerate() {
@@ -199,10 +249,28 @@ pub fn load_batch(out_dir: &Path) -> Result<Batch> {
         let result_path =
             inside(out_dir, &row.result_file).with_context(|| format!("{}: result_file", at()))?;
         let result = parse_result(&result_path)?;
+        // An entry the reveal verified; its runs are drawn on the revealed clock.
+        let verified = revealed
+            .as_ref()
+            .filter(|r| r.doc.entries.iter().any(|v| v.id == row.id && v.rejudged))
+            .filter(|_| result.scenario == leaderboard.scenario)
+            .cloned();
         let traces = match &row.traces_file {
             Some(rel) => {
                 let p = inside(out_dir, rel).with_context(|| format!("{}: traces_file", at()))?;
-                Some(parse_traces(&p)?)
+                let mut traces = parse_traces(&p)?;
+                if result.scenario.kind != "standard" {
+                    // Runs of a secret scenario are drawn on its clock only once it is revealed.
+                    let Some(r) = &verified else {
+                        bail!(
+                            "{}: traces of a secret scenario that was not revealed (no {REVEAL_FILE} verifies entry {:?}): run `armbench reveal` first",
+                            p.display(),
+                            row.id
+                        );
+                    };
+                    traces.timeline = r.timeline.clone();
+                }
+                Some(traces)
             }
             None => None,
         };
@@ -210,10 +278,12 @@ pub fn load_batch(out_dir: &Path) -> Result<Batch> {
             row: row.clone(),
             result,
             traces,
+            revealed: verified,
         });
     }
     Ok(Batch {
         leaderboard,
+        revealed,
         entries,
     })
 }

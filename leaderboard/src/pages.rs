@@ -264,7 +264,12 @@ fn index_row(e: &LoadedEntry, order: usize, layout: &IndexLayout<'_>) -> String 
 
 /// The ranking: ranked entries by rank, then the others in the leaderboard's order; `board` is
 /// the leaderboard the entries were loaded from (its version, scenario and seeds).
-pub fn index_page(entries: &[&LoadedEntry], board: &LeaderboardDoc, script_hash: &str) -> String {
+pub fn index_page(
+    entries: &[&LoadedEntry],
+    board: &LeaderboardDoc,
+    revealed: Option<&crate::load::Revealed>,
+    script_hash: &str,
+) -> String {
     let judge_version = &board.judge_version;
     let layout = IndexLayout {
         spread: integrity::board_has_spread(board, entries),
@@ -291,6 +296,9 @@ pub fn index_page(entries: &[&LoadedEntry], board: &LeaderboardDoc, script_hash:
     );
     s.push_str(&integrity::index_header(board, entries));
     s.push('\n');
+    if let Some(r) = revealed {
+        let _ = writeln!(s, "<p class=\"note reveal-note\">{}</p>", revealed_statement(&r.doc));
+    }
     s.push_str(
         "<div class=\"table-scroll\"><table id=\"ranking\" class=\"board\">\n<thead><tr>\
          <th class=\"num\" data-sort=\"num\" aria-sort=\"ascending\">#</th>\
@@ -362,8 +370,11 @@ pub fn index_page(entries: &[&LoadedEntry], board: &LeaderboardDoc, script_hash:
     s.push_str(&integrity::rules_section());
     let _ = write!(
         s,
-        "</main>\n<footer class=\"wrap\">Judged by armbench {}.</footer>\n",
-        esc(judge_version)
+        "</main>\n<footer class=\"wrap\">Judged by armbench {}.{}</footer>\n",
+        esc(judge_version),
+        revealed
+            .map(|r| format!(" {}", revealed_statement(&r.doc)))
+            .unwrap_or_default()
     );
     let _ = write!(s, "<script>{SORT_JS}</script>\n</body>\n</html>\n");
     s
@@ -789,11 +800,23 @@ fn plots_section(e: &LoadedEntry) -> String {
             }),
         },
     ];
-    let mut s = String::from(
-        "<p class=\"note\">Each band is the signal's minimum to maximum in every 50 ms, so peaks \
-         and noise are kept. Dashed lines: the scoring windows of e1–e8; grey: 25–27 s, not \
-         scored. Hover a band for its model.</p>",
-    );
+    let mut s = if traces.timeline.is_standard() {
+        String::from(
+            "<p class=\"note\">Each band is the signal's minimum to maximum in every 50 ms, so peaks \
+             and noise are kept. Dashed lines: the scoring windows of e1–e8; grey: 25–27 s, not \
+             scored. Hover a band for its model.</p>",
+        )
+    } else {
+        format!(
+            "<p class=\"note\">Each band is the signal's minimum to maximum in every 50 ms, so peaks \
+             and noise are kept. The runs are on the revealed secret scenario's clock ({:.2} s): \
+             shaded amber, its {} quiet pauses before the phases; dashed lines: the scoring windows of \
+             e1–e8, moved with the events they follow; grey: not scored. Hover a band for its \
+             model, a pause for its times.</p>",
+            traces.timeline.t_end_s,
+            traces.timeline.pauses.len()
+        )
+    };
     for g in &groups {
         if g.runs.is_empty() {
             continue;
@@ -826,6 +849,7 @@ fn plots_section(e: &LoadedEntry) -> String {
                 bucket_s: traces.bucket_s,
                 column_px: if bands.len() > 2 { 2.0 } else { 1.0 },
                 bands,
+                timeline: &traces.timeline,
             };
             match plot::render(&plot) {
                 Some(svg) => {
@@ -858,7 +882,7 @@ fn footer(e: &LoadedEntry, judge_version: &str) -> String {
     let (r, row) = (&e.result, &e.row);
     format!(
         "</main>\n<footer class=\"wrap\">Judged by armbench {} (this site: {}) on the {} with noise {}, \
-         integrator {} and {} step(s) per sample. Data: <a href=\"../{DATA_DIR}/{}\">result</a>{}.</footer>\n</body>\n</html>\n",
+         integrator {} and {} step(s) per sample. Data: <a href=\"../{DATA_DIR}/{}\">result</a>{}.{}</footer>\n</body>\n</html>\n",
         esc(&r.judge_version),
         esc(judge_version),
         integrity::scenario_html(&r.scenario),
@@ -869,7 +893,27 @@ fn footer(e: &LoadedEntry, judge_version: &str) -> String {
         row.traces_file
             .as_ref()
             .map(|t| format!(", <a href=\"../{DATA_DIR}/{}\">traces</a>", esc(t)))
+            .unwrap_or_default(),
+        e.revealed
+            .as_ref()
+            .map(|r| format!(" {}", revealed_statement(&r.doc)))
             .unwrap_or_default()
+    )
+}
+
+/// The line a revealed batch's pages carry: the secret was published, its SHA-256 is the
+/// commitment the batch recorded, and every entry judged again gave its recorded figures.
+pub(crate) fn revealed_statement(doc: &armbench_results::RevealDoc) -> String {
+    let rejudged = doc.entries.iter().filter(|e| e.rejudged).count();
+    format!(
+        "<span class=\"revealed\" id=\"revealed\">Secret revealed and verified: its SHA-256 is the \
+         commitment <code class=\"commitment\">{}</code> recorded before the deadline, and {} \
+         entries judged again on the revealed scenario ({} pauses, noise seed {}) gave their \
+         recorded K<sub>total</sub> bit for bit.</span>",
+        esc(&doc.commitment_sha256),
+        rejudged,
+        doc.pauses.len(),
+        doc.noise_seed
     )
 }
 

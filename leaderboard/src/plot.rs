@@ -1,28 +1,56 @@
 //! Time plots as inline SVG: the min/max envelope of a signal per 50 ms bucket, reduced to one
 //! column per pixel (so peaks survive) and drawn as a filled band, on 0–55 s axes with ticks,
-//! grid, units and the benchmark's scoring windows e1..e8 marked.
+//! grid, units and the benchmark's scoring windows e1..e8 marked; a revealed secret scenario's
+//! runs on their own, longer clock, with its pauses shaded and the windows moved with their events.
 
 use std::fmt::Write as _;
 
 use armbench_core::criteria::Criterion;
+use armbench_core::schedule::Schedule;
 
 use crate::html::esc;
 
-/// The run length, s.
-pub const T_END_S: f64 = armbench_core::scenario::DURATION_S;
-
-/// The scoring windows of the peak-to-peak criteria (SPEC §5), for the marks above the plot.
-fn windows() -> Vec<(Criterion, f64, f64)> {
-    armbench_core::criteria::tool_peak_to_peak_windows_s().collect()
+/// The clock a run is drawn on: the benchmark's 0–55 s, or a revealed secret scenario's, longer
+/// by its pauses, with every scoring window moved with the event it follows (as the judge moved
+/// it, [`Schedule::window`]) and the pauses shaded.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Timeline {
+    /// The run's length, s.
+    pub t_end_s: f64,
+    /// The scoring windows of the peak-to-peak criteria (SPEC §5) on the run's clock.
+    pub windows: Vec<(Criterion, f64, f64)>,
+    /// Not scored: the widest gap between two consecutive windows (25–27 s on the benchmark's).
+    pub gap: (f64, f64),
+    /// The pauses, `(start_s, end_s)` on the run's clock; none on the benchmark's schedule.
+    pub pauses: Vec<(f64, f64)>,
 }
 
-/// Not scored: the widest gap between two consecutive peak-to-peak windows (25–27 s).
-fn gap() -> (f64, f64) {
-    windows()
-        .windows(2)
-        .map(|w| (w[0].2, w[1].1))
-        .max_by(|a, b| (a.1 - a.0).total_cmp(&(b.1 - b.0)))
-        .unwrap_or((0.0, 0.0))
+impl Timeline {
+    /// The benchmark's own clock.
+    pub fn standard() -> Timeline {
+        Timeline::of(&Schedule::standard())
+    }
+
+    /// The clock of a schedule (a revealed secret scenario's).
+    pub fn of(schedule: &Schedule) -> Timeline {
+        let windows: Vec<(Criterion, f64, f64)> = armbench_core::criteria::tool_peak_to_peak_windows_s()
+            .map(|(c, a, b)| {
+                let shift = schedule.shift_s(a);
+                (c, a + shift, b + shift)
+            })
+            .collect();
+        let gap = windows
+            .windows(2)
+            .map(|w| (w[0].2, w[1].1))
+            .max_by(|a, b| (a.1 - a.0).total_cmp(&(b.1 - b.0)))
+            .unwrap_or((0.0, 0.0));
+        Timeline { t_end_s: schedule.duration_s(), windows, gap, pauses: schedule.pause_spans_s() }
+    }
+
+    /// Whether this is the benchmark's clock.
+    pub fn is_standard(&self) -> bool {
+        self.pauses.is_empty()
+    }
 }
 
 const WIDTH: f64 = 660.0;
@@ -58,6 +86,8 @@ pub struct Plot<'a> {
     /// Pixels per drawn column: 1 keeps every detail; overlays of ten runs use more to keep
     /// the page small.
     pub column_px: f64,
+    /// The clock the run is drawn on.
+    pub timeline: &'a Timeline,
 }
 
 /// A coordinate rounded to 0.1 px, written without a trailing `.0`.
@@ -112,7 +142,7 @@ pub(crate) fn tick_label(v: f64, decimals: usize) -> String {
 }
 
 /// Per drawn column the min and max of the buckets whose middle falls in it.
-fn columns(band: &Band, bucket_s: f64, n: usize) -> Vec<Option<(f64, f64)>> {
+fn columns(band: &Band, bucket_s: f64, n: usize, t_end_s: f64) -> Vec<Option<(f64, f64)>> {
     let mut cols: Vec<Option<(f64, f64)>> = vec![None; n];
     for (i, (lo, hi)) in band.min.iter().zip(band.max).enumerate() {
         let (Some(lo), Some(hi)) = (lo, hi) else {
@@ -122,16 +152,22 @@ fn columns(band: &Band, bucket_s: f64, n: usize) -> Vec<Option<(f64, f64)>> {
             continue;
         }
         let t = (i as f64 + 0.5) * bucket_s;
-        if t > T_END_S + bucket_s {
+        if t > t_end_s + bucket_s {
             break;
         }
-        let c = ((t / T_END_S * n as f64) as usize).min(n - 1);
+        let c = ((t / t_end_s * n as f64) as usize).min(n - 1);
         cols[c] = Some(match cols[c] {
             None => (*lo, *hi),
             Some((a, b)) => (a.min(*lo), b.max(*hi)),
         });
     }
     cols
+}
+
+/// A time in seconds as a plot's tooltip says it: `25`, `26.0345`.
+fn seconds(t: f64) -> String {
+    let s = format!("{t:.4}");
+    s.trim_end_matches('0').trim_end_matches('.').to_string()
 }
 
 /// Ramer–Douglas–Peucker: the points of `line` to keep so that no dropped point is more than
@@ -175,7 +211,7 @@ pub fn render(plot: &Plot) -> Option<String> {
     let cols: Vec<Vec<Option<(f64, f64)>>> = plot
         .bands
         .iter()
-        .map(|b| columns(b, plot.bucket_s, n))
+        .map(|b| columns(b, plot.bucket_s, n, plot.timeline.t_end_s))
         .collect();
     let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
     for (a, b) in cols.iter().flatten().flatten() {
@@ -191,7 +227,8 @@ pub fn render(plot: &Plot) -> Option<String> {
     let (y0, step, count) = nice_ticks(lo, hi, 6);
     let y1 = y0 + step * (count - 1) as f64;
     let decimals = decimals_for(step);
-    let x_of = |t: f64| LEFT + t / T_END_S * iw;
+    let timeline = plot.timeline;
+    let x_of = |t: f64| LEFT + t / timeline.t_end_s * iw;
     let y_of = |v: f64| TOP + (y1 - v) / (y1 - y0) * ih;
 
     let mut s = String::with_capacity(16 * 1024);
@@ -208,17 +245,32 @@ pub fn render(plot: &Plot) -> Option<String> {
         s,
         "<rect class=\"area\" x=\"{LEFT}\" y=\"{TOP}\" width=\"{iw}\" height=\"{ih}\"/>"
     );
-    let gap = gap();
+    let gap = timeline.gap;
     s.push_str("<rect class=\"gap\" x=\"");
     px(&mut s, x_of(gap.0));
     let _ = write!(s, "\" y=\"{TOP}\" width=\"");
     px(&mut s, x_of(gap.1) - x_of(gap.0));
     let _ = write!(
         s,
-        "\" height=\"{ih}\"><title>25–27 s: not scored</title></rect>"
+        "\" height=\"{ih}\"><title>{}–{} s: not scored</title></rect>",
+        seconds(gap.0),
+        seconds(gap.1)
     );
+    // The revealed scenario's pauses: quiet time the benchmark's clock does not have.
+    for (a, b) in &timeline.pauses {
+        s.push_str("<rect class=\"pause\" x=\"");
+        px(&mut s, x_of(*a));
+        let _ = write!(s, "\" y=\"{TOP}\" width=\"");
+        px(&mut s, (x_of(*b) - x_of(*a)).max(0.5));
+        let _ = write!(
+            s,
+            "\" height=\"{ih}\"><title>pause {}–{} s (secret scenario)</title></rect>",
+            seconds(*a),
+            seconds(*b)
+        );
+    }
     s.push_str("<g class=\"windows\">");
-    for (i, (criterion, a, b)) in windows().iter().enumerate() {
+    for (i, (criterion, a, b)) in timeline.windows.iter().enumerate() {
         if i > 0 {
             s.push_str("<line x1=\"");
             px(&mut s, x_of(*a));
@@ -309,7 +361,7 @@ pub fn render(plot: &Plot) -> Option<String> {
         px(&mut s, y + 3.5);
         let _ = write!(s, "\">{}</text>", tick_label(v, decimals));
     }
-    for t in (0..=55).step_by(5) {
+    for t in (0..=(timeline.t_end_s + 1e-9) as usize).step_by(5) {
         let x = x_of(t as f64);
         s.push_str("<line x1=\"");
         px(&mut s, x);
@@ -421,8 +473,11 @@ mod tests {
                 max: &max,
             }],
             column_px: 1.0,
+            timeline: &Timeline::standard(),
         };
         let svg = render(&plot).expect("a plot");
+        assert!(svg.contains("<title>25–27 s: not scored</title>"), "the benchmark's gap");
+        assert!(!svg.contains("class=\"pause\""));
         assert!(svg.starts_with("<svg class=\"plot\" data-plot=\"nom-z\""));
         assert!(svg.contains("Tool &lt;z&gt;"));
         assert!(svg.contains("time t (s)") && svg.contains("z (mm)"));

@@ -131,6 +131,14 @@
         title(gap, data.unscored[0] + '\u2013' + data.unscored[1] + ' s: not scored');
       }
     }
+    // A revealed secret scenario's pauses: quiet time the benchmark's clock does not have.
+    (data.pauses || []).forEach(function (p) {
+      var p0 = Math.max(view.t0, p[0]), p1 = Math.min(view.t1, p[1]);
+      if (p1 > p0) {
+        var pause = el('rect', { 'class': 'pause', x: r1(x(p0)), y: T, width: r1(Math.max(0.5, x(p1) - x(p0))), height: IH }, svg);
+        title(pause, 'pause ' + p[0].toFixed(4) + '\u2013' + p[1].toFixed(4) + ' s (secret scenario)');
+      }
+    });
     var windows = el('g', { 'class': 'windows' }, svg);
     data.windows.forEach(function (w) {
       if (w[1] > view.t0 && w[1] < view.t1) {

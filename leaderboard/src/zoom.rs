@@ -23,7 +23,7 @@ use serde_json::{Value, json};
 use crate::html::{esc, head};
 use crate::load::{LoadedEntry, RunTrace};
 use crate::pages::top_bar;
-use crate::plot::{PALETTE, T_END_S};
+use crate::plot::PALETTE;
 
 /// The view's script, inline on every zoom page and allowed by its hash.
 pub const ZOOM_JS: &str = include_str!("zoom.js");
@@ -82,17 +82,22 @@ pub fn entry_link(e: &LoadedEntry) -> String {
 /// The data block: the envelopes, their time grid and the scoring windows.
 fn data(e: &LoadedEntry, run: &RunTrace, bucket_s: f64) -> String {
     let buckets = run.z_min.len().max(run.u_min.len());
-    // The run's length: the benchmark's 55 s, or longer on a schedule with pauses (then the
-    // windows are elsewhere, and are not marked).
+    // The run's length: the benchmark's 55 s, or longer on a revealed secret scenario (then
+    // the windows are where its pauses moved them, and the pauses are marked).
+    let timeline = &e.traces.as_ref().expect("a traced run").timeline;
     let standard = e.result.scenario.kind == "standard";
-    let t_end_s = T_END_S.max((buckets.saturating_sub(1)) as f64 * bucket_s);
-    let windows: Vec<Value> = if standard {
-        armbench_core::criteria::tool_peak_to_peak_windows_s()
-            .map(|(c, a, b)| json!([c.key(), a, b]))
-            .collect()
+    let t_end_s = timeline.t_end_s.max((buckets.saturating_sub(1)) as f64 * bucket_s);
+    let windows: Vec<Value> = if standard || !timeline.is_standard() {
+        timeline.windows.iter().map(|(c, a, b)| json!([c.key(), a, b])).collect()
     } else {
         Vec::new()
     };
+    let unscored = if standard || !timeline.is_standard() {
+        json!([timeline.gap.0, timeline.gap.1])
+    } else {
+        Value::Null
+    };
+    let pauses: Vec<Value> = timeline.pauses.iter().map(|(a, b)| json!([a, b])).collect();
     let signal = |key: &str,
                   title: &str,
                   label: &str,
@@ -105,7 +110,7 @@ fn data(e: &LoadedEntry, run: &RunTrace, bucket_s: f64) -> String {
         "bucket_s": bucket_s,
         "t_end_s": t_end_s,
         "windows": windows,
-        "unscored": if standard { json!([25.0, 27.0]) } else { Value::Null },
+        "unscored": unscored,
         "color": PALETTE[0],
         "run": format!("M_nom ({})", run.controller.key()),
         "signals": [
@@ -113,6 +118,10 @@ fn data(e: &LoadedEntry, run: &RunTrace, bucket_s: f64) -> String {
             signal("u", "Motor torque u", "motor torque u (Nm)", "Nm", &run.u_min, &run.u_max),
         ],
     });
+    let mut doc = doc;
+    if !pauses.is_empty() {
+        doc["pauses"] = Value::Array(pauses);
+    }
     // Inside a script element only `<` can end it (`</script>`, `<!--`); JSON may write it as
     // an escape in strings, and there is none outside them.
     doc.to_string().replace('<', "\\u003c")
