@@ -193,7 +193,8 @@ pub fn run_reveal(options: &RevealOptions, progress: &dyn Fn(&str)) -> Result<Re
     let folders = list_entries(&entries_dir, Some(&out_canonical)).map_err(entries_error)?;
     let engine = WasmEngine::new().map_err(|e| refused(format!("starting the WebAssembly engine: {e:#}")))?;
     let judged: Vec<&ResultDoc> = results.iter().filter(|r| r.verdict != Verdict::NotJudged).collect();
-    let judge = Judge::on(judged.first().map(|r| replay_options(r)).unwrap_or_default(), scenario.clone());
+    let batch_options = judged.first().map(|r| replay_options(r)).unwrap_or_default();
+    let judge = Judge::on(batch_options, scenario.clone());
     // Not used by the replay (no comparison is written), but the context carries one.
     let example = judge.evaluate_example();
     let ctx = Context { entries_dir: &entries_dir, out_dir: out, engine: &engine, judge: &judge, example: &example };
@@ -208,7 +209,7 @@ pub fn run_reveal(options: &RevealOptions, progress: &dyn Fn(&str)) -> Result<Re
             revealed.push(RevealedEntryDoc { id: row.id.clone(), rejudged: false, k_total: None, traces_file: None });
             continue;
         }
-        if replay_options(recorded) != judge.options() {
+        if replay_options(recorded) != batch_options {
             problems.push(format!("{}: judged with other options than the batch's first entry", row.id));
             continue;
         }
