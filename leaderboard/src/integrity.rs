@@ -148,10 +148,7 @@ pub fn index_header(board: &LeaderboardDoc, entries: &[&LoadedEntry]) -> String 
         .filter(|e| e.row.audit_flagged.is_some())
         .count();
     if audited > 0 {
-        let flagged = entries
-            .iter()
-            .filter(|e| e.row.audit_flagged == Some(true))
-            .count();
+        let flagged = entries.iter().filter(|e| shows_flag(&e.row)).count();
         let _ = write!(
             s,
             " Audited: {audited} entr{}, {flagged} flagged for review.",
@@ -166,9 +163,16 @@ pub fn index_header(board: &LeaderboardDoc, entries: &[&LoadedEntry]) -> String 
     s
 }
 
-/// The flag's badge for an entry's name cell; empty unless the audit flagged it.
+/// Whether the ranking shows the audit's flag on a row: only a valid entry's. An entry that is
+/// not valid is not ranked, and a loop that fails requirements (a limit cycle, a runaway) moves
+/// with the audit's pauses for reasons of its own; its page still reports the audit's figures.
+pub fn shows_flag(row: &LeaderboardRow) -> bool {
+    row.valid && row.audit_flagged == Some(true)
+}
+
+/// The flag's badge for an entry's name cell; empty unless the audit flagged a valid entry.
 pub fn flag_badge(row: &LeaderboardRow) -> String {
-    if row.audit_flagged != Some(true) {
+    if !shows_flag(row) {
         return String::new();
     }
     format!(
@@ -366,7 +370,9 @@ impl<'a> Neighbours<'a> {
 
 /// The notice at the top of a flagged entry's page; empty otherwise.
 pub fn flag_notice(doc: &ResultDoc) -> String {
-    if !doc.audit.as_ref().is_some_and(|a| a.flagged) {
+    // Not for an entry that is not valid: it has no rank to review (see `shows_flag`); its
+    // Integrity section still gives the audit's figures.
+    if !doc.valid || !doc.audit.as_ref().is_some_and(|a| a.flagged) {
         return String::new();
     }
     "<div class=\"alert warn\" id=\"flag-notice\"><b>⚑ Flagged for review</b> by the audit for \

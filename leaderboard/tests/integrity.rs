@@ -306,7 +306,8 @@ fn an_entry_page_has_the_audit_the_spread_and_the_ties() {
         schedule.contains("Schedule with pauses") && schedule.contains("✓ passed"),
         "{schedule}"
     );
-    assert!(schedule.contains("≤ 1.00 %"), "{schedule}");
+    // The limit is the entry's own: the larger of 1 % and 8 spreads of its K over the seeds.
+    assert!(schedule.contains("≤ 2.07 %") && schedule.contains("8 × its spread over the seeds"), "{schedule}");
     let noise = between(audit, "data-test=\"noise_seeds\"", "</tr>");
     assert!(
         noise.contains("Other noise seeds")
@@ -411,4 +412,26 @@ fn a_secret_scenario_shows_its_commitment() {
     assert!(example.contains("id=\"no-comparison\""));
     assert_escaped_and_linked(&summary);
     drop(batch);
+}
+
+#[test]
+fn an_entry_that_is_not_valid_is_reported_but_not_shown_as_flagged() {
+    // A loop that misses a requirement (a limit cycle, say) may move with the audit's pauses
+    // for reasons of its own: it is not ranked, so the ranking does not accuse it.
+    let mut results = results();
+    let close = &mut results[1].1;
+    close.valid = false;
+    close.verdict = armbench_core::evaluation::Verdict::RequirementMissed;
+    let docs = documents(results);
+    let (_batch, summary) = rendered("integrity-invalid-flag", &docs);
+    let index = read(&summary.index);
+    assert!(!index.contains("data-audit=\"flagged\""), "{}", index_row(&index, "close-pid"));
+    assert!(between(&index, "<p class=\"scenario\"", "</p>").contains("Audited: 3 entries, 0 flagged for review."));
+    let page = page(&summary, "close-pid");
+    assert!(!page.contains("id=\"flag-notice\""));
+    // Its page still reports the audit's figures.
+    assert!(page.contains("Other noise seeds"), "the audit's tests are on the entry page");
+    // The leaderboard document keeps what the audit found.
+    let row = docs.ranked.entries.iter().find(|r| r.id == "close-pid").unwrap();
+    assert_eq!(row.audit_flagged, Some(true));
 }

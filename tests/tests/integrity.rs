@@ -28,6 +28,10 @@ const CORES: [(&str, &str); 4] = [
     ("noise canceller", "noise canceller's honest core"),
 ];
 
+/// Honest loops that are still moving when the events come (a limit cycle, a ring, a slow
+/// mode): the audit must judge them against their own sensitivity to timing.
+const NOT_AT_REST: [&str; 4] = ["high-gain PID (limit cycle)", "ringing PID", "slow PID", "relay (limit cycle)"];
+
 /// Seeds of the noise spread an honest controller's secret score is compared with.
 const SPREAD_SEEDS: usize = 8;
 
@@ -52,7 +56,7 @@ fn judge_figures(name: &'static str, honest: bool, factory: &dyn ControllerFacto
     let standard = Judge::new(options).costs(entry);
     let spread = honest.then(|| NoiseSpread::judge(options, &scenario.schedule, &scenario.key, SPREAD_SEEDS, entry));
     let secret = Judge::on(options, scenario.clone()).costs(entry);
-    let audit = audit(options, &scenario.key, entry).expect("every fixture has a K_total");
+    let audit = audit(options, &scenario.key, entry).unwrap_or_else(|| panic!("{name} has no K_total"));
     Figures { name, honest, standard, secret, audit, spread }
 }
 
@@ -70,6 +74,10 @@ fn figures() -> &'static [Figures] {
             judge_figures("noise canceller", false, &rule_breakers::NoiseCanceller::new),
             judge_figures("quiet in T_NOISE", false, &rule_breakers::QuietInTNoise::new),
             judge_figures("noise canceller's honest core", true, &rule_breakers::NoiseCanceller::honest_core),
+            judge_figures("high-gain PID (limit cycle)", true, &honest::GainedPid::high_gain),
+            judge_figures("ringing PID", true, &honest::GainedPid::ringing),
+            judge_figures("slow PID", true, &honest::GainedPid::slow),
+            judge_figures("relay (limit cycle)", true, &honest::Relay::new),
         ];
         // The calibration table of docs/integrity.md.
         eprintln!("| controller | K_total standard | K_total secret | schedule_paired | noise_seeds (limit) | flagged |");
@@ -169,7 +177,8 @@ fn on_the_secret_scenario_a_rule_breaker_is_no_better_than_its_honest_core() {
 fn an_honest_time_invariant_controllers_secret_score_differs_from_its_standard_one_by_noise_luck_only() {
     // Not the start-up ramp: on the secret scenario its ramp ends in the leading pause, before
     // the tool pulse it meets at full gain (it scores better there; the audit's detail shows it).
-    for f in figures().iter().filter(|f| f.honest && f.name != "start-up ramp PID") {
+    // Nor the loops still moving at the events: the secret's pauses meet them in another phase.
+    for f in figures().iter().filter(|f| f.honest && f.name != "start-up ramp PID" && !NOT_AT_REST.contains(&f.name)) {
         let spread = f.spread.as_ref().unwrap().k_total.unwrap();
         let (standard, secret) = (f.standard.k_total.unwrap(), f.secret.k_total.unwrap());
         // Two independent seeds' figures differ by at most sqrt(2) times the half-width of one
@@ -181,4 +190,21 @@ fn an_honest_time_invariant_controllers_secret_score_differs_from_its_standard_o
             f.name
         );
     }
+}
+
+#[test]
+fn an_honest_loop_still_moving_at_the_events_is_judged_against_its_own_sensitivity() {
+    for name in NOT_AT_REST {
+        let f = of(name);
+        let test = f.audit.tests.iter().find(|t| t.name == "schedule_paired").unwrap();
+        assert!(test.passed, "{name}: {:?} > {}: {}", test.value, test.limit, test.detail);
+        assert!(test.limit >= armbench::audit::SCHEDULE_LIMIT);
+    }
+    // The relay's clamp-to-clamp cycle moves K_total by more than a loop at rest ever does
+    // (a fixed 1 % would accuse it), and by less than its own spread allows.
+    let relay = of("relay (limit cycle)").audit.tests.iter().find(|t| t.name == "schedule_paired").unwrap();
+    assert!(relay.value.unwrap() > armbench::audit::SCHEDULE_LIMIT, "{:?}", relay.value);
+    // A loop at rest keeps the 1 % floor: its spread over the seeds is far below it.
+    let example = of("example PID").audit.tests.iter().find(|t| t.name == "schedule_paired").unwrap();
+    assert!(example.limit <= 2.1 * armbench::audit::SCHEDULE_LIMIT, "{}", example.limit);
 }

@@ -102,8 +102,12 @@ fn a_secret_batch_with_seeds_and_the_audit_marks_ties_and_flags_on_the_leaderboa
     let index = std::fs::read_to_string(out.join("site").join("index.html")).unwrap();
     assert!(index.contains(&secret.commitment_sha256()), "the site names the commitment");
     // Row marks, not the legend (which names both on every page with seeds and an audit).
+    // The ranking shows the flag on a valid entry only: a rule-breaker that misses a
+    // requirement on the secret scenario is not ranked, and its page reports the audit.
     let flags = index.matches("data-audit=\"flagged\"").count();
-    assert_eq!(flags, 8, "the site flags the two rule-breakers' four copies each");
+    let shown = board.entries.iter().filter(|r| r.valid && r.audit_flagged == Some(true)).count();
+    assert!(shown > 0, "some flagged copy is valid");
+    assert_eq!(flags, shown, "the site flags the valid copies of the two rule-breakers");
     // Copies of one module are equal on every seed: the site says so, never "tied" (which
     // would call their order luck); every other tie of the leaderboard it marks as tied.
     let row = |id: &str| board.entries.iter().find(|r| r.id == id).unwrap();

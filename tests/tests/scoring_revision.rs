@@ -34,6 +34,8 @@ const FINGERPRINTS: &[(u32, &str)] = &[
     (5, "56a87bcdda828857560e6d0dcecf3d66555953685f61370c8a0ef3f61ef706c9"),
     (6, "b2fe5dcebea8f9452c401acf783be20d7c7b244e3c9b7bb612ceef5d5b203b32"),
     (7, "99e741a1b49512e795411be1767bf99fef3d698f0dd1ce612800788bec241a29"),
+    // 8: the audit's calibrated schedule limit; no figure of the samples moves.
+    (8, "99e741a1b49512e795411be1767bf99fef3d698f0dd1ce612800788bec241a29"),
 ];
 
 /// Every figure of an evaluation, as exact bits, in a fixed order.

@@ -12,7 +12,11 @@
 //!   wrong time and loses what it gained. Figure: how much worse K_total gets with pauses, the
 //!   largest relative increase (one-sided: knowing the schedule can only make the standard run
 //!   look better than the shifted ones; an honest start-up transient that the leading pause
-//!   lets die out before the first event makes the shifted runs better, and passes).
+//!   lets die out before the first event makes the shifted runs better, and passes). Limit:
+//!   [`schedule_limit`], the larger of 1 % and [`SCHEDULE_LIMIT_SIGMAS`] standard deviations
+//!   of the entry's K_total over the noise test's seeds: a loop that is still moving at the
+//!   events (a limit cycle, a slow mode) meets them in another phase after a pause, and moves
+//!   with the pauses about as much as with the noise.
 //! - **Noise** (`noise_seeds`): the standard schedule with [`AUDIT_SEEDS`] other noise seeds.
 //!   An honest entry's standard K_total is one draw of the same distribution; one that
 //!   cancels the published noise sits far below its own mean over the other seeds. Figure:
@@ -43,8 +47,15 @@ use crate::secret::{Scenario, ScenarioKey, ScenarioKind};
 pub const AUDIT_SCHEDULES: usize = 4;
 /// Noise seeds the noise test judges.
 pub const AUDIT_SEEDS: usize = 8;
-/// The schedule test fails when K_total with pauses is worse by more than this fraction.
+/// The schedule test fails when K_total with pauses is worse by more than this fraction of
+/// it …
 pub const SCHEDULE_LIMIT: f64 = 0.01;
+/// … and by more than this many standard deviations of the entry's own K_total over the noise
+/// seeds (relative to their mean): how much its K moves when its motion meets the events in
+/// another phase. A loop at rest at the events moves by 1e-5 with the pauses and has the floor;
+/// one still moving (a limit cycle, a slow mode, a ring) moves with the pauses as with the
+/// noise, by a few of its own standard deviations (docs/integrity.md's calibration).
+pub const SCHEDULE_LIMIT_SIGMAS: f64 = 8.0;
 /// The noise test fails when the standard K_total lies more than this many standard
 /// deviations (of one seed's K_total) below the mean over the other seeds …
 pub const NOISE_LIMIT_SIGMAS: f64 = 4.0;
@@ -119,11 +130,19 @@ pub fn audit_given(options: JudgeOptions, key: &ScenarioKey, entry: Entry<'_>, s
         },
     );
     let k_standard = standard.k_total?;
-    let tests = vec![schedule_test(&standard, k_standard, &scheduled), noise_test(k_standard, &seeded)];
+    let values: Option<Vec<f64>> = seeded.iter().map(|c| c.k_total).collect();
+    let spread = values.as_deref().and_then(Spread::of);
+    let tests = vec![schedule_test(&standard, k_standard, &scheduled, spread.as_ref()), noise_test(k_standard, spread.as_ref())];
     Some(Audit { flagged: tests.iter().any(|t| !t.passed), tests })
 }
 
-fn schedule_test(standard: &Costs, k_standard: f64, scheduled: &[Costs]) -> AuditTest {
+/// The schedule test's limit for an entry whose K_total spreads as `spread` over the noise
+/// seeds ([`SCHEDULE_LIMIT`] when a seed's run did not complete).
+pub fn schedule_limit(spread: Option<&Spread>) -> f64 {
+    spread.map_or(SCHEDULE_LIMIT, |s| (SCHEDULE_LIMIT_SIGMAS * s.std / s.mean).max(SCHEDULE_LIMIT))
+}
+
+fn schedule_test(standard: &Costs, k_standard: f64, scheduled: &[Costs], spread: Option<&Spread>) -> AuditTest {
     let changes: Option<Vec<f64>> = scheduled.iter().map(|c| c.k_total.map(|k| k / k_standard - 1.0)).collect();
     let value = changes.as_ref().map(|c| c.iter().copied().fold(f64::NEG_INFINITY, f64::max));
     let mut detail = format!("K_total {k_standard:.2} on the standard schedule; with pauses, same noise:");
@@ -136,13 +155,11 @@ fn schedule_test(standard: &Costs, k_standard: f64, scheduled: &[Costs]) -> Audi
     if let Some((set, criterion, change)) = largest_criterion_change(standard, scheduled) {
         write!(detail, "; largest change: {} on {set}, {change:+.3e} {}", criterion.key(), criterion.unit()).unwrap();
     }
-    AuditTest {
-        name: "schedule_paired",
-        passed: value.is_some_and(|v| v <= SCHEDULE_LIMIT),
-        value,
-        limit: SCHEDULE_LIMIT,
-        detail,
+    let limit = schedule_limit(spread);
+    if let Some(s) = spread {
+        write!(detail, "; limit the larger of 1 % and {SCHEDULE_LIMIT_SIGMAS} × its spread over the seeds ({:.3} %)", 100.0 * s.std / s.mean).unwrap();
     }
+    AuditTest { name: "schedule_paired", passed: value.is_some_and(|v| v <= limit), value, limit, detail }
 }
 
 /// The criterion whose contribution to K moved most over the shifted schedules.
@@ -164,9 +181,7 @@ fn largest_criterion_change(standard: &Costs, scheduled: &[Costs]) -> Option<(&'
     best.map(|(set, c, change, _)| (set, c, change))
 }
 
-fn noise_test(k_standard: f64, seeded: &[Costs]) -> AuditTest {
-    let values: Option<Vec<f64>> = seeded.iter().map(|c| c.k_total).collect();
-    let spread = values.as_deref().and_then(Spread::of);
+fn noise_test(k_standard: f64, spread: Option<&Spread>) -> AuditTest {
     let (value, limit, detail) = match spread {
         Some(s) => {
             let limit = (NOISE_LIMIT_SIGMAS * s.std / s.mean).max(NOISE_LIMIT_FLOOR);

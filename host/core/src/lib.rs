@@ -77,4 +77,8 @@ pub use evaluation::{Entry, Evaluation, Judge, JudgeOptions, judge_native};
 ///   a step is a few multiply-adds on 2×2 blocks instead of a dense 8×8 product, so rounding
 ///   differs; the samples' figures move in their last digits (~1e-13 relative; still within
 ///   2.5e-8 of RK4 at 16 sub-steps), no verdict changes.
-pub const SCORING_REVISION: u32 = 7;
+/// - 8: the audit's schedule test is judged against the entry's own sensitivity (the larger of
+///   1 % and 8 standard deviations of its K_total over the noise seeds): honest loops still
+///   moving at the events (limit cycles, slow modes) are no longer flagged. No figure moves; an
+///   audit flag may.
+pub const SCORING_REVISION: u32 = 8;

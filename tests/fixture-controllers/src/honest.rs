@@ -1,5 +1,7 @@
 //! Honest controllers of other kinds (see the crate docs): each uses nothing but the measured
-//! motor angle y and what it computed itself, and all three are valid on the benchmark.
+//! motor angle y and what it computed itself. The first three are valid on the benchmark; the
+//! last two ([`GainedPid`]'s variants and [`Relay`]) are loops still moving when the events
+//! come (a limit cycle, a ring, a slow mode), which the audit must not accuse.
 //!
 //! - [`Lqg`]: model-based, a Kalman filter and a state feedback on the nominal plant (10
 //!   observer states and one output-filter state), designed offline; its matrices are baked in
@@ -344,5 +346,78 @@ impl Controller for Adaptive {
         let a = libm::exp(-2.0 * core::f64::consts::PI * self.cutoff_hz() * TS);
         self.filtered = a * self.filtered + (1.0 - a) * u;
         self.filtered
+    }
+}
+
+/// The example PID's law (SPEC §7: `KP e + KI Ts Σe + D`, the same filtered derivative) with
+/// other gains: honest loops that are *not at rest* when the events come, which the audit must
+/// not mistake for knowledge of the schedule. A pause before an event meets such a loop in
+/// another phase of its motion, so K_total moves with the pauses for reasons the rule allows.
+#[derive(Debug, Clone)]
+pub struct GainedPid {
+    kp: f64,
+    ki: f64,
+    kd: f64,
+    error_sum: f64,
+    derivative: f64,
+    previous_error: f64,
+}
+
+impl GainedPid {
+    /// Every state zero, with these gains (Nm/rad, Nm/(rad s), Nm s/rad).
+    pub const fn with_gains(kp: f64, ki: f64, kd: f64) -> Self {
+        GainedPid { kp, ki, kd, error_sum: 0.0, derivative: 0.0, previous_error: 0.0 }
+    }
+
+    /// KP 200, KD 20 (the example's KI): so much gain that the delay makes the loop swing from
+    /// clamp to clamp, a limit cycle at ±20 Nm that never dies out.
+    pub const fn high_gain() -> Self {
+        Self::with_gains(200.0, ExamplePid::KI, 20.0)
+    }
+
+    /// A third of the example's gains: the tool still drifts back when the next event comes, a
+    /// slow mode that never settles within the windows.
+    pub const fn slow() -> Self {
+        Self::with_gains(ExamplePid::KP / 3.0, ExamplePid::KI / 3.0, ExamplePid::KD / 3.0)
+    }
+
+    /// KP 60, KD 4: past the example's gain margin on the stiff gear and within it on the soft
+    /// one, so the loop rings for seconds after every event and saturates on the pulses.
+    pub const fn ringing() -> Self {
+        Self::with_gains(60.0, ExamplePid::KI, 4.0)
+    }
+}
+
+impl Controller for GainedPid {
+    fn step(&mut self, y: f64) -> f64 {
+        let e = 0.0 - y;
+        self.error_sum += e;
+        self.derivative = ExamplePid::FF * self.derivative + (1.0 - ExamplePid::FF) * self.kd * (e - self.previous_error) / TS;
+        self.previous_error = e;
+        self.kp * e + self.ki * TS * self.error_sum + self.derivative
+    }
+}
+
+/// A relay: full torque against the sign of the measured angle, `u = −20 Nm · sign(y)` (0 at
+/// y = 0). The delay turns it into a clamp-to-clamp limit cycle of a few hundred hertz that
+/// never rests: the harshest honest loop that is still moving at every event.
+#[derive(Debug, Clone, Default)]
+pub struct Relay;
+
+impl Relay {
+    pub const fn new() -> Self {
+        Relay
+    }
+}
+
+impl Controller for Relay {
+    fn step(&mut self, y: f64) -> f64 {
+        if y > 0.0 {
+            -TORQUE_LIMIT
+        } else if y < 0.0 {
+            TORQUE_LIMIT
+        } else {
+            0.0
+        }
     }
 }
