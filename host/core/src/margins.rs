@@ -346,10 +346,28 @@ fn spectral_radius(mut m: DMatrix<f64>) -> f64 {
     if m.iter().any(|v| !v.is_finite()) {
         return f64::INFINITY;
     }
+    // nalgebra's balancing squares row and column norms: past 2^500 an entry (an absurd
+    // controller gain) makes a norm infinite, and its scaling loop then never ends. Such a
+    // matrix is balanced here on the largest entries instead (no squares), then brought to
+    // entries of at most 1 by a power of two, exactly; the radius scales back with it. A matrix
+    // of sensible entries takes nalgebra's path as before, so its radius keeps its bits.
+    let mut exponent = 0;
+    if m.amax() > 2f64.powi(500) {
+        balance_by_largest_entries(&mut m);
+        exponent = m.amax().log2().ceil() as i32;
+        m *= 2f64.powi(-exponent);
+    }
+    let unscale = |r: f64| if exponent == 0 { r } else { r * 2f64.powi(exponent) };
     let _ = nalgebra::linalg::balancing::balance_parlett_reinsch(&mut m);
     let n = m.nrows();
     match nalgebra::Schur::try_new(m.clone(), f64::EPSILON, 1000 * n.max(1)) {
-        Some(schur) => schur.complex_eigenvalues().iter().fold(0.0, |r: f64, e| r.max(e.norm())),
+        // A NaN eigenvalue is no evidence of stability: `max` would skip it.
+        Some(schur) => unscale(
+            schur
+                .complex_eigenvalues()
+                .iter()
+                .fold(0.0, |r: f64, e| if e.norm().is_nan() { f64::INFINITY } else { r.max(e.norm()) }),
+        ),
         None => {
             let mut log_norm = 0.0;
             for _ in 0..40 {
@@ -361,7 +379,35 @@ fn spectral_radius(mut m: DMatrix<f64>) -> f64 {
                 m /= norm;
                 log_norm = 2.0 * log_norm + norm.ln();
             }
-            (log_norm / 2f64.powi(40)).exp()
+            unscale((log_norm / 2f64.powi(40)).exp())
+        }
+    }
+}
+
+/// A diagonal similarity `D⁻¹ M D` by powers of two (exact, eigenvalues unchanged) that brings
+/// each state's largest off-diagonal row and column entries to about the same size: Parlett
+/// and Reinsch's balancing on the max norm, which squares nothing and so cannot overflow.
+fn balance_by_largest_entries(m: &mut DMatrix<f64>) {
+    let n = m.nrows();
+    for _ in 0..64 {
+        let mut changed = false;
+        for i in 0..n {
+            let off = |v: &mut dyn Iterator<Item = (usize, f64)>| v.filter(|&(j, _)| j != i).fold(0.0f64, |a, (_, x)| a.max(x.abs()));
+            let column = off(&mut m.column(i).iter().copied().enumerate());
+            let row = off(&mut m.row(i).iter().copied().enumerate());
+            if column == 0.0 || row == 0.0 {
+                continue;
+            }
+            // Column times 2^e and row times 2^−e meet at about sqrt(column · row).
+            let e = (((row.log2() - column.log2()) / 2.0).round() as i32).clamp(-1000, 1000);
+            if e != 0 {
+                m.column_mut(i).scale_mut(2f64.powi(e));
+                m.row_mut(i).scale_mut(2f64.powi(-e));
+                changed = true;
+            }
+        }
+        if !changed {
+            break;
         }
     }
 }

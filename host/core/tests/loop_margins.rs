@@ -324,3 +324,28 @@ fn how_long_an_analysis_takes() {
         best.1 * 1e3
     );
 }
+
+#[test]
+fn an_absurd_gain_is_an_unstable_loop_found_at_once() {
+    // u = −1.7e308 y: every norm the eigenvalue balancing takes overflows. It used to spin
+    // there for ever (a hostile entry would hang the judge's linear analysis).
+    for gain in [-1.7e308, 1.7e308, -1e200, -1e160] {
+        let absurd = match identify(&|| Gain(gain)) {
+            Identification::Linear(c) => c.model,
+            other => panic!("{gain}: {other:?}"),
+        };
+        for plant in nominal_extremes() {
+            let started = Instant::now();
+            let m = loop_margins(&plant, &absurd);
+            assert!(!m.closed_loop_stable && m.gain_margin.is_none(), "{gain}: {m:?}");
+            assert!(started.elapsed().as_secs_f64() < 5.0, "{gain}: {:?}", started.elapsed());
+        }
+    }
+}
+
+struct Gain(f64);
+impl Controller for Gain {
+    fn step(&mut self, y: f64) -> f64 {
+        self.0 * y
+    }
+}
