@@ -11,12 +11,20 @@ modules="$root/target/sample-controllers"
 entries="$root/target/sample-entries"
 
 scripts/build-sample-controllers.sh "$modules"
-cargo build --release -p armbench -p armbench-leaderboard
-# Cargo's own target directory (it honours CARGO_TARGET_DIR), as build-sample-controllers.sh finds it.
-target_dir="$(cargo metadata --no-deps --format-version 1 |
-    sed -n 's/.*"target_directory":"\([^"]*\)".*/\1/p')"
-[ -n "$target_dir" ] || { echo "error: could not find cargo's target directory" >&2; exit 1; }
-armbench="$target_dir/release/armbench"
+# The judge and the site builder: $ARMBENCH and $ARMBENCH_LEADERBOARD when both are given (the
+# test suite runs this job with the binaries it has just built), else release builds.
+if [ -n "${ARMBENCH:-}" ] && [ -n "${ARMBENCH_LEADERBOARD:-}" ]; then
+    armbench="$ARMBENCH"
+    leaderboard="$ARMBENCH_LEADERBOARD"
+else
+    cargo build --release -p armbench -p armbench-leaderboard
+    # Cargo's own target directory (it honours CARGO_TARGET_DIR), as build-sample-controllers.sh finds it.
+    target_dir="$(cargo metadata --no-deps --format-version 1 |
+        sed -n 's/.*"target_directory":"\([^"]*\)".*/\1/p')"
+    [ -n "$target_dir" ] || { echo "error: could not find cargo's target directory" >&2; exit 1; }
+    armbench="$target_dir/release/armbench"
+    leaderboard="$target_dir/release/armbench-leaderboard"
+fi
 
 # One entry folder per sample controller: the module next to its manifest.
 rm -rf "$entries"
@@ -68,5 +76,5 @@ echo "== the Rust sample PID, judged alone =="
 
 echo "== batch of the sample entries =="
 "$armbench" batch "$entries" --out "$out"
-"$target_dir/release/armbench-leaderboard" "$out"
+"$leaderboard" "$out"
 echo "leaderboard JSON: $out/leaderboard.json"

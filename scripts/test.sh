@@ -41,6 +41,18 @@ ARMBENCH="$root/target/debug/armbench" ARMBENCH_GALLERY=1 scripts/test-python.sh
 # They use the judge and site builder the cargo tests just built (test profile, optimised) rather
 # than compiling a release build of their own, which took five of CI's minutes.
 export ARMBENCH="$root/target/debug/armbench" ARMBENCH_LEADERBOARD="$root/target/debug/armbench-leaderboard"
+# The main job (the README's first command), end to end with the same binaries, into a folder
+# of its own: every sample and gallery entry must come out valid.
+main_job="$root/target/ci-main-job"
+scripts/judge-samples.sh "$main_job" >/dev/null
+python3 - "$main_job/leaderboard.json" <<'PY'
+import json, sys
+board = json.load(open(sys.argv[1]))
+rows = board["entries"]
+invalid = [r["id"] for r in rows if not r["valid"]]
+assert len(rows) >= 8 and not invalid, f"main job: {len(rows)} entries, not valid: {invalid}"
+print(f"main job: {len(rows)} entries, all valid")
+PY
 scripts/test-slurm.sh
 scripts/test-kubernetes.sh
 echo "scripts/test.sh: the whole suite passed in $((SECONDS - start)) s"
