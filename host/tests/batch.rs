@@ -587,3 +587,34 @@ fn an_entry_may_hand_in_a_controller_document_which_is_judged_as_its_built_modul
     let again = run_batch(&options, &|_| {}).expect("the batch runs to the end");
     assert_eq!((again.judged(), again.reused()), (1, 2), "{again}");
 }
+
+#[test]
+fn reveal_refuses_a_wrong_secret_with_its_exit_code_and_publishes_the_right_one() {
+    let tmp = tempfile::tempdir().unwrap();
+    let (entries, out) = (tmp.path().join("entries"), tmp.path().join("out"));
+    single(&entries, "pid", PID_WAT);
+    let (secret, wrong) = (tmp.path().join("secret.txt"), tmp.path().join("wrong.txt"));
+    std::fs::write(&secret, "reveal-cli-test-9f2c71d0a4e85b36").unwrap();
+    std::fs::write(&wrong, "another-secret-0c4a9e7713d52f68b").unwrap();
+    let os = |p: &Path| p.as_os_str().to_owned();
+    let (entries_arg, out_arg, secret_arg) = (os(&entries), os(&out), os(&secret));
+    run_ok(&["batch".as_ref(), entries_arg.as_ref(), "--out".as_ref(), out_arg.as_ref(), "--secret-file".as_ref(), secret_arg.as_ref()]);
+    let before = std::fs::read(out.join("leaderboard.json")).unwrap();
+
+    let reveal = |file: &Path| {
+        let file = os(file);
+        armbench(&["reveal".as_ref(), out_arg.as_ref(), "--secret-file".as_ref(), file.as_ref(), "--entries".as_ref(), entries_arg.as_ref()])
+            .output()
+            .unwrap()
+    };
+    let refused = reveal(&wrong);
+    assert_eq!(refused.status.code(), Some(armbench::exit_code::REVEAL_REFUSED));
+    let err = String::from_utf8_lossy(&refused.stderr);
+    assert!(err.contains("wrong.txt") && err.contains("commitment") && err.trim().lines().count() == 1, "{err}");
+    assert_eq!(std::fs::read(out.join("leaderboard.json")).unwrap(), before, "nothing was written");
+    assert!(!out.join("reveal.json").exists());
+
+    let revealed = reveal(&secret);
+    assert!(revealed.status.success(), "{}", String::from_utf8_lossy(&revealed.stderr));
+    assert!(out.join("reveal.json").is_file() && out.join("traces").join("pid.json").is_file());
+}

@@ -219,6 +219,13 @@ def test_the_drawn_loop_margins_are_the_result_documents():
             b.spring_slope_nm_per_rad, b.gain_margin, b.phase_margin_deg, b.delay_margin_s, b.sensitivity_peak)
 
 
+def test_an_absurd_gain_is_an_unstable_loop_found_at_once():
+    # u = -1.7e308 y overflowed the eigenvalue balancing's norms: the analysis never returned.
+    k = armbench.Controller.state_space([[0.0]], [0.0], [0.0], -1.7e308, input="y")
+    rows = armbench.loop_response(k, "nom", [1.0, 10.0])
+    assert len(rows) == 5 and not any(r["margins"].closed_loop_stable for r in rows)
+
+
 # -- refusals ------------------------------------------------------------------------------
 
 
