@@ -119,7 +119,7 @@ pub use isolation::{
 };
 pub use inspect::{ExportInfo, ImportInfo, Inspection, inspect, inspect_file};
 pub use limits::{LimitExceeded, SandboxLimits};
-pub use module::{ModuleError, PHASE_COMPILATION, WasmFormat, WasmModule, one_line, read_capped};
+pub use module::{MAX_PRINTED_NAME_CHARS, ModuleError, PHASE_COMPILATION, WasmFormat, WasmModule, one_line, read_capped};
 pub use structure::{
     FunctionCount, ModuleCount, ModuleShape, StructuralLimits, StructureError, module_shape,
 };

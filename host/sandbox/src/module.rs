@@ -497,16 +497,25 @@ pub fn one_line(text: &str) -> String {
         .join(" ")
 }
 
+/// Longest name from a module that a verdict quotes, in characters: a name section may give
+/// a function a name of megabytes, and a report quotes a trap's function once per run.
+pub const MAX_PRINTED_NAME_CHARS: usize = 200;
+
 /// A name from the module (any UTF-8, newlines included) as it goes into a one-line verdict:
-/// control characters escaped (`\n`, `\u{7f}`), everything else as it is.
+/// control characters escaped (`\n`, `\u{7f}`), everything else as it is, cut to
+/// [`MAX_PRINTED_NAME_CHARS`] characters with `…` when longer.
 pub(crate) fn printable(name: &str) -> String {
-    name.chars()
-        .map(|c| {
-            if c.is_control() {
-                c.escape_default().to_string()
-            } else {
-                c.to_string()
-            }
-        })
-        .collect()
+    let mut out = String::new();
+    for (i, c) in name.chars().enumerate() {
+        if i + 1 == MAX_PRINTED_NAME_CHARS && name.chars().nth(MAX_PRINTED_NAME_CHARS).is_some() {
+            out.push('…');
+            break;
+        }
+        if c.is_control() {
+            out.extend(c.escape_default());
+        } else {
+            out.push(c);
+        }
+    }
+    out
 }

@@ -837,3 +837,20 @@ mod end_to_end {
         assert!(d.to_string().contains("memory grew past the cap"), "{d}");
     }
 }
+
+#[test]
+fn a_trap_quotes_a_huge_function_name_cut_to_a_bounded_length() {
+    // A name section may name a function with megabytes; a report quotes the trap once per
+    // run, 23 times and more.
+    let name = format!("f{}", "x".repeat(90_000));
+    let wat = format!(
+        r#"(module
+        (func (export "armbench_abi_version") (result i32) (i32.const 1))
+        (func ${name} (export "step") (param f64) (result f64) (unreachable)))"#
+    );
+    let module = WasmModule::from_bytes(&ENGINE, &wat::parse_str(&wat).unwrap()).unwrap();
+    let fault = module.instantiate_controller().unwrap().try_step(0.0).unwrap_err();
+    let ControllerFault::Trap(message) = &fault else { panic!("expected a trap, got {fault:?}") };
+    assert!(message.chars().count() < armbench_sandbox::MAX_PRINTED_NAME_CHARS + 200, "{} characters", message.len());
+    assert!(message.contains("`fxxx") && message.contains("…` (#1)"), "{message}");
+}
