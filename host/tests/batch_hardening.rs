@@ -290,9 +290,11 @@ fn nothing_an_entry_writes_makes_a_second_line_an_escape_or_a_long_reason() {
             "not judged: field-forged/entry.json: not a valid manifest: unknown field"
         )
     );
+    // Cut, and says so: the sandbox cuts a module's name (the rest of the reason follows it),
+    // the reason is cut as a whole.
     for id in ["import-8mb", "trap-long"] {
         assert!(
-            reason(id).ends_with('…'),
+            reason(id).contains('…'),
             "{id}: cut, and says so: {}",
             reason(id)
         );
