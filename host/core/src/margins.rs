@@ -392,9 +392,11 @@ fn balance_by_largest_entries(m: &mut DMatrix<f64>) {
     for _ in 0..64 {
         let mut changed = false;
         for i in 0..n {
-            let off = |v: &mut dyn Iterator<Item = (usize, f64)>| v.filter(|&(j, _)| j != i).fold(0.0f64, |a, (_, x)| a.max(x.abs()));
-            let column = off(&mut m.column(i).iter().copied().enumerate());
-            let row = off(&mut m.row(i).iter().copied().enumerate());
+            let largest_off_diagonal = |values: Vec<f64>| {
+                values.iter().enumerate().filter(|&(j, _)| j != i).fold(0.0f64, |a, (_, x)| a.max(x.abs()))
+            };
+            let column = largest_off_diagonal(m.column(i).iter().copied().collect());
+            let row = largest_off_diagonal(m.row(i).iter().copied().collect());
             if column == 0.0 || row == 0.0 {
                 continue;
             }

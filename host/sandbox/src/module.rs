@@ -505,17 +505,18 @@ pub const MAX_PRINTED_NAME_CHARS: usize = 200;
 /// control characters escaped (`\n`, `\u{7f}`), everything else as it is, cut to
 /// [`MAX_PRINTED_NAME_CHARS`] characters with `…` when longer.
 pub(crate) fn printable(name: &str) -> String {
+    let cut = name.chars().nth(MAX_PRINTED_NAME_CHARS).is_some();
+    let kept = if cut { MAX_PRINTED_NAME_CHARS - 1 } else { MAX_PRINTED_NAME_CHARS };
     let mut out = String::new();
-    for (i, c) in name.chars().enumerate() {
-        if i + 1 == MAX_PRINTED_NAME_CHARS && name.chars().nth(MAX_PRINTED_NAME_CHARS).is_some() {
-            out.push('…');
-            break;
-        }
+    for c in name.chars().take(kept) {
         if c.is_control() {
             out.extend(c.escape_default());
         } else {
             out.push(c);
         }
+    }
+    if cut {
+        out.push('…');
     }
     out
 }
