@@ -80,5 +80,7 @@ pub use evaluation::{Entry, Evaluation, Judge, JudgeOptions, judge_native};
 /// - 8: the audit's schedule test is judged against the entry's own sensitivity (the larger of
 ///   1 % and 8 standard deviations of its K_total over the noise seeds): honest loops still
 ///   moving at the events (limit cycles, slow modes) are no longer flagged. No figure moves; an
-///   audit flag may.
+///   audit flag may. With it: a controller gain past 2^500 makes an unstable loop in the margins
+///   (it hung, or passed as stable), and a module's names are quoted cut to 200 characters in
+///   reasons.
 pub const SCORING_REVISION: u32 = 8;
