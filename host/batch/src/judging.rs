@@ -23,8 +23,9 @@ pub(crate) struct Context<'a> {
     pub out_dir: &'a Path,
     pub engine: &'a WasmEngine,
     pub judge: &'a Judge,
-    /// The example PID judged alike, once per batch, for every result's `versus_example_pid`.
-    pub example: &'a Evaluation,
+    /// The example PID judged alike, once per batch, for every result's `versus_example_pid`;
+    /// `None` where no result is written (a reveal's replay).
+    pub example: Option<&'a Evaluation>,
 }
 
 impl Context<'_> {
@@ -280,7 +281,12 @@ fn judge_entry(ctx: &Context<'_>, folder: &EntryFolder, files: &EntryFiles) -> O
         return internal_error(ctx, folder, &host.to_string());
     }
     let traces = ctx.keep_traces().then(|| Box::new(TracesDoc::new(&evaluation, inputs)));
-    Outcome::Fresh { result: ResultDoc::new(entry, &evaluation).versus(&evaluation, ctx.example), traces }
+    let result = ResultDoc::new(entry, &evaluation);
+    let result = match ctx.example {
+        Some(example) => result.versus(&evaluation, example),
+        None => result,
+    };
+    Outcome::Fresh { result, traces }
 }
 
 /// An entry of a revealed batch judged again on the now-known scenario, to keep its traces.

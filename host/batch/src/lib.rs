@@ -523,7 +523,7 @@ pub fn run_batch(
     // The example PID on the same scenario and options (no audit or spread, which the
     // comparison does not use): one native evaluation per batch.
     let example = judge.evaluate_example();
-    let ctx = judging::Context { entries_dir: &entries_dir, out_dir: out, engine: &engine, judge: &judge, example: &example };
+    let ctx = judging::Context { entries_dir: &entries_dir, out_dir: out, engine: &engine, judge: &judge, example: Some(&example) };
 
     progress(Progress::Started { total });
     let next = AtomicUsize::new(0);

@@ -158,6 +158,11 @@ pub fn run_reveal(options: &RevealOptions, progress: &dyn Fn(&str)) -> Result<Re
         )));
     }
     let scenario = Scenario::secret(&options.secret);
+    // Held from the first read of the results to the last write: a batch or merge writing to
+    // the folder meanwhile would make the checks stale. The lock file is the batch's own.
+    let _lock = OutputLock::acquire(out)
+        .map_err(|source| RevealError::Write { path: out.to_path_buf(), source })?
+        .ok_or_else(|| refused(format!("{}: a batch is writing to it", out.display())))?;
 
     // Every result: of this secret and this scoring revision.
     let mut results = Vec::with_capacity(board.entries.len());
@@ -195,9 +200,8 @@ pub fn run_reveal(options: &RevealOptions, progress: &dyn Fn(&str)) -> Result<Re
     let judged: Vec<&ResultDoc> = results.iter().filter(|r| r.verdict != Verdict::NotJudged).collect();
     let batch_options = judged.first().map(|r| replay_options(r)).unwrap_or_default();
     let judge = Judge::on(batch_options, scenario.clone());
-    // Not used by the replay (no comparison is written), but the context carries one.
-    let example = judge.evaluate_example();
-    let ctx = Context { entries_dir: &entries_dir, out_dir: out, engine: &engine, judge: &judge, example: &example };
+    // No result is written, so no comparison with the example PID is judged.
+    let ctx = Context { entries_dir: &entries_dir, out_dir: out, engine: &engine, judge: &judge, example: None };
 
     let mut problems = Vec::new();
     let mut traces = Vec::new();
@@ -252,10 +256,20 @@ pub fn run_reveal(options: &RevealOptions, progress: &dyn Fn(&str)) -> Result<Re
         revealed.push(RevealedEntryDoc { id: row.id.clone(), rejudged: true, k_total: recorded.k_total, traces_file });
     }
     if !problems.is_empty() {
+        // One line of bounded length: every problem goes to the progress lines, the first few
+        // into the refusal.
+        const NAMED: usize = 3;
+        use armbench_results::sanitise::{MAX_REASON_CHARS, one_line};
+        let problems: Vec<String> = problems.iter().map(|p| one_line(p, MAX_REASON_CHARS)).collect();
+        for p in &problems {
+            progress(&format!("not verified: {p}"));
+        }
+        let more = problems.len().saturating_sub(NAMED);
         return Err(refused(format!(
-            "{} of {total} entries could not be verified: {}",
+            "{} of {total} entries could not be verified: {}{}",
             problems.len(),
-            problems.join("; ")
+            problems[..problems.len().min(NAMED)].join("; "),
+            if more > 0 { format!("; and {more} more (listed above)") } else { String::new() }
         )));
     }
 
@@ -266,9 +280,6 @@ pub fn run_reveal(options: &RevealOptions, progress: &dyn Fn(&str)) -> Result<Re
     };
     let traces_dir = out.join("traces");
     std::fs::create_dir_all(&traces_dir).map_err(write_error(&traces_dir))?;
-    let _lock = OutputLock::acquire(out)
-        .map_err(write_error(out))?
-        .ok_or_else(|| refused(format!("{}: a batch is writing to it", out.display())))?;
     for (path, bytes) in &traces {
         write_atomic(path, bytes).map_err(write_error(path))?;
     }
