@@ -252,7 +252,16 @@ pub fn load_batch(out_dir: &Path) -> Result<Batch> {
         // An entry the reveal verified; its runs are drawn on the revealed clock.
         let verified = revealed
             .as_ref()
-            .filter(|r| r.doc.entries.iter().any(|v| v.id == row.id && v.rejudged))
+            // What the reveal recorded of the entry must be what is here: its K_total, bit for
+            // bit, and its traces file.
+            .filter(|r| {
+                r.doc.entries.iter().any(|v| {
+                    v.id == row.id
+                        && v.rejudged
+                        && v.k_total.map(f64::to_bits) == result.k_total.map(f64::to_bits)
+                        && v.traces_file == row.traces_file
+                })
+            })
             .filter(|_| result.scenario == leaderboard.scenario)
             .cloned();
         let traces = match &row.traces_file {

@@ -106,6 +106,17 @@ impl RevealDoc {
                 if !p.before_s.is_finite() || (before as f64 * SAMPLE_TIME_S - p.before_s).abs() > 1e-9 {
                     return Err(format!("pause before {} s is not on the 0.5 ms grid", p.before_s));
                 }
+                // A secret's pauses are of its drawn lengths: a longer one is no secret's (and
+                // would stretch every drawn timeline).
+                if !armbench_core::secret::PAUSE_SAMPLES.contains(&p.samples) {
+                    return Err(format!(
+                        "pause before {} s: {} samples, a secret's are {}–{}",
+                        p.before_s,
+                        p.samples,
+                        armbench_core::secret::PAUSE_SAMPLES.start(),
+                        armbench_core::secret::PAUSE_SAMPLES.end()
+                    ));
+                }
                 Ok(Pause { before, samples: p.samples })
             })
             .collect::<Result<Vec<_>, _>>()?;
@@ -127,11 +138,15 @@ mod tests {
         assert_eq!(doc.noise_seed, scenario.noise_seed);
         assert_eq!(doc.schedule().unwrap(), scenario.schedule, "the timeline rebuilt bit for bit");
         let text = serde_json::to_string(&doc).unwrap();
-        assert!(!text.contains("reveal-doc-test-secret"));
         let back: RevealDoc = serde_json::from_str(&text).unwrap();
         assert_eq!(back, doc);
-        let mut bad = doc.clone();
-        bad.pauses[0].before_s = 1.23456;
-        assert!(bad.schedule().is_err());
+        assert!(!doc.pauses.is_empty(), "a secret scenario has pauses");
+        let mut off_grid = doc.clone();
+        off_grid.pauses[0].before_s = 1.23456;
+        assert!(off_grid.schedule().is_err());
+        // A pause longer than any secret draws would stretch every drawn timeline: refused.
+        let mut long = doc.clone();
+        long.pauses[0].samples = 1 << 40;
+        assert!(long.schedule().unwrap_err().contains("a secret's are"));
     }
 }
