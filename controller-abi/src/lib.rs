@@ -29,8 +29,10 @@ pub const SAMPLES_PER_RUN: u32 = 110_001;
 pub mod limits {
     /// Largest accepted module file, bytes.
     pub const MAX_MODULE_BYTES: usize = 8 * 1024 * 1024;
-    /// Largest linear memory, bytes (256 pages of 64 KiB).
-    pub const MAX_MEMORY_BYTES: usize = 16 * 1024 * 1024;
+    /// Largest linear memory, bytes (32 pages of 64 KiB). Small on purpose: a load that misses
+    /// every cache costs one unit of fuel like any other, and the smaller the memory, the less a
+    /// miss costs (README §5: the dearest unit, and so a run's time, follows from this cap).
+    pub const MAX_MEMORY_BYTES: usize = 2 * 1024 * 1024;
     /// Most elements in any table.
     pub const MAX_TABLE_ELEMENTS: usize = 10_000;
     /// Largest WebAssembly stack, bytes.
@@ -73,7 +75,7 @@ mod tests {
         for needle in [
             "**1**",
             "8 MiB",
-            "16 MiB (256 pages of 64 KiB)",
+            "2 MiB (32 pages of 64 KiB)",
             "10 000",
             "512 KiB",
             "| 100 000 |",
@@ -90,7 +92,7 @@ mod tests {
         }
         assert_eq!(ABI_VERSION, 1);
         assert_eq!(limits::MAX_MODULE_BYTES, 8 << 20);
-        assert_eq!(limits::MAX_MEMORY_BYTES, 256 * 65_536);
+        assert_eq!(limits::MAX_MEMORY_BYTES, 32 * 65_536);
         assert_eq!(limits::MAX_TABLE_ELEMENTS, 10_000);
         assert_eq!(limits::MAX_WASM_STACK_BYTES, 512 << 10);
         assert_eq!(limits::STEP_FUEL, 100_000);

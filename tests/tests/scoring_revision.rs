@@ -36,6 +36,8 @@ const FINGERPRINTS: &[(u32, &str)] = &[
     (7, "99e741a1b49512e795411be1767bf99fef3d698f0dd1ce612800788bec241a29"),
     // 8: the audit's calibrated schedule limit; no figure of the samples moves.
     (8, "99e741a1b49512e795411be1767bf99fef3d698f0dd1ce612800788bec241a29"),
+    // 9: the 2 MiB memory cap; no figure of the samples moves.
+    (9, "99e741a1b49512e795411be1767bf99fef3d698f0dd1ce612800788bec241a29"),
 ];
 
 /// Every figure of an evaluation, as exact bits, in a fixed order.

@@ -83,4 +83,8 @@ pub use evaluation::{Entry, Evaluation, Judge, JudgeOptions, judge_native};
 ///   audit flag may. With it: a controller gain past 2^500 makes an unstable loop in the margins
 ///   (it hung, or passed as stable), and a module's names are quoted cut to 200 characters in
 ///   reasons.
-pub const SCORING_REVISION: u32 = 8;
+/// - 9: a module's memory is capped at 2 MiB instead of 16 MiB (controller-abi §5): a chase of
+///   cache-missing loads through 16 MiB cost 260–290 ns a unit, so the wall clock could end a
+///   legal run before its fuel did, depending on the machine. A module that declares or grows
+///   past 2 MiB is disqualified now. No figure of the samples moves.
+pub const SCORING_REVISION: u32 = 9;

@@ -25,9 +25,11 @@ const KINDS: &[(&str, &str, &str, &str)] = &[
     ("i64 div chain", "", "(local.set $i (i64.or (i64.div_u (local.get $i) (i64.const 3)) (i64.const 0x7fff_ffff_ffff_ffff)))", ""),
     ("i32 load, sequential", "", "(local.set $p (i32.and (i32.add (local.get $p) (i32.const 4)) (i32.const 0xffff)))
         (drop (i32.load (local.get $p)))", ""),
-    ("i32 load, pointer chase over 16 MiB", "", "(local.set $p (i32.load (local.get $p)))", "(call $build_chase)"),
-    ("i32 store, random lines over 16 MiB", "",
-        "(local.set $p (i32.and (i32.add (i32.mul (local.get $p) (i32.const 1103515245)) (i32.const 12345)) (i32.const 0xffffc0)))
+    ("i32 load, pointer chase over the memory", "", "(local.set $p (i32.load (local.get $p)))", "(call $build_chase)"),
+    // The dearest unit there is: one unit a load, each load's address the last one's value.
+    ("i32 load, nested chase over the memory", "", NESTED_CHASE, "(call $build_chase)"),
+    ("i32 store, random lines over the memory", "",
+        "(local.set $p (i32.and (i32.add (i32.mul (local.get $p) (i32.const 1103515245)) (i32.const 12345)) (i32.const LINE_MASK)))
          (i32.store (local.get $p) (local.get $p))", "(call $build_chase)"),
     ("memory.size", "", "(drop (memory.size))", ""),
     ("memory.grow 0", "", "(drop (memory.grow (i32.const 0)))", ""),
@@ -53,15 +55,27 @@ const KINDS: &[(&str, &str, &str, &str)] = &[
     ("br_table", "", "(block $a (block $b (br_table $a $b $a (i32.and (local.get $p) (i32.const 1)))))", ""),
 ];
 
+/// 32 loads nested in one expression: 32 units of chase for 3 of loop.
+const NESTED_CHASE: &str = "(local.set $p
+    (i32.load (i32.load (i32.load (i32.load (i32.load (i32.load (i32.load (i32.load 
+    (i32.load (i32.load (i32.load (i32.load (i32.load (i32.load (i32.load (i32.load 
+    (i32.load (i32.load (i32.load (i32.load (i32.load (i32.load (i32.load (i32.load 
+    (i32.load (i32.load (i32.load (i32.load (i32.load (i32.load (i32.load (i32.load
+    (local.get $p))))))))))))))))))))))))))))))))))";
+
 /// `$build_chase`: shared with the test that runs the chase under a CPU quota.
 const BUILD_CHASE: &str = include_str!("build_chase.wat");
 
-fn module(fields: &str, body: &str, init: &str) -> String {
+/// A module of `memory_bytes` (a whole number of 64 KiB pages) whose step loops over `body`.
+fn module(memory_bytes: usize, fields: &str, body: &str, init: &str) -> String {
     let build_chase = BUILD_CHASE;
+    let pages = memory_bytes / 65_536;
+    // The last 64-byte line's address, as a mask over the memory.
+    let body = body.replace("LINE_MASK", &format!("{:#x}", (memory_bytes - 1) & !63));
     format!(
         r#"(module
   (type $v (func))
-  (memory 256 256)
+  (memory {pages} {pages})
   (table $t 100 100 funcref)
   (global $g (mut i32) (i32.const 0))
   (elem declare func $nop)
@@ -93,13 +107,30 @@ fn main() -> anyhow::Result<()> {
         .map(|s| s.parse())
         .transpose()?
         .unwrap_or(7usize);
-    let engine = WasmEngine::new()?;
+    // `--memory-mib N` prices the units as if the cap were N MiB (how the dearest unit depends on
+    // the memory a module may have); the default is the ABI's cap.
+    let memory_bytes = args
+        .iter()
+        .position(|a| a == "--memory-mib")
+        .and_then(|i| args.get(i + 1))
+        .map(|s| s.parse::<usize>().map(|mib| mib << 20))
+        .transpose()?
+        .unwrap_or(armbench_sandbox::SandboxLimits::ABI_V1.max_memory_bytes);
+    let engine = WasmEngine::with_worker(
+        armbench_sandbox::SandboxLimits {
+            max_memory_bytes: memory_bytes,
+            ..armbench_sandbox::SandboxLimits::ABI_V1
+        },
+        None,
+    )?;
     let limits = engine.limits().clone();
     // The worst run: its setup and its steps' total, all spent on one kind of work.
     let run_fuel = limits.setup_fuel + limits.run_fuel;
     println!(
-        "fuel per step {}, per run {}; median of {repeat} steps that burn a whole step's fuel",
-        limits.step_fuel, run_fuel
+        "memory {} MiB; fuel per step {}, per run {}; median of {repeat} steps that burn a whole step's fuel",
+        memory_bytes >> 20,
+        limits.step_fuel,
+        run_fuel
     );
     println!(
         "{:<40} {:>10} {:>14} {:>16}",
@@ -107,7 +138,7 @@ fn main() -> anyhow::Result<()> {
     );
     let mut worst = (0.0, "");
     for &(name, fields, body, init) in KINDS {
-        let module = match WasmModule::from_bytes(&engine, module(fields, body, init).as_bytes()) {
+        let module = match WasmModule::from_bytes(&engine, module(memory_bytes, fields, body, init).as_bytes()) {
             Ok(m) => m,
             Err(e) => {
                 println!("{name:<40} refused: {e}");
@@ -141,10 +172,19 @@ fn main() -> anyhow::Result<()> {
     // its memory (the kinds above touch theirs in `armbench_init`, before the timed step).
     let touch = WasmModule::from_bytes(
         &engine,
-        // Page after page, round and round until the step's fuel is gone: the 4096 pages take
-        // about 40 000 of its 100 000 units.
-        module("", "(local.set $p (i32.and (i32.add (local.get $p) (i32.const 4096)) (i32.const 0xfff000)))
-            (i32.store (local.get $p) (local.get $p))", "").as_bytes(),
+        // Page after page, round and round until the step's fuel is gone: 10 units a 4 KiB
+        // page, so every page of the cap's memory is touched within the step.
+        module(
+            memory_bytes,
+            "",
+            &format!(
+                "(local.set $p (i32.and (i32.add (local.get $p) (i32.const 4096)) (i32.const {:#x})))
+                 (i32.store (local.get $p) (local.get $p))",
+                (memory_bytes - 1) & !4095
+            ),
+            "",
+        )
+        .as_bytes(),
     )?;
     let mut first_touch = Vec::new();
     for _ in 0..repeat {
@@ -154,7 +194,8 @@ fn main() -> anyhow::Result<()> {
         first_touch.push(start.elapsed().as_secs_f64() * 1e3);
     }
     println!(
-        "first touch of all 16 MiB of a fresh instance's memory: {:.1} ms",
+        "first touch of all {} MiB of a fresh instance's memory: {:.1} ms",
+        memory_bytes >> 20,
         median(first_touch)
     );
     Ok(())

@@ -47,7 +47,7 @@ pub const MEMORY_GUARD_BYTES: u64 = 64 * 1024;
 ///   (`WASMTIME_BACKTRACE_DETAILS`) of whoever runs the judge.
 /// - **memory reservation = the memory cap**: wasmtime's default reserves 4 GiB of address
 ///   space per linear memory (plus 32 MiB guards on each side) so that compiled code needs no
-///   bounds checks. The ABI caps memory at 16 MiB, so the judge reserves exactly the cap plus a
+///   bounds checks. The ABI caps memory at 2 MiB, so the judge reserves exactly the cap plus a
 ///   small guard ([`MEMORY_GUARD_BYTES`]) on each side, nothing for growth past it, and compiled
 ///   code checks bounds explicitly (one compare per access; results, traps and fuel are the
 ///   same). With the default, every instance needed about 4.1 GiB of address space, and under

@@ -37,7 +37,7 @@
 //! traits, which can only return a [`ControllerFault`], it comes out as a placeholder fault *and*
 //! is recorded in [`WasmModule::host_failures`]: a caller checks that handle after judging and
 //! treats a recorded failure as an internal error, recording no verdict. Each linear memory
-//! reserves only the ABI's 16 MiB cap (plus small guards), not wasmtime's default 4 GiB, so the
+//! reserves only the ABI's 2 MiB cap (plus small guards), not wasmtime's default 4 GiB, so the
 //! judge runs under an address-space limit at all.
 //!
 //! [`inspect`] is the same checking for people: all the reasons at once, for `armbench inspect`.

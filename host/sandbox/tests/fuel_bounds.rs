@@ -163,21 +163,25 @@ fn the_abi_s_run_total_leaves_room_for_a_step_of_twenty_thousand_units_at_every_
     assert!(l.run_fuel < l.step_fuel * u64::from(armbench_controller_abi::SAMPLES_PER_RUN) / 4);
 }
 
-/// The pointer chase of the issue: a random cycle through the whole 16 MiB memory, built in
-/// `armbench_init`; each step follows it for about 20 000 units.
+/// The dearest unit there is: a random cycle through the whole memory the ABI allows (built in
+/// `armbench_init`), followed by nested loads, one unit each, every address the last load's
+/// value. About 19 500 units a step, so within the step's budget and the run's average.
 fn chase() -> String {
+    let pages = armbench_controller_abi::limits::MAX_MEMORY_BYTES / 65_536;
+    let loads = "(i32.load ".repeat(32);
+    let closing = ")".repeat(32);
     format!(
         r#"(module
-  (memory 256 256)
+  (memory {pages} {pages})
   (global $p (mut i32) (i32.const 0))
   {}
   (func (export "armbench_abi_version") (result i32) (i32.const 1))
   (func (export "armbench_init") (call $build_chase))
   (func (export "step") (param $y f64) (result f64) (local $p i32) (local $n i32)
     (local.set $p (global.get $p))
-    (local.set $n (i32.const 2500))
+    (local.set $n (i32.const 500))
     (loop $l
-      (local.set $p (i32.load (local.get $p)))
+      (local.set $p {loads}(local.get $p){closing})
       (br_if $l (local.tee $n (i32.sub (local.get $n) (i32.const 1)))))
     (global.set $p (local.get $p))
     (local.get $y)))"#,
@@ -185,12 +189,19 @@ fn chase() -> String {
     )
 }
 
-/// Runs the chase until the run's total (60 M units here, so it takes seconds, not minutes)
-/// is spent, and prints the sample and the fault: one line the parent compares.
+/// The run's total of the chase below: a fraction of the ABI's, so that the test takes seconds.
+const CHASE_RUN_FUEL: u64 = 40_000_000;
+
+/// Runs the chase until its run's total is spent, under the ABI's limits scaled down to
+/// [`CHASE_RUN_FUEL`]: the wall clock shrinks with the run's fuel, so that the time a unit may
+/// take before the clock fires is the ABI's own (`RUN_WALL_CLOCK_S` over `RUN_FUEL`). Prints
+/// the sample and the fault: one line the parent compares.
 fn chase_until_the_total_is_spent() -> String {
+    let abi = SandboxLimits::ABI_V1;
     let limits = SandboxLimits {
-        run_fuel: 60_000_000,
-        ..SandboxLimits::ABI_V1
+        run_fuel: CHASE_RUN_FUEL,
+        run_wall_clock: abi.run_wall_clock.mul_f64(CHASE_RUN_FUEL as f64 / abi.run_fuel as f64),
+        ..abi
     };
     let mut c = controller(&chase(), limits);
     let mut k = 0u32;
@@ -279,10 +290,11 @@ fn chase_in_child(cgroup: &str) -> (String, f64) {
     (verdict, elapsed)
 }
 
-/// The issue's acceptance: a pointer-chasing controller gets the same verdict at the same sample
-/// on two machines of different speed, shown by running it under a CPU quota of a quarter CPU.
+/// The wall clock never decides a legal entry: a controller that spends every unit of its run on
+/// cache-missing loads ends by its fuel, at the same sample, on this machine and on one four
+/// times slower (a quarter of a CPU), with the clock's allowance per unit the ABI's.
 #[test]
-fn a_pointer_chase_gets_the_same_verdict_at_the_same_sample_under_a_cpu_quota() {
+fn a_cache_missing_chase_ends_by_fuel_at_the_same_sample_on_a_machine_four_times_slower() {
     let (free, free_s) = chase_in_child("");
     assert!(free.starts_with("sample "), "{free}");
     assert!(
@@ -300,7 +312,12 @@ fn a_pointer_chase_gets_the_same_verdict_at_the_same_sample_under_a_cpu_quota() 
     let (quota, quota_s) = chase_in_child(cgroup.to_str().unwrap());
     let _ = std::fs::remove_dir(&cgroup);
     eprintln!(
-        "pointer chase to its run total: {free_s:.1} s free, {quota_s:.1} s at a quarter CPU: {free}"
+        "nested chase to its run total: {free_s:.1} s free, {quota_s:.1} s at a quarter CPU \
+         (the clock's allowance {:.1} s): {free}",
+        SandboxLimits::ABI_V1
+            .run_wall_clock
+            .mul_f64(CHASE_RUN_FUEL as f64 / SandboxLimits::ABI_V1.run_fuel as f64)
+            .as_secs_f64()
     );
     assert_eq!(quota, free, "the same verdict at the same sample");
     // That the quota took effect (the machine is several times slower for it).

@@ -219,9 +219,9 @@ fn a_memory_grows_to_the_cap_inside_the_reservation() {
         (memory 1)
         (func (export "armbench_abi_version") (result i32) (i32.const 1))
         (func (export "step") (param f64) (result f64)
-            (drop (memory.grow (i32.const 255)))
-            (f64.store (i32.const 16777208) (local.get 0))
-            (f64.load (i32.const 16777208))))"#;
+            (drop (memory.grow (i32.const 31)))
+            (f64.store (i32.const 2097144) (local.get 0))
+            (f64.load (i32.const 2097144))))"#;
     let module = WasmModule::from_bytes(&engine, wat.as_bytes()).expect("loads");
     let mut c = module.instantiate_controller().expect("instantiates");
     assert_eq!(c.try_step(2.5), Ok(2.5));

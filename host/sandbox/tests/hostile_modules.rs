@@ -380,12 +380,12 @@ fn initial_memory_over_the_cap() {
     assert_eq!(
         err,
         ModuleError::Setup(ControllerFault::MemoryCap {
-            cap_bytes: 16 * 1024 * 1024
+            cap_bytes: 2 * 1024 * 1024
         })
     );
     assert!(
         err.to_string()
-            .contains("memory grew past the cap of 16777216 bytes"),
+            .contains("memory grew past the cap of 2097152 bytes"),
         "{err}"
     );
 }
@@ -504,7 +504,7 @@ fn memory_grown_past_the_cap_in_a_loop() {
     assert_eq!(
         fault,
         ControllerFault::MemoryCap {
-            cap_bytes: 16 * 1024 * 1024
+            cap_bytes: 2 * 1024 * 1024
         }
     );
     assert!(
@@ -630,9 +630,9 @@ fn the_limiter_error_is_a_typed_value() {
     // The public type the fault mapping downcasts; its message names the numbers.
     let e = LimitExceeded::Memory {
         requested: 17 << 20,
-        cap: 16 << 20,
+        cap: 2 << 20,
     };
-    assert!(e.to_string().contains("over the cap of 16777216 bytes"));
+    assert!(e.to_string().contains("over the cap of 2097152 bytes"));
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -831,7 +831,7 @@ mod end_to_end {
         assert_eq!(
             d.fault,
             ControllerFault::MemoryCap {
-                cap_bytes: 16 * 1024 * 1024
+                cap_bytes: 2 * 1024 * 1024
             }
         );
         assert!(d.to_string().contains("memory grew past the cap"), "{d}");
