@@ -18,7 +18,7 @@ use armbench_core::controller::FallibleController;
 mod common {
     pub mod compile_bombs;
 }
-use common::compile_bombs::{calls, label_search};
+use common::compile_bombs::{arithmetic, label_search};
 
 const PID_WAT: &str = include_str!("../../sample-controllers/pid-wat/pid.wat");
 
@@ -71,14 +71,15 @@ fn a_module_compiled_in_a_child_runs_exactly_as_one_compiled_in_the_judge() {
 
 #[test]
 fn a_compilation_over_the_cpu_time_bound_is_the_module_s_verdict() {
-    // Four functions of 120 000 calls (960 kB of code, within every structural limit) compile
-    // in about 6.6 s; a bound of 1 s stops them.
+    // Four functions of 36 000 multiplications (1 MB of code, within every structural limit)
+    // compile in 5–7 s; a bound of 1 s stops them.
     let bounds = CompileBounds {
         cpu_time_s: 1,
         ..CompileBounds::ABI_V1
     };
     let start = Instant::now();
-    let e = WasmModule::from_bytes(&isolated(bounds), calls(4, 120_000).as_bytes()).unwrap_err();
+    let e =
+        WasmModule::from_bytes(&isolated(bounds), arithmetic(4, 36_000).as_bytes()).unwrap_err();
     eprintln!("refused after {:.1?}: {e}", start.elapsed());
     assert_eq!(
         e,
@@ -116,15 +117,15 @@ fn text_whose_parsing_goes_over_the_cpu_time_bound_is_the_module_s_verdict() {
 
 #[test]
 fn a_compilation_over_the_address_space_bound_is_the_module_s_verdict() {
-    // Four functions of 120 000 calls need about 420 MB to compile; the PID compiles in under
-    // 120 MiB of address space (the worker's own program included).
+    // Four functions of 36 000 multiplications need about 230 MB to compile; the PID compiles
+    // in under 120 MiB of address space (the worker's own program included).
     let bounds = CompileBounds {
         address_space_bytes: 200 << 20,
         ..CompileBounds::ABI_V1
     };
     let engine = isolated(bounds);
     WasmModule::from_bytes(&engine, PID_WAT.as_bytes()).expect("the PID compiles within the bound");
-    let e = WasmModule::from_bytes(&engine, calls(4, 120_000).as_bytes()).unwrap_err();
+    let e = WasmModule::from_bytes(&engine, arithmetic(4, 36_000).as_bytes()).unwrap_err();
     assert_eq!(
         e,
         ModuleError::CompilationBound {
@@ -172,8 +173,9 @@ fn a_batch_with_bombs_among_normal_entries_ranks_the_normal_ones_and_reuses_ever
             .replace("(f64.const 12)", "(f64.const 11)")
             .as_bytes(),
     );
-    // The bombs: 1000 nested loops over 40 000 locals; a million functions; 1 MiB of
-    // calls over four functions (within every limit: compiled and judged; its step is `u = y`).
+    // The bombs: 1000 nested loops over 40 000 locals; a million functions; 1 MB of
+    // arithmetic over four functions (within every limit: compiled and judged; its step is
+    // `u = y`).
     let mut nested = String::from(
         "(module (func (export \"armbench_abi_version\") (result i32) (i32.const 1)) (func (export \"step\") (param f64) (result f64) (local",
     );
@@ -189,7 +191,7 @@ fn a_batch_with_bombs_among_normal_entries_ranks_the_normal_ones_and_reuses_ever
     functions.push_str(&"(func)".repeat(1_000_000));
     functions.push(')');
     entry("bomb-functions", "c.wat", functions.as_bytes());
-    entry("bomb-calls", "c.wat", calls(4, 120_000).as_bytes());
+    entry("bomb-arithmetic", "c.wat", arithmetic(4, 36_000).as_bytes());
     let out = tmp.path().join("out");
     let batch = || {
         let start = Instant::now();
@@ -230,7 +232,7 @@ fn a_batch_with_bombs_among_normal_entries_ranks_the_normal_ones_and_reuses_ever
     for (id, words) in [
         ("bomb-loops", "locals"),
         ("bomb-functions", "functions"),
-        ("bomb-calls", "unstable"),
+        ("bomb-arithmetic", "unstable"),
     ] {
         let (v, row) = verdict(id);
         assert_ne!(v, "valid", "{row}");

@@ -48,8 +48,8 @@ pub struct CompileBounds {
 
 impl CompileBounds {
     /// The bounds of ABI version 1 (`controller-abi/README.md` §5): far above what any module
-    /// within the structural limits has been measured to need (the slowest we could make, 960 kB
-    /// of plain calls over four functions, took 4.6–6.6 s and 420 MB).
+    /// within the structural limits has been measured to need (the slowest we could make, four
+    /// functions of 256 KiB of `f64` arithmetic, took 5.0–6.9 s and 230 MB).
     pub const ABI_V1: CompileBounds = CompileBounds {
         cpu_time_s: armbench_controller_abi::limits::COMPILE_CPU_TIME_S,
         address_space_bytes: armbench_controller_abi::limits::COMPILE_ADDRESS_SPACE_BYTES,

@@ -22,7 +22,8 @@
 use std::fmt;
 
 use wasmparser::{
-    CompositeInnerType, Encoding, FunctionBody, Operator, OperatorsReader, Parser, Payload, TypeRef,
+    BlockType, CompositeInnerType, Encoding, FunctionBody, Operator, OperatorsReader, Parser,
+    Payload, TypeRef,
 };
 
 /// The limits on the structure of a module. [`StructuralLimits::ABI_V1`] is what ABI version 1
@@ -73,6 +74,35 @@ pub struct StructuralLimits {
     pub max_loops: u64,
     /// The sum over the module's functions of each one's locals times loops.
     pub max_locals_times_loops: u64,
+    /// Over one function: each call (`call`, `call_indirect`, `call_ref` and their `return_`
+    /// forms) counts one plus its callee's parameters and results. The compiler's time and
+    /// memory grow with every value a call passes (a chain of calls of 100 parameters and 100
+    /// results, two bytes each, took 26 s and 540 MB in 33 kB), and with every call even of no
+    /// values (960 kB of plain calls over four functions, 6.6 s).
+    pub max_function_call_values: u64,
+    /// The sum of every function's call values.
+    pub max_call_values: u64,
+    /// Over one function: the values that its block types (`block`, `loop`, `if`, `try`,
+    /// `try_table`: parameters and results) and its branches (`br`, `br_if`, each target of a
+    /// `br_table`, `br_on_*`: the target label's values) carry.
+    pub max_function_carried_values: u64,
+    /// `br`, `br_if`, `br_on_*` and the targets of every `br_table` (the default included) in
+    /// one function: each is an edge of the compiler's control-flow graph, and `br_if` a block of
+    /// its own, so that their number makes the compiler quadratic as blocks do (20 000 `br_if`s in
+    /// one function took 2.4 s).
+    pub max_function_branches: u64,
+    /// Branches in the whole module: each costs the compiler about 50 µs (100 000 `br_if`s over
+    /// 20 functions took 5.4 s).
+    pub max_branches: u64,
+    /// Over one function: its carried values times its blocks and branches together. The
+    /// compiler keeps, for each value a block or branch carries, data of the size of the
+    /// function's control-flow graph: 1000 blocks in a row each passing on 100 values took
+    /// 400 MB in 3 kB.
+    pub max_function_carried_values_times_edges: u64,
+    /// The sum over the module's functions of each one's carried values times blocks and
+    /// branches: the compiler's time is that sum's (126 functions at the function's limit took
+    /// 5.7 s).
+    pub max_carried_values_times_edges: u64,
 }
 
 impl StructuralLimits {
@@ -98,6 +128,13 @@ impl StructuralLimits {
         max_blocks: 100_000,
         max_loops: 10_000,
         max_locals_times_loops: 250_000,
+        max_function_call_values: 20_000,
+        max_call_values: 100_000,
+        max_function_carried_values: 10_000,
+        max_function_branches: 5_000,
+        max_branches: 20_000,
+        max_function_carried_values_times_edges: 2_000_000,
+        max_carried_values_times_edges: 20_000_000,
     };
 
     /// No limit at all (for measuring a module's shape).
@@ -122,6 +159,13 @@ impl StructuralLimits {
         max_blocks: u64::MAX,
         max_loops: u64::MAX,
         max_locals_times_loops: u64::MAX,
+        max_function_call_values: u64::MAX,
+        max_call_values: u64::MAX,
+        max_function_carried_values: u64::MAX,
+        max_function_branches: u64::MAX,
+        max_branches: u64::MAX,
+        max_function_carried_values_times_edges: u64::MAX,
+        max_carried_values_times_edges: u64::MAX,
     };
 }
 
@@ -152,6 +196,12 @@ pub enum ModuleCount {
     Loops,
     /// Locals times loops, summed over the functions.
     LocalsTimesLoops,
+    /// Call values, summed over the functions.
+    CallValues,
+    /// Branches over all functions.
+    Branches,
+    /// Carried values times blocks and branches, summed over the functions.
+    CarriedValuesTimesEdges,
 }
 
 impl ModuleCount {
@@ -171,6 +221,13 @@ impl ModuleCount {
             ModuleCount::Blocks => "block, loop, if and try instructions",
             ModuleCount::Loops => "loops",
             ModuleCount::LocalsTimesLoops => "locals times loops (summed over the functions)",
+            ModuleCount::Branches => "branches (br, br_if, br_on_* and br_table targets)",
+            ModuleCount::CarriedValuesTimesEdges => {
+                "carried values times blocks and branches (summed over the functions)"
+            }
+            ModuleCount::CallValues => {
+                "call values (each call one, plus its callee's parameters and results; summed over the functions)"
+            }
         }
     }
 }
@@ -195,6 +252,14 @@ pub enum FunctionCount {
     NestingDepth,
     /// Locals (parameters included) times loops.
     LocalsTimesLoops,
+    /// Each call one, plus its callee's parameters and results.
+    CallValues,
+    /// Values carried by block types and branches.
+    CarriedValues,
+    /// `br`, `br_if`, `br_on_*`, `br_table` targets.
+    Branches,
+    /// Carried values times blocks and branches.
+    CarriedValuesTimesEdges,
 }
 
 impl FunctionCount {
@@ -206,6 +271,12 @@ impl FunctionCount {
             FunctionCount::Loops => "loops",
             FunctionCount::NestingDepth => "levels of nested blocks, loops, ifs and trys",
             FunctionCount::LocalsTimesLoops => "locals times loops",
+            FunctionCount::CallValues => {
+                "call values (each call one, plus its callee's parameters and results)"
+            }
+            FunctionCount::CarriedValues => "values carried by block types and branches",
+            FunctionCount::Branches => "branches (br, br_if, br_on_* and br_table targets)",
+            FunctionCount::CarriedValuesTimesEdges => "carried values times blocks and branches",
         }
     }
 }
@@ -259,10 +330,17 @@ pub struct ModuleShape {
     pub max_function_loops: u64,
     pub max_nesting_depth: u64,
     pub max_function_locals_times_loops: u64,
+    pub max_function_call_values: u64,
+    pub max_function_carried_values: u64,
+    pub max_function_branches: u64,
+    pub max_function_carried_values_times_edges: u64,
     /// Module totals of the counts of functions.
     pub blocks: u64,
     pub loops: u64,
     pub locals_times_loops: u64,
+    pub call_values: u64,
+    pub branches: u64,
+    pub carried_values_times_edges: u64,
 }
 
 /// Why a scan stopped.
@@ -303,8 +381,9 @@ pub(crate) fn scan(bytes: &[u8], limits: &StructuralLimits) -> Result<ModuleShap
     let mut scanner = Scanner {
         limits,
         shape: ModuleShape::default(),
-        params_of_type: Vec::new(),
+        arity_of_type: Vec::new(),
         type_of_function: Vec::new(),
+        labels: Vec::new(),
         imported_functions: 0,
         next_body: 0,
     };
@@ -325,10 +404,12 @@ enum Flow {
 struct Scanner<'l> {
     limits: &'l StructuralLimits,
     shape: ModuleShape,
-    /// Parameters of each type (0 for a type that is not a function type).
-    params_of_type: Vec<u32>,
-    /// The type index of each defined function, in order.
+    /// Parameters and results of each type (none for a type that is not a function type).
+    arity_of_type: Vec<Arity>,
+    /// The type index of each function, imported ones first.
     type_of_function: Vec<u32>,
+    /// Scratch space for [`scan_body`], reused from body to body.
+    labels: Vec<u32>,
     imported_functions: u32,
     /// Index (among the defined functions) of the next code-section entry.
     next_body: u32,
@@ -375,11 +456,14 @@ impl Scanner<'_> {
                 for group in reader {
                     for sub in group?.into_types() {
                         add(&mut s.types, 1, l.max_types, ModuleCount::Types)?;
-                        let params = match &sub.composite_type.inner {
-                            CompositeInnerType::Func(f) => f.params().len() as u32,
-                            _ => 0,
+                        let arity = match &sub.composite_type.inner {
+                            CompositeInnerType::Func(f) => Arity {
+                                params: f.params().len() as u32,
+                                results: f.results().len() as u32,
+                            },
+                            _ => Arity::default(),
                         };
-                        self.params_of_type.push(params);
+                        self.arity_of_type.push(arity);
                     }
                 }
             }
@@ -389,7 +473,8 @@ impl Scanner<'_> {
                 for import in reader.into_imports() {
                     add(&mut s.imports, 1, l.max_imports, ModuleCount::Imports)?;
                     match import?.ty {
-                        TypeRef::Func(_) | TypeRef::FuncExact(_) => {
+                        TypeRef::Func(ty) | TypeRef::FuncExact(ty) => {
+                            self.type_of_function.push(ty);
                             self.imported_functions = self.imported_functions.saturating_add(1);
                             add(&mut s.functions, 1, l.max_functions, ModuleCount::Functions)?;
                         }
@@ -501,14 +586,12 @@ impl Scanner<'_> {
             Payload::CodeSectionEntry(body) => {
                 let defined = self.next_body;
                 self.next_body = self.next_body.saturating_add(1);
-                let params = self
-                    .type_of_function
-                    .get(defined as usize)
-                    .and_then(|&ty| self.params_of_type.get(ty as usize))
-                    .copied()
-                    .unwrap_or(0);
                 let index = self.imported_functions.saturating_add(defined);
-                scan_body(&body, index, params, l, s)?;
+                let signatures = Signatures {
+                    arity_of_type: &self.arity_of_type,
+                    type_of_function: &self.type_of_function,
+                };
+                scan_body(&body, index, &signatures, &mut self.labels, l, s)?;
             }
             _ => {}
         }
@@ -516,12 +599,57 @@ impl Scanner<'_> {
     }
 }
 
-/// One function body: its size, its locals, then its operators once, counting blocks and loops
-/// and tracking the nesting depth. Stops at the first count over its limit.
+/// The values a function type takes and gives, for counting what calls, blocks and branches
+/// carry.
+#[derive(Debug, Clone, Copy, Default)]
+struct Arity {
+    params: u32,
+    results: u32,
+}
+
+/// What a body's operators are counted against: the module's types and its functions' types.
+struct Signatures<'a> {
+    /// By type index (zero for a type that is not a function type).
+    arity_of_type: &'a [Arity],
+    /// By function index (imported functions first).
+    type_of_function: &'a [u32],
+}
+
+impl Signatures<'_> {
+    fn of_type(&self, ty: u32) -> Arity {
+        self.arity_of_type
+            .get(ty as usize)
+            .copied()
+            .unwrap_or_default()
+    }
+
+    fn of_function(&self, function: u32) -> Arity {
+        self.type_of_function
+            .get(function as usize)
+            .map_or_else(Arity::default, |&ty| self.of_type(ty))
+    }
+
+    fn of_block(&self, ty: BlockType) -> Arity {
+        match ty {
+            BlockType::Empty => Arity::default(),
+            BlockType::Type(_) => Arity {
+                params: 0,
+                results: 1,
+            },
+            BlockType::FuncType(ty) => self.of_type(ty),
+        }
+    }
+}
+
+/// One function body: its size, its locals, then its operators once, counting blocks, loops,
+/// branches and the values calls, blocks and branches carry, and tracking the nesting depth.
+/// Stops at the first count over its limit. `labels` is scratch space for the values a branch
+/// to each open label carries (its length is the nesting depth, bounded by its limit).
 fn scan_body(
     body: &FunctionBody<'_>,
     function: u32,
-    params: u32,
+    signatures: &Signatures<'_>,
+    labels: &mut Vec<u32>,
     l: &StructuralLimits,
     s: &mut ModuleShape,
 ) -> Result<(), ScanError> {
@@ -536,8 +664,9 @@ fn scan_body(
     if bytes > l.max_function_bytes {
         return Err(over(FunctionCount::Bytes, bytes, l.max_function_bytes).into());
     }
+    let signature = signatures.of_function(function);
     let mut locals_reader = body.get_locals_reader()?;
-    let mut locals = u64::from(params);
+    let mut locals = u64::from(signature.params);
     for _ in 0..locals_reader.get_count() {
         let (n, _) = locals_reader.read()?;
         locals = locals.saturating_add(u64::from(n));
@@ -548,64 +677,193 @@ fn scan_body(
     }
     s.max_function_locals = s.max_function_locals.max(locals);
 
+    // A branch to the body's own label carries the function's results.
+    labels.clear();
+    labels.push(signature.results);
+    let label = |labels: &[u32], depth: u32| -> u64 {
+        labels
+            .len()
+            .checked_sub(1 + depth as usize)
+            .and_then(|i| labels.get(i))
+            .map_or(0, |&n| u64::from(n))
+    };
     let mut operators = OperatorsReader::new(locals_reader.get_binary_reader());
-    let (mut depth, mut blocks, mut loops) = (0u64, 0u64, 0u64);
+    let mut c = BodyCounts::default();
     let mut result = Ok(());
     while !operators.eof() {
-        let opens = match operators.read()? {
-            Operator::Loop { .. } => {
-                loops += 1;
-                true
+        let (mut opens, mut branched, mut called) = (None, None, None);
+        match operators.read()? {
+            Operator::Loop { blockty } => {
+                c.loops += 1;
+                let arity = signatures.of_block(blockty);
+                // A branch to a loop goes back to its start, with its parameters.
+                opens = Some((arity, arity.params));
             }
-            Operator::Block { .. }
-            | Operator::If { .. }
-            | Operator::Try { .. }
-            | Operator::TryTable { .. } => true,
+            Operator::Block { blockty } | Operator::If { blockty } | Operator::Try { blockty } => {
+                let arity = signatures.of_block(blockty);
+                opens = Some((arity, arity.results));
+            }
+            Operator::TryTable { try_table } => {
+                let arity = signatures.of_block(try_table.ty);
+                opens = Some((arity, arity.results));
+            }
             Operator::End | Operator::Delegate { .. } => {
-                depth = depth.saturating_sub(1);
-                false
+                c.depth = c.depth.saturating_sub(1);
+                // The body's own `end` pops the function's label.
+                labels.pop();
             }
-            _ => false,
-        };
-        if opens {
-            depth += 1;
-            blocks += 1;
-            s.max_nesting_depth = s.max_nesting_depth.max(depth);
-            if depth > l.max_nesting_depth {
-                result = Err(over(
-                    FunctionCount::NestingDepth,
-                    depth,
-                    l.max_nesting_depth,
-                ));
-            } else if blocks > l.max_function_blocks {
-                result = Err(over(FunctionCount::Blocks, blocks, l.max_function_blocks));
-            } else if loops > l.max_function_loops {
-                result = Err(over(FunctionCount::Loops, loops, l.max_function_loops));
-            } else if locals.saturating_mul(loops) > l.max_function_locals_times_loops {
-                result = Err(over(
-                    FunctionCount::LocalsTimesLoops,
-                    locals.saturating_mul(loops),
-                    l.max_function_locals_times_loops,
-                ));
+            Operator::Br { relative_depth }
+            | Operator::BrIf { relative_depth }
+            | Operator::BrOnNull { relative_depth }
+            | Operator::BrOnNonNull { relative_depth }
+            | Operator::BrOnCast { relative_depth, .. }
+            | Operator::BrOnCastFail { relative_depth, .. } => {
+                branched = Some(label(labels, relative_depth));
             }
-            if result.is_err() {
-                break;
+            Operator::BrTable { targets } => {
+                // Each target is an edge of its own (the default too); read one by one, so a
+                // table of millions of targets stops at the limit.
+                let mut carried = 0u64;
+                let mut edges = 0u64;
+                for target in targets
+                    .targets()
+                    .chain(std::iter::once(Ok(targets.default())))
+                {
+                    edges += 1;
+                    carried = carried.saturating_add(label(labels, target?));
+                    if c.branches.saturating_add(edges) > l.max_function_branches {
+                        break;
+                    }
+                }
+                c.branches = c.branches.saturating_add(edges - 1);
+                branched = Some(carried);
+            }
+            Operator::Call { function_index } | Operator::ReturnCall { function_index } => {
+                called = Some(signatures.of_function(function_index));
+            }
+            Operator::CallIndirect { type_index, .. }
+            | Operator::ReturnCallIndirect { type_index, .. }
+            | Operator::CallRef { type_index }
+            | Operator::ReturnCallRef { type_index } => {
+                called = Some(signatures.of_type(type_index));
+            }
+            _ => {}
+        }
+        let counted = opens.is_some() || branched.is_some() || called.is_some();
+        if let Some(values) = branched {
+            c.branches += 1;
+            c.carried = c.carried.saturating_add(values);
+        }
+        if let Some(callee) = called {
+            let values = 1 + u64::from(callee.params) + u64::from(callee.results);
+            c.call_values = c.call_values.saturating_add(values);
+        }
+        if let Some((arity, label_values)) = opens {
+            c.depth += 1;
+            c.blocks += 1;
+            c.carried = c
+                .carried
+                .saturating_add(u64::from(arity.params) + u64::from(arity.results));
+            s.max_nesting_depth = s.max_nesting_depth.max(c.depth);
+            if c.depth <= l.max_nesting_depth {
+                labels.push(label_values);
             }
         }
+        if let Some((what, count, limit)) = counted.then(|| c.over(locals, l)).flatten() {
+            result = Err(over(what, count, limit));
+            break;
+        }
     }
-    s.max_function_blocks = s.max_function_blocks.max(blocks);
-    s.max_function_loops = s.max_function_loops.max(loops);
+    s.max_function_blocks = s.max_function_blocks.max(c.blocks);
+    s.max_function_loops = s.max_function_loops.max(c.loops);
     s.max_function_locals_times_loops = s
         .max_function_locals_times_loops
-        .max(locals.saturating_mul(loops));
+        .max(locals.saturating_mul(c.loops));
+    s.max_function_call_values = s.max_function_call_values.max(c.call_values);
+    s.max_function_carried_values = s.max_function_carried_values.max(c.carried);
+    s.max_function_branches = s.max_function_branches.max(c.branches);
+    s.max_function_carried_values_times_edges = s
+        .max_function_carried_values_times_edges
+        .max(c.carried_times_edges());
     result?;
-    add(&mut s.blocks, blocks, l.max_blocks, ModuleCount::Blocks)?;
-    add(&mut s.loops, loops, l.max_loops, ModuleCount::Loops)?;
+    add(&mut s.blocks, c.blocks, l.max_blocks, ModuleCount::Blocks)?;
+    add(&mut s.loops, c.loops, l.max_loops, ModuleCount::Loops)?;
     add(
         &mut s.locals_times_loops,
-        locals.saturating_mul(loops),
+        locals.saturating_mul(c.loops),
         l.max_locals_times_loops,
         ModuleCount::LocalsTimesLoops,
     )?;
+    add(
+        &mut s.call_values,
+        c.call_values,
+        l.max_call_values,
+        ModuleCount::CallValues,
+    )?;
+    add(
+        &mut s.branches,
+        c.branches,
+        l.max_branches,
+        ModuleCount::Branches,
+    )?;
+    add(
+        &mut s.carried_values_times_edges,
+        c.carried_times_edges(),
+        l.max_carried_values_times_edges,
+        ModuleCount::CarriedValuesTimesEdges,
+    )?;
     Ok(())
+}
+
+/// The counts of one body, as its operators are read.
+#[derive(Default)]
+struct BodyCounts {
+    depth: u64,
+    blocks: u64,
+    loops: u64,
+    branches: u64,
+    call_values: u64,
+    carried: u64,
+}
+
+impl BodyCounts {
+    fn carried_times_edges(&self) -> u64 {
+        self.carried
+            .saturating_mul(self.blocks.saturating_add(self.branches))
+    }
+
+    /// The first count over its limit: what, how many, the limit.
+    fn over(&self, locals: u64, l: &StructuralLimits) -> Option<(FunctionCount, u64, u64)> {
+        let checks = [
+            (FunctionCount::NestingDepth, self.depth, l.max_nesting_depth),
+            (FunctionCount::Blocks, self.blocks, l.max_function_blocks),
+            (FunctionCount::Loops, self.loops, l.max_function_loops),
+            (
+                FunctionCount::LocalsTimesLoops,
+                locals.saturating_mul(self.loops),
+                l.max_function_locals_times_loops,
+            ),
+            (
+                FunctionCount::Branches,
+                self.branches,
+                l.max_function_branches,
+            ),
+            (
+                FunctionCount::CallValues,
+                self.call_values,
+                l.max_function_call_values,
+            ),
+            (
+                FunctionCount::CarriedValues,
+                self.carried,
+                l.max_function_carried_values,
+            ),
+            (
+                FunctionCount::CarriedValuesTimesEdges,
+                self.carried_times_edges(),
+                l.max_function_carried_values_times_edges,
+            ),
+        ];
+        checks.into_iter().find(|&(_, count, limit)| count > limit)
+    }
 }

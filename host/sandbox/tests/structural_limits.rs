@@ -327,6 +327,150 @@ fn long_runs_of_loops_and_ifs_in_one_function_are_refused() {
     );
 }
 
+/// A module whose functions 2.. all have type `(i64 × values) -> (i64 × values)`, each body
+/// pushing its parameters and then `body` (which must leave them on the stack).
+fn multi_value_module(values: usize, functions: usize, body: impl Fn(usize) -> Vec<u8>) -> Vec<u8> {
+    let mut m = b"\0asm\x01\0\0\0".to_vec();
+    let mut types = vec![3, 0x60, 0, 1, 0x7f, 0x60, 1, F64, 1, F64, 0x60];
+    for _ in 0..2 {
+        leb(&mut types, values as u64);
+        types.extend(std::iter::repeat_n(0x7e, values));
+    }
+    section(&mut m, 1, &types);
+    let mut list = Vec::new();
+    leb(&mut list, 2 + functions as u64);
+    list.extend_from_slice(&[0, 1]);
+    list.extend(std::iter::repeat_n(2u8, functions));
+    section(&mut m, 3, &list);
+    let mut exports = vec![2];
+    for (name, index) in [("armbench_abi_version", 0u8), ("step", 1)] {
+        exports.push(name.len() as u8);
+        exports.extend_from_slice(name.as_bytes());
+        exports.extend_from_slice(&[0x00, index]);
+    }
+    section(&mut m, 7, &exports);
+    let mut code = Vec::new();
+    leb(&mut code, 2 + functions as u64);
+    code.extend_from_slice(&[4, 0, 0x41, 1, END, 4, 0, 0x20, 0, END]);
+    for k in 0..functions {
+        let mut f = vec![0];
+        for i in 0..values {
+            f.push(0x20); // local.get
+            leb(&mut f, i as u64);
+        }
+        f.extend(body(k));
+        f.push(END);
+        leb(&mut code, f.len() as u64);
+        code.extend_from_slice(&f);
+    }
+    section(&mut m, 10, &code);
+    m
+}
+
+/// The second red team's bomb: four functions of type `(i64 × 100) -> (i64 × 100)`, each
+/// calling the next 4000 times, every call passing on the previous one's results (two bytes a
+/// call, 33 kB in all, within every limit that counted only sizes, functions, locals and
+/// blocks): compiling took 26 s of CPU and 540 MB here, and 1.8 GiB and 19 s under the red
+/// team's load. Counting what each call passes refuses it before compiling.
+#[test]
+fn a_chain_of_calls_passing_a_hundred_values_each_is_refused() {
+    let bytes = multi_value_module(100, 4, |k| {
+        [0x10, 2 + ((k as u8 + 1) % 4)].repeat(4000) // call the next function
+    });
+    assert!(bytes.len() < 40_000, "{}", bytes.len());
+    let start = Instant::now();
+    let e = structure_error("4 x 4000 calls of 100 values", &bytes);
+    assert!(
+        start.elapsed().as_secs_f64() < 1.0,
+        "{:.1?}",
+        start.elapsed()
+    );
+    assert_eq!(
+        e,
+        StructureError::Function {
+            function: 2,
+            what: FunctionCount::CallValues,
+            count: 20_100,
+            limit: 20_000
+        }
+    );
+    assert_eq!(
+        e.to_string(),
+        "function #2 has 20100 call values (each call one, plus its callee's parameters and \
+         results), over the limit of 20000"
+    );
+    // Within every other limit: only what the calls pass stops it.
+    let shape = module_shape(&bytes).unwrap();
+    assert_eq!(
+        (shape.max_function_call_values, shape.call_values),
+        (4000 * 201, 4 * 4000 * 201)
+    );
+    assert_eq!(
+        (
+            shape.blocks,
+            shape.branches,
+            shape.max_function_carried_values
+        ),
+        (0, 0, 0)
+    );
+}
+
+/// Found while measuring the chain: blocks that carry many values make the compiler's memory
+/// grow with those values times the function's blocks. 4000 blocks in a row of type
+/// `(i64 × 100) -> (i64 × 100)` (12 kB) ran into the 2 GiB bound; 16 000 `br_if`s carrying
+/// 100 values each took 4 s.
+#[test]
+fn blocks_and_branches_carrying_many_values_are_refused() {
+    let blocks = multi_value_module(100, 1, |_| [0x02, 0x02, END].repeat(4000));
+    let e = structure_error("4000 blocks of 100 values", &blocks);
+    assert_eq!(
+        e,
+        StructureError::Function {
+            function: 2,
+            what: FunctionCount::CarriedValues,
+            count: 10_200,
+            limit: 10_000
+        }
+    );
+    // `block (type 2)`, then `br_if 0` with `local.get 0; i32.wrap_i64` as its condition.
+    let branches = multi_value_module(100, 1, |_| {
+        let mut code = vec![0x02, 0x02];
+        code.extend([0x20, 0x00, 0xa7, 0x0d, 0x00].repeat(16_000));
+        code.push(END);
+        code
+    });
+    let e = structure_error("16 000 br_ifs of 100 values", &branches);
+    assert!(
+        matches!(
+            e,
+            StructureError::Function {
+                function: 2,
+                what: FunctionCount::CarriedValues,
+                ..
+            }
+        ),
+        "{e}"
+    );
+    // Without any value, branches are counted on their own: 20 000 `br_if`s in one function
+    // took 2.4 s, 100 000 over 20 functions 5.4 s.
+    let bare = multi_value_module(0, 1, |_| {
+        let mut code = vec![0x02, 0x40];
+        code.extend([0x41, 0x00, 0x0d, 0x00].repeat(20_000));
+        code.push(END);
+        code
+    });
+    let e = structure_error("20 000 bare br_ifs", &bare);
+    assert_eq!(
+        e,
+        StructureError::Function {
+            function: 2,
+            what: FunctionCount::Branches,
+            count: 5_001,
+            limit: 5_000
+        }
+    );
+}
+
 // ---------------------------------------------------------------------------------------------
 // Normal modules are untouched, and the scan is linear.
 
@@ -431,6 +575,13 @@ fn tiny_limits() -> StructuralLimits {
         max_blocks: 8,
         max_loops: 4,
         max_locals_times_loops: 16,
+        max_function_call_values: 7,
+        max_call_values: 12,
+        max_function_carried_values: 6,
+        max_function_branches: 5,
+        max_branches: 8,
+        max_function_carried_values_times_edges: 20,
+        max_carried_values_times_edges: 30,
     }
 }
 
@@ -734,6 +885,109 @@ fn the_module_totals_of_blocks_loops_and_their_product_are_refused_past_their_li
 }
 
 #[test]
+fn call_values_and_carried_values_are_refused_exactly_past_their_limits() {
+    let l = tiny_limits();
+    // A callee `(f64 f64) -> f64` is three values plus one for the call: 4 per call.
+    let callee = "(func $two (param f64 f64) (result f64) (local.get 0))";
+    let calls = |n: u64| {
+        abi_module(
+            callee,
+            &format!("(local.get 0) {} ", repeat("(local.get 0) (call $two) ", n)),
+        )
+    };
+    assert_eq!(l.max_function_call_values, 7);
+    assert!(tiny_verdict(&calls(1)).is_ok());
+    assert!(matches!(
+        tiny_verdict(&calls(2)),
+        Err(ModuleError::Structure(StructureError::Function {
+            what: FunctionCount::CallValues,
+            count: 8,
+            limit: 7,
+            ..
+        }))
+    ));
+    // A plain call of `() -> ()` counts one: seven of them are at the limit.
+    let plain = |n: u64| {
+        abi_module(
+            "(func $f)",
+            &format!("{} (local.get 0)", repeat("(call $f) ", n)),
+        )
+    };
+    // (`step` is function #2 after `$f`.)
+    at_and_past(7, plain, |e| {
+        matches!(
+            e,
+            StructureError::Function {
+                what: FunctionCount::CallValues,
+                function: 2,
+                ..
+            }
+        )
+    });
+    // Carried values: a block of n results carries n; a `br` to it n more.
+    let results = |n: u64| {
+        format!(
+            "(block (result {}) {}) {}",
+            repeat("f64 ", n),
+            repeat("(local.get 0) ", n),
+            repeat("drop ", n)
+        )
+    };
+    at_and_past(
+        6,
+        |n| abi_module("", &format!("{} (local.get 0)", results(n))),
+        function_count(FunctionCount::CarriedValues),
+    );
+    let branch = |n: u64| {
+        abi_module(
+            "",
+            &format!(
+                "(block (result {}) (br 0 {})) {} (local.get 0)",
+                repeat("f64 ", n),
+                repeat("(local.get 0) ", n),
+                repeat("drop ", n)
+            ),
+        )
+    };
+    assert!(
+        tiny_verdict(&branch(3)).is_ok(),
+        "3 results and a br of 3 carry 6"
+    );
+    assert!(matches!(
+        tiny_verdict(&branch(4)),
+        Err(ModuleError::Structure(StructureError::Function {
+            what: FunctionCount::CarriedValues,
+            count: 8,
+            ..
+        }))
+    ));
+    // Branches: each label of a `br_table` counts, its last (the default) too.
+    let table = |n: u64| {
+        abi_module(
+            "",
+            &format!(
+                "(block (br_table {} (i32.const 0))) (local.get 0)",
+                repeat("0 ", n)
+            ),
+        )
+    };
+    at_and_past(5, table, function_count(FunctionCount::Branches));
+    // Carried values times blocks and branches: a block of five results and three empty
+    // blocks are 5 x 4 = 20, at the limit; a fourth empty block makes 25.
+    let product = |empty: u64| {
+        abi_module(
+            "",
+            &format!("{} {} (local.get 0)", results(5), repeat("(block) ", empty)),
+        )
+    };
+    at_and_past(
+        3,
+        product,
+        function_count(FunctionCount::CarriedValuesTimesEdges),
+    );
+}
+
+#[test]
 fn text_is_checked_as_the_binary_it_becomes() {
     // The same limit, reached from WebAssembly text.
     let wat = format!(
@@ -822,6 +1076,31 @@ fn the_abi_readme_states_every_structural_limit() {
         (
             "| locals × loops, summed over the functions |",
             l.max_locals_times_loops,
+        ),
+        (
+            "| call values of one function: each call one, plus its callee's parameters and results |",
+            l.max_function_call_values,
+        ),
+        (
+            "| call values, summed over the functions |",
+            l.max_call_values,
+        ),
+        (
+            "| values carried by the block types (parameters and results) and branches (the target's values) of one function |",
+            l.max_function_carried_values,
+        ),
+        (
+            "| branches of one function: `br`, `br_if`, `br_on_*`, each label of a `br_table` |",
+            l.max_function_branches,
+        ),
+        ("| branches in the whole module |", l.max_branches),
+        (
+            "| carried values × (blocks and branches) of one function |",
+            l.max_function_carried_values_times_edges,
+        ),
+        (
+            "| carried values × (blocks and branches), summed over the functions |",
+            l.max_carried_values_times_edges,
         ),
     ] {
         let line = section

@@ -16,16 +16,25 @@ pub fn label_search(depth: usize) -> String {
     wat
 }
 
-/// `functions` functions of `calls` plain `call`s each: the slowest code to compile per byte
-/// that the structural limits let through (4 × 120 000: 960 kB, about 6 s and 420 MB).
-pub fn calls(functions: usize, calls: usize) -> String {
+/// `functions` functions of `operations` `f64` multiplications each over 100 locals (7 bytes an
+/// operation): the slowest code to compile per byte that the structural limits let through
+/// (4 × 36 000: 1 MB, about 5–7 s and 230 MB). Its `step` is `u = y`.
+pub fn arithmetic(functions: usize, operations: usize) -> String {
     let mut wat = String::from(
-        "(module (func $f) (func (export \"armbench_abi_version\") (result i32) (i32.const 1))\n",
+        "(module (func (export \"armbench_abi_version\") (result i32) (i32.const 1))\n",
     );
     for _ in 0..functions {
-        wat.push_str("(func ");
-        wat.push_str(&"call $f ".repeat(calls));
-        wat.push_str(")\n");
+        // Returning a local keeps the chain of multiplications that leads to it alive.
+        wat.push_str("(func (result f64) (local");
+        wat.push_str(&" f64".repeat(100));
+        wat.push(')');
+        for k in 0..operations {
+            let (a, b, c) = (k % 100, (k * 7 + 3) % 100, (k * 13 + 5) % 100);
+            wat.push_str(&format!(
+                " local.get {a} local.get {b} f64.mul local.set {c}"
+            ));
+        }
+        wat.push_str(" local.get 0)\n");
     }
     wat.push_str("(func (export \"step\") (param f64) (result f64) (local.get 0)))");
     wat
