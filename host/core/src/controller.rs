@@ -31,16 +31,40 @@ pub enum ControllerFault {
 }
 
 /// Compute spent per call of `step`, in the sandbox's deterministic fuel units.
+///
+/// `steps`, `total_fuel` and `max_fuel` count every call. On a schedule with pauses the judge
+/// also counts the calls at the pauses' samples apart (`pause_steps`, `pause_fuel`): how many
+/// there are is the sum of a secret schedule's pauses, so what a document publishes before the
+/// reveal is counted at the benchmark's samples only ([`StepCost::benchmark_steps`]).
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct StepCost {
     pub steps: u64,
     pub total_fuel: u64,
     pub max_fuel: u64,
+    /// Of `steps`, the calls at the samples of a schedule's pauses (0 on the standard one).
+    pub pause_steps: u64,
+    /// Of `total_fuel`, what those calls spent.
+    pub pause_fuel: u64,
 }
 
 impl StepCost {
+    /// Mean fuel per call, over every call.
     pub fn mean_fuel(&self) -> f64 {
         if self.steps == 0 { 0.0 } else { self.total_fuel as f64 / self.steps as f64 }
+    }
+
+    /// Calls at the benchmark's samples: the same number on every schedule for a run that
+    /// completes (110 001 a run), so it tells nothing of the pauses.
+    pub fn benchmark_steps(&self) -> u64 {
+        self.steps - self.pause_steps
+    }
+
+    /// Mean fuel per call at the benchmark's samples (every call on the standard schedule).
+    /// The mean over every call would not do on a secret schedule: the exact quotient of two
+    /// integers gives its denominator, the calls, back by continued fractions.
+    pub fn benchmark_mean_fuel(&self) -> f64 {
+        let steps = self.benchmark_steps();
+        if steps == 0 { 0.0 } else { (self.total_fuel - self.pause_fuel) as f64 / steps as f64 }
     }
 
     pub fn merge(self, other: StepCost) -> StepCost {
@@ -48,6 +72,8 @@ impl StepCost {
             steps: self.steps + other.steps,
             total_fuel: self.total_fuel + other.total_fuel,
             max_fuel: self.max_fuel.max(other.max_fuel),
+            pause_steps: self.pause_steps + other.pause_steps,
+            pause_fuel: self.pause_fuel + other.pause_fuel,
         }
     }
 }

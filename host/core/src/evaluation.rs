@@ -238,15 +238,30 @@ pub struct RunResult {
 /// little-endian, in sample order. Hashed once the run is over, from the stored trace: the
 /// sample loop is not touched.
 pub fn torque_sha256(motor_torque_nm: &[f64]) -> [u8; 32] {
+    torque_sha256_of_parts([motor_torque_nm])
+}
+
+/// [`torque_sha256`] of a run on `schedule`, over the torque at the benchmark's samples only
+/// (every sample on the standard schedule). The pauses' samples stay out: the hash of a
+/// torque one can predict (a controller that always returns 0) would give their number away
+/// to anyone who tries the few thousand lengths a secret's pauses can add up to.
+pub fn torque_sha256_on(motor_torque_nm: &[f64], schedule: &crate::schedule::Schedule) -> [u8; 32] {
+    torque_sha256_of_parts(schedule.benchmark_ranges(motor_torque_nm.len()).into_iter().map(|r| &motor_torque_nm[r]))
+}
+
+/// SHA-256 of the torques of `parts` one after the other.
+fn torque_sha256_of_parts<'t>(parts: impl IntoIterator<Item = &'t [f64]>) -> [u8; 32] {
     use sha2::{Digest, Sha256};
     let mut hasher = Sha256::new();
     // In blocks: one `update` per sample would cost more than the hashing itself.
     let mut block = [0u8; 8 * 512];
-    for chunk in motor_torque_nm.chunks(512) {
-        for (bytes, u) in block.chunks_exact_mut(8).zip(chunk) {
-            bytes.copy_from_slice(&u.to_bits().to_le_bytes());
+    for part in parts {
+        for chunk in part.chunks(512) {
+            for (bytes, u) in block.chunks_exact_mut(8).zip(chunk) {
+                bytes.copy_from_slice(&u.to_bits().to_le_bytes());
+            }
+            hasher.update(&block[..8 * chunk.len()]);
         }
-        hasher.update(&block[..8 * chunk.len()]);
     }
     hasher.finalize().into()
 }
@@ -481,7 +496,9 @@ impl fmt::Display for Verdict {
 pub struct Disqualification {
     pub controller: Roles,
     pub model: ModelId,
-    /// The sample at which it failed; `None` when it could not be instantiated.
+    /// The sample at which it failed, on the benchmark's clock
+    /// ([`crate::schedule::Schedule::benchmark_sample`]: a secret schedule's pauses do not
+    /// show); `None` when it could not be instantiated.
     pub sample: Option<usize>,
     pub fault: ControllerFault,
 }
@@ -649,6 +666,62 @@ struct PassLoop<'a> {
     noise_rad: Option<&'a [f64]>,
 }
 
+/// A controller on a schedule with pauses, its calls at the pauses' samples counted apart
+/// ([`StepCost::pause_steps`], [`StepCost::pause_fuel`]) so that a document can give its fuel
+/// at the benchmark's samples. The sample loop calls it once a sample, in order, from sample 0,
+/// so its calls count the run's samples. The standard schedule's controllers are not wrapped:
+/// its runs pay nothing for it.
+struct PauseMetered<'a> {
+    inner: Box<dyn crate::controller::FallibleController + 'a>,
+    /// The pauses as run samples, in order.
+    pauses: Vec<std::ops::Range<usize>>,
+    /// The first pause that has not ended before `sample`.
+    next_pause: usize,
+    /// The run's sample of the next call.
+    sample: usize,
+    pause_steps: u64,
+    pause_fuel: u64,
+}
+
+impl crate::controller::FallibleController for PauseMetered<'_> {
+    fn try_step(&mut self, y: f64) -> Result<f64, ControllerFault> {
+        let k = self.sample;
+        self.sample += 1;
+        while self.pauses.get(self.next_pause).is_some_and(|p| p.end <= k) {
+            self.next_pause += 1;
+        }
+        if !self.pauses.get(self.next_pause).is_some_and(|p| p.contains(&k)) {
+            return self.inner.try_step(y);
+        }
+        let before = self.inner.step_cost();
+        let out = self.inner.try_step(y);
+        if let (Some(before), Some(after)) = (before, self.inner.step_cost()) {
+            self.pause_steps += after.steps - before.steps;
+            self.pause_fuel += after.total_fuel - before.total_fuel;
+        }
+        out
+    }
+
+    fn step_cost(&self) -> Option<StepCost> {
+        self.inner
+            .step_cost()
+            .map(|c| StepCost { pause_steps: self.pause_steps, pause_fuel: self.pause_fuel, ..c })
+    }
+}
+
+/// A fresh controller of `factory` for a run on `schedule`, its pauses metered apart.
+fn instantiate_on<'f>(
+    factory: &'f dyn ControllerFactory,
+    schedule: &crate::schedule::Schedule,
+) -> Result<Box<dyn crate::controller::FallibleController + 'f>, ControllerFault> {
+    let inner = factory.instantiate()?;
+    if schedule.is_standard() {
+        return Ok(inner);
+    }
+    let pauses = schedule.pause_ranges();
+    Ok(Box::new(PauseMetered { inner, pauses, next_pause: 0, sample: 0, pause_steps: 0, pause_fuel: 0 }))
+}
+
 /// Simulates `loops` in one pass of the sample loop ([`closed_loop::simulate_lanes`]); a loop
 /// without a controller ends at once with its fault. Each record is what the loop gives alone.
 fn simulate_pass(integration: Integration<'_>, loops: &mut [PassLoop<'_>]) -> Vec<RunRecord> {
@@ -775,9 +848,10 @@ impl Judge {
         let noise = self.noise_rad();
         let mut loops = Vec::with_capacity(2 * group.len());
         let mut with_companion = Vec::with_capacity(group.len());
+        let instantiate = |factory| instantiate_on(factory, &self.scenario.schedule);
         for &(factory, planned) in group {
             let parameters = planned.model.parameters();
-            let judged = match factory.instantiate() {
+            let judged = match instantiate(factory) {
                 Ok(judged) if self.options.noise => judged,
                 other => {
                     loops.push(PassLoop { parameters, controller: other, noise_rad: noise });
@@ -787,7 +861,7 @@ impl Judge {
             };
             // A controller that cannot be made for the companion fails the run: the judge needs
             // both, so the judged instance is not run either.
-            match factory.instantiate() {
+            match instantiate(factory) {
                 Ok(twin) => {
                     loops.push(PassLoop { parameters, controller: Ok(judged), noise_rad: noise });
                     loops.push(PassLoop { parameters, controller: Ok(twin), noise_rad: None });
@@ -832,7 +906,7 @@ impl Judge {
         if let Some(companion) = companion {
             companion.trace.recycle();
         }
-        let torque_sha256 = self.options.fingerprint.then(|| torque_sha256(&record.trace.motor_torque_nm));
+        let torque_sha256 = self.options.fingerprint.then(|| torque_sha256_on(&record.trace.motor_torque_nm, schedule));
         let trace = if self.options.keep_traces {
             Some(record.trace)
         } else {
@@ -867,6 +941,9 @@ impl Judge {
         let (runs, analysis) = rayon::join(|| self.judged_runs(entry), analysis);
         let mut evaluation = score(self.options, runs);
         evaluation.scenario = self.scenario.kind.clone();
+        if let Some(d) = &mut evaluation.disqualification {
+            d.sample = d.sample.map(|j| self.scenario.schedule.benchmark_sample(j));
+        }
         evaluation.analysis = analysis;
         let key = &self.scenario.key;
         // The audit's standard scenario is this one when it is the standard schedule with the

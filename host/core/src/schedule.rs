@@ -171,11 +171,59 @@ impl Schedule {
     /// (the pause holds that moment). What the report says a figure happened at: the benchmark's
     /// clock, so that a run on a secret schedule tells nothing of its pauses.
     pub fn benchmark_time_s(&self, j: usize) -> f64 {
-        let m = match self.locate(j) {
+        crate::scenario::sample_time_s(self.benchmark_sample(j))
+    }
+
+    /// The benchmark's sample that the run's sample `j` stands for on the benchmark's clock:
+    /// its own, or for a sample in a pause the benchmark's last sample before the event the
+    /// pause precedes ([`Schedule::benchmark_time_s`] is its time). What a document names as
+    /// the sample of a failure, so that it tells nothing of a secret schedule's pauses.
+    pub fn benchmark_sample(&self, j: usize) -> usize {
+        match self.locate(j) {
             Ok(m) => m.min(SAMPLES - 1),
             Err(p) => p.before.saturating_sub(1),
-        };
-        crate::scenario::sample_time_s(m)
+        }
+    }
+
+    /// Whether one of the run's samples `range` falls in a pause: on the benchmark's clock the
+    /// span then shrinks by the pause, and its ends alone would tell the pause's length.
+    pub fn pauses_within(&self, range: std::ops::Range<usize>) -> bool {
+        if range.is_empty() {
+            return false;
+        }
+        match (self.locate(range.start), self.locate(range.end - 1)) {
+            (Ok(a), Ok(b)) => b - a != range.end - 1 - range.start,
+            _ => true,
+        }
+    }
+
+    /// Each pause as the run's samples it holds, in order.
+    pub fn pause_ranges(&self) -> Vec<std::ops::Range<usize>> {
+        let mut shift = 0;
+        self.pauses
+            .iter()
+            .map(|p| {
+                let start = p.before + shift;
+                shift += p.samples;
+                start..start + p.samples
+            })
+            .collect()
+    }
+
+    /// The run's samples `0..n` that are the benchmark's, as run-sample ranges between the
+    /// pauses, in order (one range `0..n` on the standard schedule).
+    pub fn benchmark_ranges(&self, n: usize) -> Vec<std::ops::Range<usize>> {
+        let mut out = Vec::with_capacity(self.pauses.len() + 1);
+        let (mut next, mut shift) = (0, 0);
+        for p in &self.pauses {
+            let start = p.before + shift;
+            out.push(next.min(n)..start.min(n));
+            shift += p.samples;
+            next = start + p.samples;
+        }
+        out.push(next.min(n)..n);
+        out.retain(|r| !r.is_empty());
+        out
     }
 
     /// Where the run's interval `[t_j, t_j+1)` takes its disturbances from: a pause repeats the
@@ -289,6 +337,28 @@ mod tests {
         let before_5 = s.run_index(sample_index(5.0)) - 1;
         assert_eq!(s.benchmark_time_s(before_5), crate::scenario::sample_time_s(sample_index(5.0) - 1));
         assert_eq!(Schedule::standard().benchmark_time_s(12_345), crate::scenario::sample_time_s(12_345));
+    }
+
+    #[test]
+    fn the_pauses_and_the_benchmark_s_samples_partition_the_run() {
+        let s = example();
+        let pauses = s.pause_ranges();
+        assert_eq!(pauses, [0..3, 10_003..10_010, 86_010..86_021]);
+        let benchmark = s.benchmark_ranges(s.samples());
+        assert_eq!(benchmark, [3..10_003, 10_010..86_010, 86_021..s.samples()]);
+        assert_eq!(benchmark.iter().map(|r| r.len()).sum::<usize>(), SAMPLES);
+        // A run that ended early: only what it reached.
+        assert_eq!(s.benchmark_ranges(10_005), [3..10_003]);
+        assert_eq!(Schedule::standard().benchmark_ranges(SAMPLES), [0..SAMPLES]);
+        assert!(Schedule::standard().pause_ranges().is_empty());
+        // A span with a pause inside shrinks on the benchmark's clock; one without does not.
+        assert!(s.pauses_within(9_000..10_005) && s.pauses_within(0..1) && s.pauses_within(10_009..10_011));
+        assert!(!s.pauses_within(3..10_003) && !s.pauses_within(10_010..86_010) && !s.pauses_within(5..5));
+        assert!(!Schedule::standard().pauses_within(0..SAMPLES));
+        // A failure in a pause is named at the moment the pause holds.
+        assert_eq!(s.benchmark_sample(10_005), sample_index(5.0) - 1);
+        assert_eq!(s.benchmark_sample(1), 0);
+        assert_eq!(s.benchmark_sample(10_010), sample_index(5.0));
     }
 
     #[test]

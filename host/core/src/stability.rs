@@ -201,6 +201,11 @@ pub struct RestCheck {
     pub quiet_interval_s: (f64, f64),
     /// The span the windows cover (the interval's last 2 s), s, on the run's clock.
     pub checked_s: (f64, f64),
+    /// The same span on the benchmark's clock, when no pause of the schedule falls inside it
+    /// (always on the standard schedule, and for the quiet tail on every schedule); `None`
+    /// otherwise: a pause shrinks the span on the benchmark's clock by its own length, so the
+    /// span's ends would tell a secret schedule's pause.
+    pub benchmark_checked_s: Option<(f64, f64)>,
     /// In [`Signal::ALL`] order.
     pub signals: [SignalRest; 4],
     /// Samples of the last window at which the torque was at the clamp.
@@ -244,9 +249,12 @@ impl RestCheck {
                 .map(|(s, _)| RestFailure::Sustained(s))
         };
         let t = |k: usize| k as f64 * SAMPLE_TIME_S;
+        let benchmark_checked_s = (!schedule.pauses_within(start..end))
+            .then(|| (schedule.benchmark_time_s(start), schedule.benchmark_time_s(end - 1)));
         RestCheck {
             quiet_interval_s,
             checked_s: (t(start), t(end - 1)),
+            benchmark_checked_s,
             signals,
             clamped_samples,
             failure,
@@ -307,7 +315,8 @@ pub enum Instability {
 pub enum Stability {
     Stable { evidence: StabilityEvidence },
     Unstable { cause: Instability, evidence: StabilityEvidence },
-    /// The run, or its noise-free companion, diverged.
+    /// The run, or its noise-free companion, diverged; `sample` on the benchmark's clock
+    /// ([`Schedule::benchmark_sample`]: a secret schedule's pauses do not show).
     Diverged { sample: usize, reason: Divergence, companion: bool },
     /// The controller failed before the run could tell.
     Unknown,
@@ -348,10 +357,10 @@ pub fn assess_on(
     match (&judged.end, &evidence_run.end) {
         (RunEnd::ControllerFailed { .. }, _) | (_, RunEnd::ControllerFailed { .. }) => Stability::Unknown,
         (RunEnd::Diverged { sample, reason }, _) => {
-            Stability::Diverged { sample: *sample, reason: *reason, companion: false }
+            Stability::Diverged { sample: schedule.benchmark_sample(*sample), reason: *reason, companion: false }
         }
         (RunEnd::Completed, RunEnd::Diverged { sample, reason }) => {
-            Stability::Diverged { sample: *sample, reason: *reason, companion: true }
+            Stability::Diverged { sample: schedule.benchmark_sample(*sample), reason: *reason, companion: true }
         }
         (RunEnd::Completed, RunEnd::Completed) => {
             let limits = RestLimits::of(parameters);
@@ -393,11 +402,13 @@ impl fmt::Display for Stability {
                 } else {
                     "comes to rest after every event"
                 };
+                // On the benchmark's clock: the run's would end 55 s plus every pause.
+                let (from_s, to_s) = tail.benchmark_checked_s.unwrap_or(tail.checked_s);
                 write!(
                     f,
                     "stable: {how} (quiet tail {:.0}–{:.0} s: z {}, torque {}, motor angle {} peak-to-peak; z {:.4} mm over the last 3 s)",
-                    tail.checked_s.0,
-                    tail.checked_s.1,
+                    from_s,
+                    to_s,
                     Signal::ToolPosition.show(tail.signal(Signal::ToolPosition).peak_to_peak),
                     Signal::MotorTorque.show(tail.signal(Signal::MotorTorque).peak_to_peak),
                     Signal::MotorAngle.show(tail.signal(Signal::MotorAngle).peak_to_peak),
@@ -438,7 +449,17 @@ impl fmt::Display for Stability {
                         }
                     }
                 }
-                write!(f, " ({}, {:.1}–{:.1} s)", source(evidence.companion), r.checked_s.0, r.checked_s.1)
+                match r.benchmark_checked_s {
+                    Some((from_s, to_s)) => write!(f, " ({}, {from_s:.1}–{to_s:.1} s)", source(evidence.companion)),
+                    // A pause inside: the span named by its interval, on the benchmark's clock.
+                    None => write!(
+                        f,
+                        " ({}, the last {:.0} s before the event at {:.1} s)",
+                        source(evidence.companion),
+                        REST_WINDOWS as f64 * REST_WINDOW_S,
+                        r.quiet_interval_s.1
+                    ),
+                }
             }
             Stability::Diverged { sample, reason, companion } => {
                 match reason {
