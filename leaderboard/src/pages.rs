@@ -896,8 +896,38 @@ fn footer(e: &LoadedEntry, judge_version: &str) -> String {
             .unwrap_or_default(),
         e.revealed
             .as_ref()
-            .map(|r| format!(" {}", revealed_statement(&r.doc)))
+            .map(|r| format!(" {}{}", revealed_statement(&r.doc), revealed_fuel(&r.doc, &row.id)))
             .unwrap_or_default()
+    )
+}
+
+/// What the reveal adds to an entry's fuel: the count over every call of `step`, the pauses'
+/// samples included (the results and the table count at the benchmark's samples only, which
+/// tell nothing of the pauses); empty when the reveal recorded none.
+fn revealed_fuel(doc: &armbench_results::RevealDoc, id: &str) -> String {
+    let Some(fuel) = doc.entries.iter().find(|v| v.id == id).and_then(|v| v.fuel_every_call) else {
+        return String::new();
+    };
+    let parts: Vec<String> = [("R1", fuel.r1), ("R2", fuel.r2)]
+        .into_iter()
+        .filter_map(|(role, f)| {
+            f.map(|f| {
+                format!(
+                    "{role} mean {} / max {} over {} calls",
+                    grouped(f.mean_per_step.round().max(0.0) as u64),
+                    grouped(f.max_per_step),
+                    grouped(f.steps)
+                )
+            })
+        })
+        .collect();
+    if parts.is_empty() {
+        return String::new();
+    }
+    format!(
+        " <span class=\"revealed-fuel\">Fuel per call of step over every call, the pauses' samples \
+         included: {}.</span>",
+        parts.join("; ")
     )
 }
 

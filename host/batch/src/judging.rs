@@ -13,7 +13,9 @@ use super::EntryReport;
 use crate::submission::{ReadEntry, sha256_hex};
 use armbench_core::evaluation::{Evaluation, Judge, Verdict};
 use armbench_results::sanitise::{self, MAX_NAME_CHARS, MAX_REASON_CHARS};
-use armbench_results::{EntryDoc, EntryManifest, ModuleDoc, OptionsDoc, ResultDoc, ResultInputs, ScenarioDoc, TracesDoc};
+use armbench_results::{
+    EntryDoc, EntryManifest, FuelByController, FuelDoc, ModuleDoc, OptionsDoc, ResultDoc, ResultInputs, ScenarioDoc, TracesDoc,
+};
 use armbench_sandbox::WasmEngine;
 
 /// What every entry of a batch shares.
@@ -294,6 +296,9 @@ pub(crate) struct Replayed {
     /// The replay's result (with the judge's own options: no audit, spread or analysis).
     pub result: ResultDoc,
     pub traces: TracesDoc,
+    /// The fuel over every call of `step`, the pauses' included (the result counts it at the
+    /// benchmark's samples only).
+    pub fuel_every_call: FuelByController,
 }
 
 /// Judges `folder` again, for the reveal: its manifest and modules must be the ones `recorded`
@@ -325,7 +330,11 @@ pub(crate) fn replay(ctx: &Context<'_>, folder: &EntryFolder, recorded: &ResultD
         return Err(format!("internal error: {host}"));
     }
     let traces = TracesDoc::new(&evaluation, recorded_inputs);
-    Ok(Replayed { result: ResultDoc::new(entry, &evaluation), traces })
+    let fuel_every_call = FuelByController {
+        r1: evaluation.fuel_r1.map(FuelDoc::every_call),
+        r2: evaluation.fuel_r2.map(FuelDoc::every_call),
+    };
+    Ok(Replayed { result: ResultDoc::new(entry, &evaluation), traces, fuel_every_call })
 }
 
 fn show(hash: &Option<String>) -> String {

@@ -14,7 +14,9 @@
 //! 3. writes `traces/<id>.json` for each, `leaderboard.json` again by the batch's own writer
 //!    (the same rows, now naming their traces) and, last, `reveal.json`
 //!    ([`armbench_results::RevealDoc`]: the commitment, the scenario's pauses and noise seed,
-//!    what was verified per entry), from which the site draws the runs on their own clock.
+//!    what was verified per entry and the fuel over every call of `step`, which the results
+//!    count at the benchmark's samples only), from which the site draws the runs on their own
+//!    clock.
 //!
 //! Results are never rewritten: their bytes stay those the secret batch wrote. The replay judges
 //! without the audit, the noise spread and the linear analysis, which do not change a run, a K
@@ -210,7 +212,13 @@ pub fn run_reveal(options: &RevealOptions, progress: &dyn Fn(&str)) -> Result<Re
     for (i, (row, recorded)) in board.entries.iter().zip(&results).enumerate() {
         if recorded.verdict == Verdict::NotJudged {
             progress(&format!("[{}/{total}] {}: not judged, nothing to replay", i + 1, row.id));
-            revealed.push(RevealedEntryDoc { id: row.id.clone(), rejudged: false, k_total: None, traces_file: None });
+            revealed.push(RevealedEntryDoc {
+                id: row.id.clone(),
+                rejudged: false,
+                k_total: None,
+                traces_file: None,
+                fuel_every_call: None,
+            });
             continue;
         }
         if replay_options(recorded) != batch_options {
@@ -253,7 +261,13 @@ pub fn run_reveal(options: &RevealOptions, progress: &dyn Fn(&str)) -> Result<Re
         if has_traces {
             traces.push((EntryFiles::new(out, &row.id).traces, bytes));
         }
-        revealed.push(RevealedEntryDoc { id: row.id.clone(), rejudged: true, k_total: recorded.k_total, traces_file });
+        revealed.push(RevealedEntryDoc {
+            id: row.id.clone(),
+            rejudged: true,
+            k_total: recorded.k_total,
+            traces_file,
+            fuel_every_call: Some(replayed.fuel_every_call),
+        });
     }
     if !problems.is_empty() {
         // One line of bounded length: every problem goes to the progress lines, the first few

@@ -561,19 +561,33 @@ impl From<&Requirement> for RequirementDoc {
 }
 
 /// Fuel per call of `step` (WebAssembly controllers only): the measurable complexity.
+///
+/// Counted at the benchmark's samples: on the standard schedule every call, on a secret one
+/// the calls at its pauses' samples left out, since their number is the pauses' length (the
+/// reveal document gives the fuel over every call, [`FuelDoc::every_call`]).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, JsonSchema)]
 #[schemars(deny_unknown_fields)]
 pub struct FuelDoc {
-    /// Mean fuel per call of `step`.
+    /// Mean fuel per call of `step` at the benchmark's samples.
     pub mean_per_step: f64,
-    /// The most fuel one call of `step` used.
+    /// The most fuel one call of `step` used (any call: one call's fuel is the controller's
+    /// alone).
     pub max_per_step: u64,
-    /// Calls of `step` counted.
+    /// Calls of `step` counted at the benchmark's samples (110 001 a completed run and its
+    /// noise-free companion, on every schedule).
     pub steps: u64,
 }
 
 impl From<StepCost> for FuelDoc {
+    /// At the benchmark's samples: what a result publishes.
     fn from(c: StepCost) -> Self {
+        FuelDoc { mean_per_step: c.benchmark_mean_fuel(), max_per_step: c.max_fuel, steps: c.benchmark_steps() }
+    }
+}
+
+impl FuelDoc {
+    /// Over every call, a secret schedule's pauses included: what only its reveal publishes.
+    pub fn every_call(c: StepCost) -> Self {
         FuelDoc { mean_per_step: c.mean_fuel(), max_per_step: c.max_fuel, steps: c.steps }
     }
 }
@@ -668,8 +682,11 @@ pub struct StabilityEvidenceDoc {
 pub struct RestCheckDoc {
     /// The interval in which both disturbances are constant, s.
     pub quiet_interval_s: [f64; 2],
-    /// The part checked (its last 2 s, four 0.5 s windows), s.
-    pub checked_s: [f64; 2],
+    /// The part checked (its last 2 s, four 0.5 s windows), s on the benchmark's clock.
+    /// Absent when a secret schedule's pause falls inside it (the pause would shrink it by its
+    /// own length): it is then the run's last 2 s before the event at the interval's end.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub checked_s: Option<[f64; 2]>,
     /// Samples of the last window with the torque at the ±20 Nm clamp.
     pub clamped_samples: usize,
     /// `held_by_clamp` or `sustained:<signal>` (e.g. `sustained:motor_torque_nm`); null: at rest.
@@ -711,7 +728,7 @@ impl From<&armbench_core::stability::RestCheck> for RestCheckDoc {
         };
         RestCheckDoc {
             quiet_interval_s: [r.quiet_interval_s.0, r.quiet_interval_s.1],
-            checked_s: [r.checked_s.0, r.checked_s.1],
+            checked_s: r.benchmark_checked_s.map(|(from, to)| [from, to]),
             clamped_samples: r.clamped_samples,
             failure: r.failure.map(|f| match f {
                 RestFailure::HeldByClamp => "held_by_clamp".to_string(),

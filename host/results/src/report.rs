@@ -133,9 +133,9 @@ pub fn render(entry: &str, evaluation: &Evaluation, options: ReportOptions) -> S
             let _ = writeln!(
                 out,
                 "Fuel per step, {role}: mean {:.1}, max {} (over {} steps)",
-                f.mean_fuel(),
+                f.benchmark_mean_fuel(),
                 f.max_fuel,
-                f.steps
+                f.benchmark_steps()
             );
         }
     }

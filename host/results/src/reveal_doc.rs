@@ -6,7 +6,8 @@
 //!
 //! It records the scenario's timeline (the pauses, which are public once the secret is) and
 //! noise seed, so that the site can draw the runs on their own clock with the pauses shaded
-//! and the scoring windows where they were; and, per entry, what was verified. It never
+//! and the scoring windows where they were; and, per entry, what was verified and what the
+//! results withheld because it depends on the pauses (the fuel over every call of `step`). It never
 //! records the secret itself: its commitment, which the secret was checked against, is enough
 //! to tie the document to the batch, and the secret is published by the organisers.
 
@@ -69,6 +70,12 @@ pub struct RevealedEntryDoc {
     pub k_total: Option<f64>,
     /// The traces the replay kept (`traces/<id>.json`), relative to the batch folder.
     pub traces_file: Option<String>,
+    /// The fuel over every call of `step`, the pauses' samples included: what the result,
+    /// counted at the benchmark's samples so as to tell nothing of the pauses, leaves out
+    /// (its `steps` are the result's plus the pauses' samples of every run); null for an entry
+    /// that was not judged.
+    #[serde(default)]
+    pub fuel_every_call: Option<crate::FuelByController>,
 }
 
 impl RevealDoc {
