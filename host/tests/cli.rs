@@ -24,7 +24,7 @@ fn judge_json_has_the_documented_fields() {
     assert_eq!(v["valid"], true);
     assert_eq!(v["verdict"], "valid");
     assert_eq!(v["scoring_revision"], armbench::output::SCORING_REVISION);
-    assert_eq!(v["schema"], "armbench-result/v5");
+    assert_eq!(v["schema"], "armbench-result/v6");
     for set in ["nom", "m1", "m2"] {
         assert!(v["sets"][set]["k"].is_f64());
         for c in ["e1", "e2", "e3", "e4", "e5", "e6", "e7", "e8", "ts1", "ts2", "ts3", "ts4", "t_noise", "t_max", "t_rms"] {

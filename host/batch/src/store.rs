@@ -80,7 +80,7 @@ fn first_bytes(path: &Path, limit: usize) -> std::io::Result<Option<Vec<u8>>> {
 }
 
 /// Whether `path` is a document this judge wrote: a regular file holding a JSON object whose
-/// `schema` is an armbench one (`armbench-result/v5`, …), whatever the order of its fields.
+/// `schema` is an armbench one (`armbench-result/v6`, …), whatever the order of its fields.
 pub fn is_own_document(path: &Path) -> std::io::Result<bool> {
     #[derive(serde::Deserialize)]
     struct Schema {

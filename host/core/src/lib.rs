@@ -86,5 +86,10 @@ pub use evaluation::{Entry, Evaluation, Judge, JudgeOptions, judge_native};
 /// - 9: a module's memory is capped at 2 MiB instead of 16 MiB (controller-abi §5): a chase of
 ///   cache-missing loads through 16 MiB cost 260–290 ns a unit, so the wall clock could end a
 ///   legal run before its fuel did, depending on the machine. A module that declares or grows
-///   past 2 MiB is disqualified now. No figure of the samples moves.
+///   past 2 MiB is disqualified now. Before compiling, the structural limits also count what
+///   calls, blocks and branches carry (a chain of calls passing 100 values each compiled for
+///   26 s in 540 MB within every other limit), so such modules are refused. On a secret
+///   schedule, a run's fuel and torque fingerprint are counted at the benchmark's samples only
+///   and its times and samples are on the benchmark's clock (they told the pauses); K and
+///   verdicts do not move. No figure of the samples moves.
 pub const SCORING_REVISION: u32 = 9;

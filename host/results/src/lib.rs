@@ -287,11 +287,11 @@ fn hex(bytes: &[u8]) -> String {
 }
 
 /// `schema` of a result document.
-pub const RESULT_SCHEMA: &str = "armbench-result/v5";
+pub const RESULT_SCHEMA: &str = "armbench-result/v6";
 /// `schema` of a trace document.
 pub const TRACES_SCHEMA: &str = "armbench-traces/v3";
 /// `schema` of a leaderboard.
-pub const LEADERBOARD_SCHEMA: &str = "armbench-leaderboard/v3";
+pub const LEADERBOARD_SCHEMA: &str = "armbench-leaderboard/v4";
 
 /// The judge's version, recorded in every document for people. What decides whether a stored
 /// result is still valid is [`SCORING_REVISION`], not this.
@@ -1076,7 +1076,7 @@ impl ResultInputs {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
 #[schemars(deny_unknown_fields)]
 pub struct ResultDoc {
-    /// Always `armbench-result/v5` ([`RESULT_SCHEMA`]).
+    /// Always `armbench-result/v6` ([`RESULT_SCHEMA`]).
     #[schemars(extend("const" = RESULT_SCHEMA))]
     pub schema: String,
     /// The judge's version ([`JUDGE_VERSION`]).
@@ -1701,7 +1701,7 @@ pub struct RequirementBadge {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
 #[schemars(deny_unknown_fields)]
 pub struct LeaderboardDoc {
-    /// Always `armbench-leaderboard/v3` ([`LEADERBOARD_SCHEMA`]).
+    /// Always `armbench-leaderboard/v4` ([`LEADERBOARD_SCHEMA`]).
     #[schemars(extend("const" = LEADERBOARD_SCHEMA))]
     pub schema: String,
     /// The judge's version ([`JUDGE_VERSION`]).

@@ -30,13 +30,13 @@ use crate::{
 /// leaderboard, entry manifest.
 pub fn schemas() -> Vec<(&'static str, Value)> {
     vec![
-        ("result-v5.json", written::<ResultDoc>(RESULT_SCHEMA, "armbench result of one entry")),
+        ("result-v6.json", written::<ResultDoc>(RESULT_SCHEMA, "armbench result of one entry")),
         (
             "traces-v3.json",
             written::<TracesDoc>(TRACES_SCHEMA, "armbench plot traces of one entry"),
         ),
         (
-            "leaderboard-v3.json",
+            "leaderboard-v4.json",
             written::<LeaderboardDoc>(LEADERBOARD_SCHEMA, "armbench leaderboard"),
         ),
         (

@@ -139,10 +139,10 @@ fn documents() -> &'static Documents {
 #[test]
 fn result_traces_and_leaderboard_documents_match_their_schemas() {
     let d = documents();
-    assert_valid("result-v5.json", &d.result);
+    assert_valid("result-v6.json", &d.result);
     assert_valid("traces-v3.json", &d.traces);
-    assert_valid("result-v5.json", &d.not_judged);
-    assert_valid("leaderboard-v3.json", &d.board);
+    assert_valid("result-v6.json", &d.not_judged);
+    assert_valid("leaderboard-v4.json", &d.board);
 }
 
 #[test]
@@ -177,27 +177,27 @@ fn documents_that_break_the_schemas_fail_validation() {
     // A required field missing.
     let mut r = d.result.clone();
     r.as_object_mut().unwrap().remove("k_total");
-    assert_invalid("result-v5.json", &r, "k_total");
+    assert_invalid("result-v6.json", &r, "k_total");
     let mut r = d.result.clone();
     r["entry"].as_object_mut().unwrap().remove("r1");
-    assert_invalid("result-v5.json", &r, "r1");
+    assert_invalid("result-v6.json", &r, "r1");
 
     // A word that is not the benchmark's: a verdict, a requirement, a role.
     let mut r = d.result.clone();
     r["verdict"] = json!("winner");
-    assert_invalid("result-v5.json", &r, "/verdict");
+    assert_invalid("result-v6.json", &r, "/verdict");
     let mut r = d.result.clone();
     r["requirements"][0]["name"] = json!("ts5");
-    assert_invalid("result-v5.json", &r, "/requirements/0/name");
+    assert_invalid("result-v6.json", &r, "/requirements/0/name");
     let mut r = d.result.clone();
     r["runs"][0]["controller"] = json!("R3");
-    assert_invalid("result-v5.json", &r, "/runs/0/controller");
+    assert_invalid("result-v6.json", &r, "/runs/0/controller");
 
     // A wrong `schema` string, in each document.
     for (file, doc) in [
-        ("result-v5.json", &d.result),
+        ("result-v6.json", &d.result),
         ("traces-v3.json", &d.traces),
-        ("leaderboard-v3.json", &d.board),
+        ("leaderboard-v4.json", &d.board),
     ] {
         let mut v = doc.clone();
         v["schema"] = json!("armbench-result/v0");
@@ -208,15 +208,15 @@ fn documents_that_break_the_schemas_fail_validation() {
     // (the only violation, reported at the nullable criteria; what it is, is checked below).
     let mut r = d.result.clone();
     r["sets"]["m1"]["criteria"].as_object_mut().unwrap().remove("t_rms");
-    assert_invalid("result-v5.json", &r, "/sets/m1/criteria");
+    assert_invalid("result-v6.json", &r, "/sets/m1/criteria");
     let mut r = d.result.clone();
     r["sets"]["m1"]["models"][3]["criteria"]["e9"] = json!(1.0);
-    assert_invalid("result-v5.json", &r, "/sets/m1/models/3/criteria");
+    assert_invalid("result-v6.json", &r, "/sets/m1/models/3/criteria");
     let mut r = d.result.clone();
     r["sets"]["nom"]["criteria"]["e1"] = json!("small");
-    assert_invalid("result-v5.json", &r, "/sets/nom/criteria");
+    assert_invalid("result-v6.json", &r, "/sets/nom/criteria");
     let result: Value = serde_json::from_str(
-        &std::fs::read_to_string(schema_dir().join("result-v5.json")).unwrap(),
+        &std::fs::read_to_string(schema_dir().join("result-v6.json")).unwrap(),
     )
     .unwrap();
     let criteria = jsonschema::draft202012::new(
@@ -253,7 +253,7 @@ fn documents_that_break_the_schemas_fail_validation() {
     let bad =
         json!({"schema": "armbench-leaderboard/v1", "entries": [{"rank": "first"}], "extra": 1});
     for what in ["judge_version", "extra", "first"] {
-        assert_invalid("leaderboard-v3.json", &bad, what);
+        assert_invalid("leaderboard-v4.json", &bad, what);
     }
 
     // An unknown manifest field, and manifest values the batch refuses.
@@ -311,7 +311,7 @@ fn criteria_are_an_object_keyed_by_the_table() {
 
     // The schema: one required number per criterion, with its heading and unit, nothing else.
     let result: Value = serde_json::from_str(
-        &std::fs::read_to_string(schema_dir().join("result-v5.json")).unwrap(),
+        &std::fs::read_to_string(schema_dir().join("result-v6.json")).unwrap(),
     )
     .unwrap();
     let s = &result["$defs"]["CriteriaDoc"];
