@@ -36,8 +36,10 @@ const FINGERPRINTS: &[(u32, &str)] = &[
     (7, "99e741a1b49512e795411be1767bf99fef3d698f0dd1ce612800788bec241a29"),
     // 8: the audit's calibrated schedule limit; no figure of the samples moves.
     (8, "99e741a1b49512e795411be1767bf99fef3d698f0dd1ce612800788bec241a29"),
-    // 9: the 2 MiB memory cap; no figure of the samples moves.
-    (9, "99e741a1b49512e795411be1767bf99fef3d698f0dd1ce612800788bec241a29"),
+    // 9: the 2 MiB memory cap and secret runs' figures on the benchmark's clock; no figure of
+    // the samples moves, but the lines hashed name two new fields (a rest check's span on the
+    // benchmark's clock, a step cost's pause counts, all equal or zero on the standard schedule).
+    (9, "ebe5a864886e2d1e201053058e17274a42b86b40f10d80836118bf183925e5b6"),
 ];
 
 /// Every figure of an evaluation, as exact bits, in a fixed order.
