@@ -35,4 +35,5 @@ pub use armbench_results::report;
 pub use armbench_sandbox as sandbox;
 pub use armbench_batch::submission;
 
+pub mod error_line;
 pub mod exit_code;

@@ -104,8 +104,8 @@ fn main() -> ExitCode {
     match result {
         Ok(code) => ExitCode::from(code as u8),
         Err(e) => {
-            // One line: the context chain joined, never a backtrace.
-            eprintln!("armbench: {e:#}");
+            // One line: each cause once, sanitised and bounded, never a backtrace.
+            eprintln!("armbench: {}", armbench::error_line::error_line(&e));
             ExitCode::from(armbench::exit_code::of_error(&e) as u8)
         }
     }

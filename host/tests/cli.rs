@@ -260,3 +260,39 @@ fn fast_judges_the_same_costs_and_verdict_without_margins_the_fingerprint_or_the
     assert!(report.contains("Loop margins not computed (cost-only mode, --fast)"), "{report}");
     assert!(!report.contains("Versus the example PID") && report.contains("K_total"), "{report}");
 }
+
+/// Standard error of a failed command, with what the hostile test looks at.
+fn hostile_error_line(args: &[&str]) -> String {
+    let (code, _, err) = armbench(args);
+    assert_eq!(code, armbench::exit_code::NOT_JUDGED, "{err}");
+    assert_eq!(err.lines().count(), 1, "one line: {err:.2000}");
+    assert!(
+        armbench::output::sanitise::first_hidden(&err.trim_end_matches('\n')).is_none(),
+        "a hidden character reached the terminal: {err:.2000}"
+    );
+    assert!(
+        err.chars().count() <= "armbench: ".len() + armbench::error_line::MAX_ERROR_LINE_CHARS + 1,
+        "{} characters",
+        err.chars().count()
+    );
+    err
+}
+
+#[test]
+fn an_error_quoting_a_huge_bidi_laden_name_prints_one_bounded_escaped_copy_of_its_reason() {
+    let dir = std::env::temp_dir().join(format!("armbench-cli-hostile-error-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    // An import name of 90 kB that starts with a right-to-left override and a line separator.
+    let name = format!("\\u{{202e}}\\u{{2028}}{}", "A".repeat(90_000));
+    let path = dir.join("imports.wat");
+    std::fs::write(&path, format!("(module (import \"{name}\" \"f\" (func)))")).unwrap();
+    let err = hostile_error_line(&["judge", path.to_str().unwrap()]);
+    assert_eq!(err.matches("imports are not allowed").count(), 1, "the reason once: {err:.2000}");
+    assert!(err.contains("\\u{202e}\\u{2028}AAAA"), "escaped, so a reader sees it: {err:.2000}");
+
+    // The file name is the entry's too, and an unreadable one is quoted by two causes.
+    let missing = dir.join(format!("{}\u{202e}\u{2028}.wasm", "B".repeat(200)));
+    let err = hostile_error_line(&["judge", "--r1", path.to_str().unwrap(), "--r2", missing.to_str().unwrap()]);
+    assert_eq!(err.matches("No such file").count(), 1, "{err:.2000}");
+    std::fs::remove_dir_all(&dir).ok();
+}

@@ -29,7 +29,7 @@ pub fn run(args: RevealArgs) -> Result<i32> {
     // A secret that cannot be read or is refused by the secret's rule is a refusal too: nothing
     // is written.
     let secret = super::judge::read_secret_file(&args.secret_file)
-        .map_err(|e| RevealError::Refused(format!("{e:#}")))?;
+        .map_err(|e| RevealError::Refused(armbench::error_line::error_line(&e)))?;
     let options = RevealOptions {
         out_dir: args.out_dir.clone(),
         entries_dir: args.entries,
