@@ -289,10 +289,87 @@ fn an_error_quoting_a_huge_bidi_laden_name_prints_one_bounded_escaped_copy_of_it
     let err = hostile_error_line(&["judge", path.to_str().unwrap()]);
     assert_eq!(err.matches("imports are not allowed").count(), 1, "the reason once: {err:.2000}");
     assert!(err.contains("\\u{202e}\\u{2028}AAAA"), "escaped, so a reader sees it: {err:.2000}");
+    // `inspect` quotes the same name on lines of its own.
+    let (code, out, _) = armbench(&["inspect", path.to_str().unwrap()]);
+    assert_eq!(code, armbench::exit_code::NOT_JUDGED);
+    assert!(out.lines().all(|l| armbench::output::sanitise::first_hidden(l).is_none()), "{out:.2000}");
+    assert!(out.contains("\\u{202e}\\u{2028}AAAA"), "{out:.2000}");
 
     // The file name is the entry's too, and an unreadable one is quoted by two causes.
     let missing = dir.join(format!("{}\u{202e}\u{2028}.wasm", "B".repeat(200)));
     let err = hostile_error_line(&["judge", "--r1", path.to_str().unwrap(), "--r2", missing.to_str().unwrap()]);
     assert_eq!(err.matches("No such file").count(), 1, "{err:.2000}");
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+/// A module whose `step` traps, its function named `name` by its name section (WebAssembly
+/// text escapes).
+fn trapping_module(name: &str) -> String {
+    format!(
+        r#"(module
+  (func (export "armbench_abi_version") (result i32) i32.const 1)
+  (func $step (@name "{name}") (export "step") (param f64) (result f64) unreachable))"#
+    )
+}
+
+#[test]
+fn a_judgement_of_hostile_names_and_traps_prints_at_most_64_kib_of_escaped_entry_text() {
+    use armbench::output::sanitise::{MAX_JUDGEMENT_TEXT_BYTES, first_hidden};
+    let dir = std::env::temp_dir().join(format!("armbench-cli-hostile-judgement-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    // A 90 kB name of everything that grows when escaped or takes four bytes: control
+    // characters, bidi overrides and isolates, line separators, characters outside the BMP.
+    let unit = "\\u{1}\\u{202e}\\u{2066}\\u{2028}\\u{1f600}";
+    let hostile_name = unit.repeat(90_000 / unit.len());
+    // The file names are the entry's text too.
+    let hostile = dir.join(format!("{}\u{202e}\u{2028}{}.wat", "\u{1f600}".repeat(15), "x".repeat(150)));
+    let plain = dir.join("p.wat");
+    std::fs::write(&hostile, trapping_module(&hostile_name)).unwrap();
+    std::fs::write(&plain, trapping_module("f")).unwrap();
+    // R1 and R2 are two modules, so every run of both is judged and fails.
+    let judge = |module: &std::path::Path, json: bool| {
+        let m = module.to_str().unwrap();
+        let mut args = vec!["judge", "--no-noise", "--r1", m, "--r2", m];
+        let twin = module.with_extension("r2.wat");
+        std::fs::copy(module, &twin).unwrap();
+        // The twin differs in one byte, so R2 is a controller of its own.
+        let mut text = std::fs::read_to_string(&twin).unwrap();
+        text.push(' ');
+        std::fs::write(&twin, text).unwrap();
+        let twin = twin.to_str().unwrap().to_string();
+        args[5] = &twin;
+        if json {
+            args.push("--json");
+        }
+        let (code, out, err) = armbench(&args);
+        assert_eq!(code, armbench::exit_code::NOT_JUDGED, "{err}");
+        out
+    };
+    for json in [false, true] {
+        let (hostile_out, plain_out) = (judge(&hostile, json), judge(&plain, json));
+        // What the entry's text adds to the judge's own words.
+        let entry_text = hostile_out.len().saturating_sub(plain_out.len());
+        assert!(entry_text <= MAX_JUDGEMENT_TEXT_BYTES, "json {json}: {entry_text} bytes of the entry's text");
+        let text = if json {
+            // Every string of the document, as a reader gets it.
+            fn strings(v: &serde_json::Value, out: &mut Vec<String>) {
+                match v {
+                    serde_json::Value::String(s) => out.push(s.clone()),
+                    serde_json::Value::Array(a) => a.iter().for_each(|v| strings(v, out)),
+                    serde_json::Value::Object(o) => o.values().for_each(|v| strings(v, out)),
+                    _ => {}
+                }
+            }
+            let mut all = Vec::new();
+            strings(&serde_json::from_str(&hostile_out).unwrap(), &mut all);
+            all
+        } else {
+            hostile_out.lines().map(String::from).collect()
+        };
+        for line in &text {
+            assert!(first_hidden(line).is_none(), "json {json}: a hidden character in {line:.300}");
+        }
+        assert!(text.iter().any(|l| l.contains("\\u{202e}")), "json {json}: the escapes show what was there");
+    }
     std::fs::remove_dir_all(&dir).ok();
 }

@@ -101,6 +101,10 @@ fn parse_result(path: &Path) -> Result<ResultDoc> {
         path.display(),
         doc.schema
     );
+    // The pages quote the entry's texts: one line each, nothing hidden, bounded, whichever
+    // judge (or hand) wrote the file.
+    let mut doc = doc;
+    doc.bound_entry_texts();
     Ok(doc)
 }
 
@@ -229,8 +233,9 @@ pub fn load_batch(out_dir: &Path) -> Result<Batch> {
     ensure!(out_dir.is_dir(), "{}: not a folder", out_dir.display());
     let path = out_dir.join(LEADERBOARD_FILE);
     let text = read(&path)?;
-    let leaderboard: LeaderboardDoc = serde_json::from_str(&text)
+    let mut leaderboard: LeaderboardDoc = serde_json::from_str(&text)
         .with_context(|| format!("{}: not an armbench leaderboard", path.display()))?;
+    leaderboard.entries.iter_mut().for_each(LeaderboardRow::bound_entry_texts);
     ensure!(
         leaderboard.schema == LEADERBOARD_SCHEMA,
         "{}: schema {:?}, expected {LEADERBOARD_SCHEMA:?}",

@@ -425,3 +425,43 @@ fn cli_prints_where_to_open_the_site_and_exits_2_on_bad_input() {
     assert_eq!(out.status.code(), Some(2));
     drop(batch);
 }
+
+/// A result written by an older judge, or by hand, whose texts quote a hostile module whole: a
+/// controller's reason of 90 kB behind a bidi override and a line separator.
+#[test]
+fn a_stored_reason_of_any_length_reaches_the_entry_page_escaped_and_bounded() {
+    use armbench_results::sanitise::MAX_REASON_CHARS;
+    let docs = documents();
+    let hostile = format!("trapped in `\u{202e}\u{2028}{}`", "F".repeat(90_000));
+    let entries = docs
+        .entries
+        .iter()
+        .map(|(id, result, traces)| {
+            let mut v: serde_json::Value = serde_json::from_str(result).unwrap();
+            if id == "tuned-pid" {
+                for c in v["controllers"].as_array_mut().unwrap() {
+                    c["identification"] = "failed".into();
+                    c["linear"] = false.into();
+                    c["state_space"] = serde_json::Value::Null;
+                    c["reason"] = hostile.clone().into();
+                }
+                v["entry"]["team"] = format!("Team\u{2066}{}", "T".repeat(5_000)).into();
+            }
+            (id.clone(), v.to_string(), traces.clone())
+        })
+        .collect();
+    let docs = common::Documents { entries, leaderboard: docs.leaderboard.clone(), ranked: docs.ranked.clone() };
+    let batch = TempBatch::of("long-reason", &docs);
+    let summary = render_site(&batch.dir).expect("the site renders");
+    let page = read(&summary.site_dir.join("entries/tuned-pid.html"));
+    assert!(!page.contains('\u{202e}') && !page.contains('\u{2028}') && !page.contains('\u{2066}'));
+    assert!(page.contains("\\u{202e}\\u{2028}FFFF"), "the escape shows what was there");
+    let longest_f_run = page.split(|c| c != 'F').map(str::len).max().unwrap();
+    assert!(longest_f_run < MAX_REASON_CHARS, "a reason of {longest_f_run} characters");
+    assert!(!page.contains(&"T".repeat(200)), "the team is cut to a name's length");
+    for page in std::iter::once(&summary.index).chain(&summary.entry_pages) {
+        let html = read(page);
+        assert!(!html.contains(['\u{202e}', '\u{2028}', '\u{2066}']), "{}", page.display());
+    }
+    drop(batch);
+}

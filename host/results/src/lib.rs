@@ -64,6 +64,23 @@ pub mod sanitise {
     pub const MAX_FRAGMENT_CHARS: usize = 200;
     /// Longest reason, in characters.
     pub const MAX_REASON_CHARS: usize = 500;
+    /// Longest link to an entry's source, in characters (the manifest's limit).
+    pub const MAX_URL_CHARS: usize = 500;
+
+    /// The most bytes of the entry's text that one judgement prints: its report, or its result
+    /// document. Every piece of an entry's text that reaches either is cut to a bound of its
+    /// own in characters. A result document's bounds add up to at most
+    /// [`MAX_JUDGEMENT_TEXT_CHARS`] (checked when this crate compiles, see
+    /// [`ResultDoc::MAX_ENTRY_TEXT_CHARS`](crate::ResultDoc::MAX_ENTRY_TEXT_CHARS)); the report,
+    /// whose pieces are as many as the runs that failed, draws them from a [`TextBudget`] of
+    /// that many.
+    pub const MAX_JUDGEMENT_TEXT_BYTES: usize = 64 * 1024;
+    /// The most bytes one character of a sanitised text takes: 4 in UTF-8, and no more in JSON
+    /// (every character JSON would write as `\u00XX` is escaped by [`one_line`] already, and
+    /// `"` or `\` take 2).
+    pub const MAX_BYTES_PER_CHAR: usize = 4;
+    /// [`MAX_JUDGEMENT_TEXT_BYTES`] in characters.
+    pub const MAX_JUDGEMENT_TEXT_CHARS: usize = MAX_JUDGEMENT_TEXT_BYTES / MAX_BYTES_PER_CHAR;
 
     /// What kind of character [`one_line`] escapes and a manifest refuses in a name.
     #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -223,6 +240,33 @@ pub mod sanitise {
         text.chars().count() <= max_chars && first_hidden(text).is_none()
     }
 
+    /// What is left of a budget of characters for an entry's text (the report's: its pieces
+    /// are as many as the runs that failed, so a bound per piece alone would not bound it).
+    #[derive(Debug, Clone)]
+    pub struct TextBudget {
+        left_chars: usize,
+    }
+
+    impl TextBudget {
+        /// A budget of `chars` characters.
+        pub fn new(chars: usize) -> Self {
+            TextBudget { left_chars: chars }
+        }
+
+        /// `text` made [one line](one_line) of at most `max_chars` characters and of what is
+        /// left, which it uses up; `…` alone (the judge's, not counted) once the budget is spent.
+        pub fn quote(&mut self, text: &str, max_chars: usize) -> String {
+            let piece = one_line(text, max_chars.min(self.left_chars));
+            self.left_chars -= piece.chars().count();
+            if piece.is_empty() && !text.is_empty() { "…".to_string() } else { piece }
+        }
+
+        /// Characters left.
+        pub fn left_chars(&self) -> usize {
+            self.left_chars
+        }
+    }
+
     #[cfg(test)]
     mod tests {
         use super::*;
@@ -271,10 +315,26 @@ pub mod sanitise {
             }
             assert!(!is_one_line("x\ny", 10) && !is_one_line("abc", 2));
         }
+
+        #[test]
+        fn a_budget_bounds_the_sum_of_its_pieces_whatever_their_number() {
+            let mut budget = TextBudget::new(1000);
+            let pieces: Vec<String> = (0..100).map(|_| budget.quote(&"\u{202e}é".repeat(1000), MAX_REASON_CHARS)).collect();
+            // A lone `…` is the judge's mark that the budget was spent, not the entry's text.
+            let total: usize = pieces.iter().filter(|p| *p != "…").map(|p| p.chars().count()).sum();
+            assert!(total <= 1000, "{total}");
+            assert_eq!(budget.left_chars(), 0);
+            assert!(pieces[0].starts_with("\\u{202e}é") && pieces[0].chars().count() <= MAX_REASON_CHARS);
+            assert_eq!(pieces[99], "…", "a spent budget still says something was there");
+            assert_eq!(budget.quote("", 10), "");
+        }
     }
 }
 
 use keyed::{ModelKey, ModelLabel};
+
+// The bound of the entry's text in one result document holds by construction.
+const _: () = assert!(ResultDoc::MAX_ENTRY_TEXT_CHARS <= sanitise::MAX_JUDGEMENT_TEXT_CHARS);
 
 /// The README's example, run as a doc test.
 #[cfg(doctest)]
@@ -796,13 +856,56 @@ pub struct EntryDoc {
 impl EntryDoc {
     /// The entry of a one-off judgement (`armbench judge`, the Python package): no manifest,
     /// named after its controllers' sources as the report names it.
+    /// The sources are paths as given, which may hold anything: they are
+    /// [sanitised](sanitise::one_line) and bounded like a batch entry's.
     pub fn judged(r1: ModuleDoc, r2: ModuleDoc, same_controller: bool) -> Self {
-        let name = if same_controller {
-            format!("{} as R1 and R2", r1.source)
-        } else {
-            format!("R1 {}, R2 {}", r1.source, r2.source)
+        let mut entry = EntryDoc {
+            name: String::new(),
+            team: None,
+            source_url: None,
+            r1,
+            r2,
+            same_controller,
+            manifest_sha256: None,
+            submitted_at: None,
         };
-        EntryDoc { name, team: None, source_url: None, r1, r2, same_controller, manifest_sha256: None, submitted_at: None }
+        entry.bound_texts();
+        entry.name = if same_controller {
+            format!("{} as R1 and R2", entry.r1.source)
+        } else {
+            format!("R1 {}, R2 {}", entry.r1.source, entry.r2.source)
+        };
+        entry
+    }
+
+    /// Longest name: a batch entry's is its manifest's (at most
+    /// [`MAX_NAME_CHARS`](sanitise::MAX_NAME_CHARS)), a one-off judgement's names its two
+    /// sources.
+    pub const MAX_NAME_CHARS: usize = 2 * sanitise::MAX_FRAGMENT_CHARS + "R1 , R2 ".len();
+
+    /// The most characters of the entry's own text this document part holds.
+    pub const MAX_TEXT_CHARS: usize = Self::MAX_NAME_CHARS
+        + sanitise::MAX_NAME_CHARS // team
+        + sanitise::MAX_URL_CHARS
+        + 2 * sanitise::MAX_FRAGMENT_CHARS; // the two sources
+
+    /// Every text of the entry [sanitised](sanitise::one_line) and cut to its bound; a text
+    /// within its bound and already one line is left as it is.
+    pub fn bound_texts(&mut self) {
+        let bound = |text: &mut String, max_chars: usize| {
+            if !sanitise::is_one_line(text, max_chars) {
+                *text = sanitise::one_line(text, max_chars);
+            }
+        };
+        bound(&mut self.name, Self::MAX_NAME_CHARS);
+        if let Some(team) = &mut self.team {
+            bound(team, sanitise::MAX_NAME_CHARS);
+        }
+        if let Some(url) = &mut self.source_url {
+            bound(url, sanitise::MAX_URL_CHARS);
+        }
+        bound(&mut self.r1.source, sanitise::MAX_FRAGMENT_CHARS);
+        bound(&mut self.r2.source, sanitise::MAX_FRAGMENT_CHARS);
     }
 }
 
@@ -1295,8 +1398,10 @@ fn analysis_docs(evaluation: &Evaluation) -> (Vec<ControllerDoc>, Vec<MarginDoc>
             Identification::Linear(_) => ("linear", None),
             Identification::NotLinear { reason } => ("not_linear", Some(reason.clone())),
             Identification::NotIdentified { reason } => ("not_identified", Some(reason.clone())),
+            // A fault quotes the module (a trap names its function by the name section's text).
             Identification::Failed(fault) => ("failed", Some(fault.to_string())),
         };
+        let reason = reason.map(|r| sanitise::one_line(&r, sanitise::MAX_REASON_CHARS));
         let identified = match &analysis.identification {
             Identification::Linear(c) => Some(c),
             _ => None,
@@ -1364,9 +1469,38 @@ fn set_doc(score: &SetScore, with_models: bool) -> SetDoc {
     }
 }
 
+/// One line per controller of an entry: R1 and R2, or R1=R2.
+const MAX_CONTROLLERS: usize = 2;
+
 impl ResultDoc {
-    pub fn new(entry: EntryDoc, evaluation: &Evaluation) -> Self {
+    /// The most characters of the entry's own text a result document holds: its entry part,
+    /// the reason it was disqualified and the reason each controller was not identified.
+    pub const MAX_ENTRY_TEXT_CHARS: usize =
+        EntryDoc::MAX_TEXT_CHARS + sanitise::MAX_REASON_CHARS + MAX_CONTROLLERS * sanitise::MAX_REASON_CHARS;
+
+    /// Every text that may quote the entry sanitised and cut to its bound, as the judge writes
+    /// them: for a document read back (a stored result may come from an older judge, or from
+    /// elsewhere), before any of it is shown.
+    pub fn bound_entry_texts(&mut self) {
+        self.entry.bound_texts();
+        if let Some(d) = &mut self.disqualified {
+            if !sanitise::is_one_line(&d.reason, sanitise::MAX_REASON_CHARS) {
+                d.reason = sanitise::one_line(&d.reason, sanitise::MAX_REASON_CHARS);
+            }
+        }
+        for c in &mut self.controllers {
+            if let Some(reason) = &mut c.reason {
+                if !sanitise::is_one_line(reason, sanitise::MAX_REASON_CHARS) {
+                    *reason = sanitise::one_line(reason, sanitise::MAX_REASON_CHARS);
+                }
+            }
+        }
+    }
+
+    pub fn new(mut entry: EntryDoc, evaluation: &Evaluation) -> Self {
+        entry.bound_texts();
         let (controllers, margins) = analysis_docs(evaluation);
+        debug_assert!(controllers.len() <= MAX_CONTROLLERS);
         ResultDoc {
             schema: RESULT_SCHEMA.into(),
             judge_version: JUDGE_VERSION.into(),
@@ -1417,7 +1551,8 @@ impl ResultDoc {
     /// A document for an entry that could not be judged at all (unloadable module, bad
     /// manifest): disqualified, with the reason, so a batch still lists it. The reason quotes
     /// the entry (import names, paths, its manifest): it is made [one line](sanitise::one_line).
-    pub fn not_judged(entry: EntryDoc, options: OptionsDoc, scenario: ScenarioDoc, reason: String) -> Self {
+    pub fn not_judged(mut entry: EntryDoc, options: OptionsDoc, scenario: ScenarioDoc, reason: String) -> Self {
+        entry.bound_texts();
         let reason = sanitise::one_line(&reason, sanitise::MAX_REASON_CHARS);
         let empty = || SetDoc { k: None, criteria: None, contributions: None, shares: None, worst_runs: None, models: None };
         ResultDoc {
@@ -1714,6 +1849,28 @@ fn earliest_other<K: PartialEq>(i: usize, keys: &[Option<K>], order: &[usize]) -
     let key = keys[i].as_ref()?;
     let first = (0..keys.len()).filter(|&j| keys[j].as_ref() == Some(key)).min_by_key(|&j| order[j])?;
     (first != i).then_some(first)
+}
+
+impl LeaderboardRow {
+    /// Every text that may quote the entry sanitised and cut to its bound, as the judge writes
+    /// them ([`ResultDoc::bound_entry_texts`]), for a leaderboard read back before it is shown.
+    pub fn bound_entry_texts(&mut self) {
+        let bound = |text: &mut String, max_chars: usize| {
+            if !sanitise::is_one_line(text, max_chars) {
+                *text = sanitise::one_line(text, max_chars);
+            }
+        };
+        bound(&mut self.name, EntryDoc::MAX_NAME_CHARS);
+        if let Some(team) = &mut self.team {
+            bound(team, sanitise::MAX_NAME_CHARS);
+        }
+        if let Some(url) = &mut self.source_url {
+            bound(url, sanitise::MAX_URL_CHARS);
+        }
+        for reason in &mut self.reasons {
+            bound(reason, sanitise::MAX_REASON_CHARS);
+        }
+    }
 }
 
 impl LeaderboardDoc {

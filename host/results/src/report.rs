@@ -8,6 +8,8 @@ use armbench_core::evaluation::{Evaluation, K_TOTAL_WEIGHTS, RequirementKind, Se
 use armbench_core::model::ModelId;
 use armbench_core::secret::ScenarioKind;
 
+use crate::sanitise::{self, MAX_REASON_CHARS, TextBudget};
+
 /// How much the report shows.
 #[derive(Debug, Clone, Copy, Default)]
 pub struct ReportOptions<'a> {
@@ -54,8 +56,17 @@ fn figure(v: Option<f64>) -> String {
 }
 
 /// Renders the report. `entry` is a one-line description of what was judged.
+///
+/// Every text that may quote the entry (the description, which names its files, and each
+/// fault, which names the module's function) is [sanitised](sanitise::one_line), cut to a
+/// reason's length and drawn from one budget of
+/// [`MAX_JUDGEMENT_TEXT_CHARS`](sanitise::MAX_JUDGEMENT_TEXT_CHARS): however many runs fail,
+/// the report holds at most [`MAX_JUDGEMENT_TEXT_BYTES`](sanitise::MAX_JUDGEMENT_TEXT_BYTES)
+/// of the entry's text.
 pub fn render(entry: &str, evaluation: &Evaluation, options: ReportOptions) -> String {
     let mut out = String::new();
+    let mut quoted = TextBudget::new(sanitise::MAX_JUDGEMENT_TEXT_CHARS);
+    let entry = quoted.quote(entry, MAX_REASON_CHARS);
     let o = evaluation.options;
     let _ = writeln!(
         out,
@@ -97,7 +108,7 @@ pub fn render(entry: &str, evaluation: &Evaluation, options: ReportOptions) -> S
     if let Some(example) = options.example {
         versus(&mut out, evaluation, example);
     }
-    incomplete_runs(&mut out, evaluation);
+    incomplete_runs(&mut out, evaluation, &mut quoted);
 
     let _ = writeln!(out, "\nRequirements");
     for r in &evaluation.requirements {
@@ -123,10 +134,10 @@ pub fn render(entry: &str, evaluation: &Evaluation, options: ReportOptions) -> S
             let _ = writeln!(out, "         {detail}");
         }
     }
-    margins_section(&mut out, evaluation);
+    margins_section(&mut out, evaluation, &mut quoted);
     integrity_section(&mut out, evaluation);
     if let Some(d) = &evaluation.disqualification {
-        let _ = writeln!(out, "\nDisqualified: {}", crate::sanitise::one_line(&d.to_string(), crate::sanitise::MAX_REASON_CHARS));
+        let _ = writeln!(out, "\nDisqualified: {}", quoted.quote(&d.to_string(), MAX_REASON_CHARS));
     }
     for (role, fuel) in [("R1", evaluation.fuel_r1), ("R2", evaluation.fuel_r2)] {
         if let Some(f) = fuel {
@@ -152,7 +163,7 @@ pub fn render(entry: &str, evaluation: &Evaluation, options: ReportOptions) -> S
                 Some(first) => format!(
                     "not valid: {} requirement(s) missed, first by cause: {}",
                     failed.len(),
-                    crate::sanitise::one_line(&first, crate::sanitise::MAX_REASON_CHARS)
+                    sanitise::one_line(&first, MAX_REASON_CHARS)
                 ),
                 None => "not valid".to_string(),
             }
@@ -165,7 +176,7 @@ pub fn render(entry: &str, evaluation: &Evaluation, options: ReportOptions) -> S
 
 /// The linear analysis: how each controller was identified, its margins on M_nom at the least
 /// and the most stiff gear slope, and the worst over every other model and slope.
-fn margins_section(out: &mut String, evaluation: &Evaluation) {
+fn margins_section(out: &mut String, evaluation: &Evaluation, quoted: &mut TextBudget) {
     use armbench_core::identification::Identification;
     use armbench_core::margins::MarginRow;
     if !evaluation.options.margins {
@@ -191,7 +202,7 @@ fn margins_section(out: &mut String, evaluation: &Evaluation) {
                 continue;
             }
             Identification::Failed(fault) => {
-                let _ = writeln!(out, "  {roles}: probing failed, no margins: {fault}");
+                let _ = writeln!(out, "  {roles}: probing failed, no margins: {}", quoted.quote(&fault.to_string(), MAX_REASON_CHARS));
                 continue;
             }
         }
@@ -332,7 +343,7 @@ fn versus(out: &mut String, evaluation: &Evaluation, example: &Evaluation) {
 }
 
 /// Every run that did not run to the end, with why: a set without a score says no more.
-fn incomplete_runs(out: &mut String, evaluation: &Evaluation) {
+fn incomplete_runs(out: &mut String, evaluation: &Evaluation, quoted: &mut TextBudget) {
     use armbench_core::closed_loop::RunEnd;
     let incomplete: Vec<_> = evaluation.runs.iter().filter(|r| r.end != RunEnd::Completed).collect();
     if incomplete.is_empty() {
@@ -342,8 +353,8 @@ fn incomplete_runs(out: &mut String, evaluation: &Evaluation) {
     for r in incomplete {
         let why = match &r.end {
             RunEnd::ControllerFailed { sample, fault } => match sample {
-                Some(k) => format!("the controller failed at sample {k}: {fault}"),
-                None => format!("the controller failed before the run: {fault}"),
+                Some(k) => format!("the controller failed at sample {k}: {}", quoted.quote(&fault.to_string(), MAX_REASON_CHARS)),
+                None => format!("the controller failed before the run: {}", quoted.quote(&fault.to_string(), MAX_REASON_CHARS)),
             },
             _ => r.stability.to_string(),
         };

@@ -5,7 +5,9 @@ use std::path::PathBuf;
 use anyhow::{Context, Result};
 use clap::Args;
 
+use armbench::error_line::MAX_ERROR_LINE_CHARS;
 use armbench::exit_code;
+use armbench::output::sanitise;
 use armbench::sandbox::{WasmEngine, inspect_file};
 
 #[derive(Args)]
@@ -17,6 +19,10 @@ pub struct InspectArgs {
 pub fn run(args: InspectArgs) -> Result<i32> {
     let engine = WasmEngine::new().context("starting the WebAssembly engine")?;
     let inspection = inspect_file(&engine, &args.module);
-    print!("{inspection}");
+    // Each line quotes the module's names, which may hold a bidi override or a line
+    // separator: a line of the judge's stays one line that shows what is there.
+    for line in inspection.to_string().lines() {
+        println!("{}", sanitise::one_line(line, MAX_ERROR_LINE_CHARS));
+    }
     Ok(if inspection.is_valid() { exit_code::VALID } else { exit_code::NOT_JUDGED })
 }
