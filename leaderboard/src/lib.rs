@@ -70,6 +70,7 @@ mod freq_plot;
 mod html;
 mod integrity;
 mod load;
+mod lookalike;
 mod pages;
 mod plot;
 mod reference;

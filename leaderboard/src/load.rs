@@ -55,6 +55,8 @@ pub struct LoadedEntry {
     /// The batch's reveal, when its secret was revealed and this entry verified (judged again
     /// bit for bit).
     pub revealed: Option<std::sync::Arc<Revealed>>,
+    /// The other entries whose name or team looks like this one's.
+    pub lookalike: crate::lookalike::Lookalike,
 }
 
 #[derive(Debug, Clone)]
@@ -245,6 +247,7 @@ pub fn load_batch(out_dir: &Path) -> Result<Batch> {
     let revealed = load_reveal(out_dir, &leaderboard)?.map(std::sync::Arc::new);
     let mut seen = HashSet::new();
     let mut entries = Vec::with_capacity(leaderboard.entries.len());
+    let mut lookalikes = crate::lookalike::marks_of(&leaderboard.entries).into_iter();
     for (i, row) in leaderboard.entries.iter().enumerate() {
         let at = || format!("{}: entries[{i}]", path.display());
         check_id(&row.id).with_context(at)?;
@@ -293,6 +296,7 @@ pub fn load_batch(out_dir: &Path) -> Result<Batch> {
             result,
             traces,
             revealed: verified,
+            lookalike: lookalikes.next().unwrap_or_default(),
         });
     }
     Ok(Batch {

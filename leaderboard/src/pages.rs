@@ -209,10 +209,11 @@ fn index_row(e: &LoadedEntry, order: usize, layout: &IndexLayout<'_>) -> String 
     let team = esc(row.team.as_deref().unwrap_or(""));
     let _ = write!(
         s,
-        "<td class=\"name\" data-v=\"{name}\"><a href=\"entries/{}.html\">{name}</a>{}{}{}</td>\
+        "<td class=\"name\" data-v=\"{name}\"><a href=\"entries/{}.html\">{name}</a>{}{}{}{}</td>\
          <td class=\"team\">{team}</td>",
         esc(&row.id),
         if team.is_empty() { String::new() } else { format!("<span class=\"team-inline\">{team}</span>") },
+        crate::lookalike::badge(e, layout.entries, "entries/"),
         integrity::flag_badge(row),
         crate::copies::badge(row, layout.entries, "entries/"),
         name = esc(&row.name),
@@ -946,6 +947,7 @@ pub fn entry_page(
     if let Some(team) = &r.entry.team {
         let _ = writeln!(s, "<p class=\"team\">{}</p>", esc(team));
     }
+    s.push_str(&crate::lookalike::entry_part(e, neighbours.all));
     s.push_str("<div class=\"cards\">");
     let status = match (row.rank, r.verdict) {
         (Some(rank), _) => card(

@@ -465,3 +465,53 @@ fn a_stored_reason_of_any_length_reaches_the_entry_page_escaped_and_bounded() {
     }
     drop(batch);
 }
+
+/// Two entries whose names look the same (a Cyrillic а for a Latin a) are marked on the
+/// ranking and on both pages; an entry whose name looks like no other is not.
+#[test]
+fn confusable_names_are_marked_on_the_ranking_and_on_their_pages() {
+    let docs = documents();
+    let lookalike = "Ex\u{430}mple PID";
+    let rename = |text: &str, json_path: &[&str]| {
+        let mut v: serde_json::Value = serde_json::from_str(text).unwrap();
+        let mut at = &mut v;
+        for key in json_path {
+            at = &mut at[*key];
+        }
+        *at = lookalike.into();
+        v
+    };
+    let entries = docs
+        .entries
+        .iter()
+        .map(|(id, result, traces)| {
+            let result = if id == "noisy-pid" { rename(result, &["entry", "name"]).to_string() } else { result.clone() };
+            (id.clone(), result, traces.clone())
+        })
+        .collect();
+    let mut board: serde_json::Value = serde_json::from_str(&docs.leaderboard).unwrap();
+    for row in board["entries"].as_array_mut().unwrap() {
+        if row["id"] == "noisy-pid" {
+            row["name"] = lookalike.into();
+        }
+    }
+    let docs = common::Documents { entries, leaderboard: board.to_string(), ranked: docs.ranked.clone() };
+    let batch = TempBatch::of("lookalike", &docs);
+    let summary = render_site(&batch.dir).expect("the site renders");
+    let index = read(&summary.index);
+    let row_of = |id: &str| {
+        let start = index.find(&format!("<tr id=\"row-{id}\"")).unwrap_or_else(|| panic!("no row {id}"));
+        index[start..start + index[start..].find("</tr>").unwrap()].to_string()
+    };
+    for (id, other) in [("noisy-pid", "example-pid"), ("example-pid", "noisy-pid")] {
+        let row = row_of(id);
+        assert!(row.contains("class=\"badge lookalike\""), "{id}: {row}");
+        assert!(row.contains(&format!("href=\"entries/{other}.html\"")), "{id} names {other}: {row}");
+        let page = read(&summary.site_dir.join(format!("entries/{id}.html")));
+        assert!(page.contains("id=\"lookalike\"") && page.contains(&format!("href=\"{other}.html\"")), "{id}");
+    }
+    assert!(row_of("noisy-pid").contains("mixes scripts"), "Latin with a Cyrillic а");
+    assert!(!row_of("tuned-pid").contains("lookalike"));
+    assert!(!read(&summary.site_dir.join("entries/tuned-pid.html")).contains("id=\"lookalike\""));
+    drop(batch);
+}
