@@ -138,7 +138,8 @@ fn internal_error(ctx: &Context<'_>, folder: &EntryFolder, message: &str) -> Out
 /// they are fine, otherwise the folder's name.
 fn placeholder_entry(folder: &EntryFolder, parsed: Option<&EntryManifest>) -> EntryDoc {
     let good = |s: Option<&String>| {
-        s.filter(|s| super::manifest::check_text("name", Some(s), super::manifest::MAX_TEXT_CHARS).is_ok()).cloned()
+        s.map(|s| super::manifest::nfc(s))
+            .filter(|s| super::manifest::check_text("name", Some(s), super::manifest::MAX_TEXT_CHARS).is_ok())
     };
     let module = |given: Option<&String>| ModuleDoc { source: given.map(|g| fragment(g)).unwrap_or_default(), sha256: None };
     EntryDoc {
@@ -189,16 +190,19 @@ fn has_fingerprint(result: &ResultDoc) -> bool {
 }
 
 /// Whether the entry's texts in a stored result are as this judge writes them: a result
-/// written before they were sanitised is judged again rather than shown.
+/// written before they were sanitised, or before names were stored in NFC, is judged again
+/// rather than shown.
 fn texts_sanitised(result: &ResultDoc) -> bool {
     let entry = &result.entry;
     let fits = sanitise::is_one_line;
-    fits(&entry.name, MAX_NAME_CHARS)
-        && entry.team.as_deref().is_none_or(|t| fits(t, MAX_NAME_CHARS))
+    let name_fits = |n: &str| fits(n, MAX_NAME_CHARS) && super::manifest::nfc(n) == n;
+    name_fits(&entry.name)
+        && entry.team.as_deref().is_none_or(name_fits)
         && entry.source_url.as_deref().is_none_or(|u| fits(u, super::manifest::MAX_URL_CHARS))
         && fits(&entry.r1.source, sanitise::MAX_FRAGMENT_CHARS)
         && fits(&entry.r2.source, sanitise::MAX_FRAGMENT_CHARS)
         && result.disqualified.as_ref().is_none_or(|d| fits(&d.reason, MAX_REASON_CHARS))
+        && result.controllers.iter().all(|c| c.reason.as_deref().is_none_or(|r| fits(r, MAX_REASON_CHARS)))
 }
 
 /// Entry ids whose judging panics (to test the last line of defence; nothing else can panic).

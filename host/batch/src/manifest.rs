@@ -24,7 +24,11 @@ pub const MAX_MANIFEST_BYTES: u64 = 64 * 1024;
 /// Longest name or team, in characters (what every document and line shows whole).
 pub const MAX_TEXT_CHARS: usize = sanitise::MAX_NAME_CHARS;
 /// Longest `source_url`, in characters.
-pub const MAX_URL_CHARS: usize = 500;
+pub const MAX_URL_CHARS: usize = sanitise::MAX_URL_CHARS;
+/// Most combining marks on one base character of a name or team. Scripts that stack marks
+/// need up to three (a Hebrew letter with its dagesh, shin dot and vowel point); more is a
+/// flood that paints over its neighbours (“Zalgo” text).
+pub const MAX_COMBINING_MARKS: usize = 4;
 
 /// A manifest that cannot be used: `<folder>/entry.json: <problem>`, one line.
 #[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
@@ -62,9 +66,13 @@ pub enum ManifestProblem {
     TooLong { field: &'static str, chars: usize, limit: usize },
     /// A character that could break a line, drive a terminal or make the text look like
     /// another entry's. (A name that differs from another only by such characters cannot get
-    /// this far, so names that look alike need no comparison with each other.)
+    /// this far; names whose visible letters look alike are marked on the site.)
     #[error("\"{field}\" contains {} (U+{:04X}){}", .kind.noun(), *.character as u32, .kind.why())]
     HiddenCharacter { field: &'static str, character: char, kind: Hidden },
+    /// More combining marks on one character than any script needs: they spill over the
+    /// characters around it, on the ranking as anywhere.
+    #[error("\"{field}\" stacks {count} combining marks on character {at} (at most {limit}): they would paint over the text around them")]
+    CombiningMarks { field: &'static str, at: usize, count: usize, limit: usize },
     #[error("\"source_url\" {url:?} is not an https:// or http:// address")]
     BadUrl { url: String },
     #[error("\"submitted_at\" {value:?} is not an RFC 3339 time in UTC: {why}")]
@@ -172,7 +180,7 @@ pub fn check_manifest(entry_dir: &Path, bytes: &[u8]) -> Result<Manifest, Manife
         }
         Err(e) => return Err(fail(ManifestProblem::NotJson(fragment(&e.to_string())))),
     }
-    let doc: EntryManifest = serde_json::from_slice(bytes).map_err(|e| {
+    let mut doc: EntryManifest = serde_json::from_slice(bytes).map_err(|e| {
         // The message may quote the manifest (an unknown field's name).
         let message = fragment(&e.to_string());
         fail(match e.classify() {
@@ -180,8 +188,15 @@ pub fn check_manifest(entry_dir: &Path, bytes: &[u8]) -> Result<Manifest, Manife
             _ => ManifestProblem::NotJson(message),
         })
     })?;
+    // One name, however it was spelled: composed (NFC) before anything is checked or stored.
+    doc.name = nfc(&doc.name);
+    doc.team = doc.team.as_deref().map(nfc);
     check_text("name", Some(&doc.name), MAX_TEXT_CHARS).map_err(fail)?;
     check_text("team", doc.team.as_deref(), MAX_TEXT_CHARS).map_err(fail)?;
+    check_marks("name", &doc.name).map_err(fail)?;
+    if let Some(team) = &doc.team {
+        check_marks("team", team).map_err(fail)?;
+    }
     check_text("source_url", doc.source_url.as_deref(), MAX_URL_CHARS).map_err(fail)?;
     if let Some(url) = &doc.source_url {
         let lower = url.to_ascii_lowercase();
@@ -216,6 +231,32 @@ fn hard_links(metadata: &std::fs::Metadata) -> u64 {
 #[cfg(not(unix))]
 fn hard_links(_metadata: &std::fs::Metadata) -> u64 {
     1 // not told by the standard library there
+}
+
+/// `text` in Unicode Normalization Form C: `e` + U+0301 and `é` are one spelling, so two
+/// entries cannot differ by it and a stored name compares equal to what people type.
+pub fn nfc(text: &str) -> String {
+    use unicode_normalization::UnicodeNormalization;
+    text.nfc().collect()
+}
+
+/// At most [`MAX_COMBINING_MARKS`] combining marks on any one character of `text` (after NFC,
+/// which has composed every mark a precomposed character stands for).
+fn check_marks(field: &'static str, text: &str) -> Result<(), ManifestProblem> {
+    use unicode_normalization::char::is_combining_mark;
+    let (mut run, mut base) = (0, 0);
+    for (i, c) in text.chars().enumerate() {
+        if is_combining_mark(c) {
+            run += 1;
+            if run > MAX_COMBINING_MARKS {
+                let count = text.chars().skip(i + 1 - run).take_while(|&c| is_combining_mark(c)).count();
+                return Err(ManifestProblem::CombiningMarks { field, at: base + 1, count, limit: MAX_COMBINING_MARKS });
+            }
+        } else {
+            (run, base) = (0, i);
+        }
+    }
+    Ok(())
 }
 
 pub(crate) fn check_text(field: &'static str, value: Option<&str>, limit: usize) -> Result<(), ManifestProblem> {
@@ -281,4 +322,42 @@ fn module_path(entry_dir: &Path, field: &'static str, given: &str) -> Result<Con
         return Err(ManifestProblem::LinkEscapes { field, path: shown.clone() });
     }
     Ok(ControllerSource::Module { given: shown, path })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// An entry folder with a module and this manifest.
+    fn checked(manifest: serde_json::Value) -> Result<Manifest, ManifestError> {
+        let dir = tempfile::tempdir().unwrap();
+        std::fs::write(dir.path().join("m.wasm"), b"\0asm\x01\0\0\0").unwrap();
+        check_manifest(dir.path(), manifest.to_string().as_bytes())
+    }
+
+    #[test]
+    fn nfc_and_nfd_spellings_of_a_name_are_stored_as_one_name() {
+        let composed = serde_json::json!({ "name": "Caf\u{e9} PID", "team": "\u{c5}ngstr\u{f6}m", "r1": "m.wasm" });
+        let decomposed = serde_json::json!({ "name": "Cafe\u{301} PID", "team": "A\u{30a}ngstro\u{308}m", "r1": "m.wasm" });
+        let (a, b) = (checked(composed).unwrap(), checked(decomposed).unwrap());
+        assert_eq!(a.doc.name, "Caf\u{e9} PID");
+        assert_eq!(b.doc.name, a.doc.name);
+        assert_eq!(b.doc.team, a.doc.team);
+    }
+
+    #[test]
+    fn a_flood_of_combining_marks_is_refused_naming_the_field_and_a_script_s_stack_is_not() {
+        let zalgo = format!("PID{}", "\u{300}\u{301}\u{302}\u{303}\u{304}\u{305}");
+        let e = checked(serde_json::json!({ "name": "ok", "team": zalgo, "r1": "m.wasm" })).unwrap_err();
+        assert_eq!(
+            e.problem,
+            ManifestProblem::CombiningMarks { field: "team", at: 3, count: 6, limit: MAX_COMBINING_MARKS }
+        );
+        let line = e.to_string();
+        assert!(line.contains("\"team\" stacks 6 combining marks on character 3") && line.lines().count() == 1, "{line}");
+        // Devanagari, Vietnamese and pointed Hebrew as people write them.
+        for name in ["\u{915}\u{94d}\u{937}\u{93f} PID", "Vi\u{1ec7}t PID", "Vie\u{323}\u{302}t PID", "\u{5e9}\u{5bc}\u{5c1}\u{5b8}\u{5dc}\u{5d5}\u{5b9}\u{5dd}"] {
+            assert!(checked(serde_json::json!({ "name": name, "r1": "m.wasm" })).is_ok(), "{name}");
+        }
+    }
 }
