@@ -55,6 +55,8 @@ pub struct LoadedEntry {
     /// The batch's reveal, when its secret was revealed and this entry verified (judged again
     /// bit for bit).
     pub revealed: Option<std::sync::Arc<Revealed>>,
+    /// The other entries whose name or team looks like this one's.
+    pub lookalike: crate::lookalike::Lookalike,
 }
 
 #[derive(Debug, Clone)]
@@ -101,6 +103,10 @@ fn parse_result(path: &Path) -> Result<ResultDoc> {
         path.display(),
         doc.schema
     );
+    // The pages quote the entry's texts: one line each, nothing hidden, bounded, whichever
+    // judge (or hand) wrote the file.
+    let mut doc = doc;
+    doc.bound_entry_texts();
     Ok(doc)
 }
 
@@ -229,8 +235,9 @@ pub fn load_batch(out_dir: &Path) -> Result<Batch> {
     ensure!(out_dir.is_dir(), "{}: not a folder", out_dir.display());
     let path = out_dir.join(LEADERBOARD_FILE);
     let text = read(&path)?;
-    let leaderboard: LeaderboardDoc = serde_json::from_str(&text)
+    let mut leaderboard: LeaderboardDoc = serde_json::from_str(&text)
         .with_context(|| format!("{}: not an armbench leaderboard", path.display()))?;
+    leaderboard.entries.iter_mut().for_each(LeaderboardRow::bound_entry_texts);
     ensure!(
         leaderboard.schema == LEADERBOARD_SCHEMA,
         "{}: schema {:?}, expected {LEADERBOARD_SCHEMA:?}",
@@ -240,6 +247,7 @@ pub fn load_batch(out_dir: &Path) -> Result<Batch> {
     let revealed = load_reveal(out_dir, &leaderboard)?.map(std::sync::Arc::new);
     let mut seen = HashSet::new();
     let mut entries = Vec::with_capacity(leaderboard.entries.len());
+    let mut lookalikes = crate::lookalike::marks_of(&leaderboard.entries).into_iter();
     for (i, row) in leaderboard.entries.iter().enumerate() {
         let at = || format!("{}: entries[{i}]", path.display());
         check_id(&row.id).with_context(at)?;
@@ -288,6 +296,7 @@ pub fn load_batch(out_dir: &Path) -> Result<Batch> {
             result,
             traces,
             revealed: verified,
+            lookalike: lookalikes.next().unwrap_or_default(),
         });
     }
     Ok(Batch {
