@@ -91,5 +91,6 @@ pub use evaluation::{Entry, Evaluation, Judge, JudgeOptions, judge_native};
 ///   26 s in 540 MB within every other limit), so such modules are refused. On a secret
 ///   schedule, a run's fuel and torque fingerprint are counted at the benchmark's samples only
 ///   and its times and samples are on the benchmark's clock (they told the pauses); K and
-///   verdicts do not move. No figure of the samples moves.
+///   verdicts do not move. A manifest's names are stored in NFC, and a name stacking more than
+///   four combining marks on a character is refused. No figure of the samples moves.
 pub const SCORING_REVISION: u32 = 9;
