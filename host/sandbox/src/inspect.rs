@@ -74,7 +74,8 @@ pub fn inspect(engine: &WasmEngine, bytes: &[u8]) -> Inspection {
             return inspection;
         }
     }
-    let module = match compile(engine, bytes) {
+    // A retry that succeeded changes nothing an inspection reports.
+    let module = match compile(engine, bytes, &mut Vec::new()) {
         Ok(module) => module,
         Err(error) => {
             inspection.problems.push(error);

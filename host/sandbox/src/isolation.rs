@@ -12,8 +12,15 @@
 //! A child that goes over its CPU time or address space is the module's verdict,
 //! [`ModuleError::CompilationBound`] — recorded like any refusal, so a resumed batch does not
 //! compile it again. Anything else that goes wrong with the child (it cannot be started, it is
-//! killed from outside, it panics, it stalls past the wall-clock backstop) is the judge's
-//! [`HostError`]: never a verdict.
+//! killed from outside, as by the OOM killer, it panics, it stalls past the wall-clock backstop)
+//! is the machine's: the child is started once more, and a second such failure is the judge's
+//! [`HostError`], never a verdict. A retry that succeeded is reported to the caller, so that a
+//! batch can say so.
+//!
+//! The child is made to depend on nothing the judge inherited: it gets the default action for
+//! `SIGXCPU` (a judge started with it ignored would otherwise hand its children a CPU bound
+//! that does not stop them), and it dies with the thread that started it (a judge killed
+//! mid-compilation leaves no worker running on).
 //!
 //! Why the parent may trust the child's output: the child is this very program, with the same
 //! wasmtime, the same engine settings and the same processor (wasmtime's deserialisation checks
@@ -122,7 +129,39 @@ const REPLY_HOST: u8 = 3;
 const REPLY_ADDRESS_SPACE: u8 = 4;
 
 /// Runs `job` on `bytes` in a child. `Ok` holds the child's output bytes.
+///
+/// A failure of the machine ([`ModuleError::Host`]: a stall, a kill from outside, a crash) is
+/// tried once more: one OOM kill under a loaded machine says nothing about the module. When the
+/// second attempt decides (a result, or a verdict), the first failure is pushed to `retried`;
+/// when it fails the same way, the error names both attempts.
 pub(crate) fn run_in_child(
+    worker: &CompileWorker,
+    limits: &SandboxLimits,
+    job: Job,
+    bytes: &[u8],
+    retried: &mut Vec<HostError>,
+) -> Result<Vec<u8>, ModuleError> {
+    let first = match attempt(worker, limits, job, bytes) {
+        Err(ModuleError::Host(first)) => first,
+        decided => return decided,
+    };
+    match attempt(worker, limits, job, bytes) {
+        Err(ModuleError::Host(second)) => Err(ModuleError::Host(HostError {
+            phase: PHASE_COMPILATION,
+            message: format!(
+                "{}, and again when retried: {}",
+                first.message, second.message
+            ),
+        })),
+        decided => {
+            retried.push(first);
+            decided
+        }
+    }
+}
+
+/// One child for `job`: its answer, the module's verdict, or the machine's failure.
+fn attempt(
     worker: &CompileWorker,
     limits: &SandboxLimits,
     job: Job,
@@ -145,7 +184,7 @@ pub(crate) fn run_in_child(
         .stdout(Stdio::piped())
         .stderr(Stdio::null())
         .env_clear();
-    set_rlimits(&mut command, bounds);
+    confine(&mut command, bounds);
     let mut child = command.spawn().map_err(|e| {
         host(format!(
             "cannot start the compile worker {}: {e}",
@@ -157,7 +196,7 @@ pub(crate) fn run_in_child(
     let mut stdin = child.stdin.take().expect("piped");
     let mut stdout = child.stdout.take().expect("piped");
     let deadline = Instant::now() + bounds.wall_clock();
-    let (status, output) = std::thread::scope(|scope| {
+    let (ended, output) = std::thread::scope(|scope| {
         scope.spawn(move || {
             // A write error only means the child stopped reading: its status says why.
             let _ = stdin.write_all(bytes);
@@ -166,9 +205,9 @@ pub(crate) fn run_in_child(
             let mut out = Vec::new();
             stdout.read_to_end(&mut out).map(|_| out)
         });
-        let status = loop {
-            match child.try_wait() {
-                Ok(Some(status)) => break Ok(status),
+        let ended = loop {
+            match try_wait(&mut child) {
+                Ok(Some(ended)) => break Ok(ended),
                 Ok(None) if Instant::now() < deadline => {
                     std::thread::sleep(Duration::from_millis(2))
                 }
@@ -188,14 +227,14 @@ pub(crate) fn run_in_child(
             }
         };
         (
-            status,
+            ended,
             reader
                 .join()
                 .unwrap_or_else(|_| Err(std::io::Error::other("reader panicked"))),
         )
     });
-    let status = status.map_err(host)?;
-    match bound_hit(&status) {
+    let Ended { status, cpu_time } = ended.map_err(host)?;
+    match bound_hit(&status, cpu_time, bounds) {
         Some(Bound::CpuTime) => {
             return Err(ModuleError::CompilationBound {
                 bound: format!("{} s of CPU time", bounds.cpu_time_s),
@@ -208,7 +247,7 @@ pub(crate) fn run_in_child(
     }
     let output = output.map_err(|e| host(format!("reading the compile worker's answer: {e}")))?;
     if !status.success() {
-        return Err(host(format!("the compile worker failed ({status})")));
+        return Err(host(failure(&status, cpu_time)));
     }
     let Some((&tag, payload)) = output.split_first() else {
         return Err(host("the compile worker answered nothing".into()));
@@ -261,55 +300,161 @@ enum Bound {
     AddressSpace,
 }
 
-/// Which bound, if any, ended the child: `SIGXCPU` is the CPU-time bound (the soft limit; the
-/// hard one a second later is `SIGKILL`, which we cannot tell from a kill from outside, so it
-/// is not a verdict), `SIGABRT` an allocation that failed (Rust's allocation-failure handler
+/// How a child ended, and the CPU time it had used by then.
+#[derive(Debug, Clone, Copy)]
+struct Ended {
+    status: std::process::ExitStatus,
+    cpu_time: Duration,
+}
+
+/// The child's status once it has ended, with its CPU time (user and system) as the kernel
+/// counted it for `RLIMIT_CPU`: reaped with `wait4`, which reports both at once.
+#[cfg(unix)]
+fn try_wait(child: &mut std::process::Child) -> std::io::Result<Option<Ended>> {
+    use std::os::unix::process::ExitStatusExt;
+    let pid = child.id() as libc::pid_t;
+    let mut status = 0;
+    // SAFETY: plain memory for the kernel to fill in.
+    let mut usage: libc::rusage = unsafe { std::mem::zeroed() };
+    // SAFETY: `pid` is our own child, not reaped yet (the caller stops asking once it is).
+    match unsafe { libc::wait4(pid, &mut status, libc::WNOHANG, &mut usage) } {
+        0 => Ok(None),
+        -1 => match std::io::Error::last_os_error() {
+            e if e.kind() == std::io::ErrorKind::Interrupted => Ok(None),
+            e => Err(e),
+        },
+        _ => {
+            let time = |t: libc::timeval| {
+                Duration::from_secs(t.tv_sec as u64) + Duration::from_micros(t.tv_usec as u64)
+            };
+            Ok(Some(Ended {
+                status: std::process::ExitStatus::from_raw(status),
+                cpu_time: time(usage.ru_utime) + time(usage.ru_stime),
+            }))
+        }
+    }
+}
+
+#[cfg(not(unix))]
+fn try_wait(child: &mut std::process::Child) -> std::io::Result<Option<Ended>> {
+    Ok(child.try_wait()?.map(|status| Ended {
+        status,
+        cpu_time: Duration::ZERO,
+    }))
+}
+
+/// Which bound, if any, ended the child. `SIGXCPU` is the CPU-time bound (the soft limit,
+/// whose default action the child is given whatever the judge inherited); `SIGKILL` is the
+/// CPU-time bound too when the child had used its CPU time, as the kernel's hard limit a second
+/// later kills a child that `SIGXCPU` did not stop, and a kill from outside (the OOM killer)
+/// otherwise. `SIGABRT` is an allocation that failed (Rust's allocation-failure handler
 /// aborts; the worker's own code has no other abort).
 #[cfg(unix)]
-fn bound_hit(status: &std::process::ExitStatus) -> Option<Bound> {
+fn bound_hit(
+    status: &std::process::ExitStatus,
+    cpu_time: Duration,
+    bounds: CompileBounds,
+) -> Option<Bound> {
     use std::os::unix::process::ExitStatusExt;
     match status.signal()? {
         libc::SIGXCPU => Some(Bound::CpuTime),
+        libc::SIGKILL if cpu_time >= Duration::from_secs(bounds.cpu_time_s) => {
+            Some(Bound::CpuTime)
+        }
         libc::SIGABRT => Some(Bound::AddressSpace),
         _ => None,
     }
 }
 
 #[cfg(not(unix))]
-fn bound_hit(_: &std::process::ExitStatus) -> Option<Bound> {
+fn bound_hit(_: &std::process::ExitStatus, _: Duration, _: CompileBounds) -> Option<Bound> {
     None
 }
 
+/// A child that ended badly but not by a bound, in words: whether it was killed or crashed,
+/// and how far it had come.
+fn failure(status: &std::process::ExitStatus, cpu_time: Duration) -> String {
+    #[cfg(unix)]
+    {
+        use std::os::unix::process::ExitStatusExt;
+        if status.signal() == Some(libc::SIGKILL) {
+            return format!(
+                "the compile worker was killed from outside (SIGKILL, as the OOM killer sends) \
+                 after {:.1} s of CPU time",
+                cpu_time.as_secs_f64()
+            );
+        }
+        if status.signal().is_some() {
+            return format!(
+                "the compile worker died ({status}) after {:.1} s of CPU time",
+                cpu_time.as_secs_f64()
+            );
+        }
+    }
+    let _ = cpu_time;
+    format!("the compile worker failed ({status})")
+}
+
+/// The child's bounds and what it must not inherit, set between fork and exec.
 #[cfg(unix)]
-fn set_rlimits(command: &mut Command, bounds: CompileBounds) {
+fn confine(command: &mut Command, bounds: CompileBounds) {
     use std::os::unix::process::CommandExt;
     let cpu = bounds.cpu_time_s;
     let address_space = bounds.address_space_bytes;
-    // SAFETY: the closure runs in the forked child before exec and only calls setrlimit, which
-    // is async-signal-safe; it allocates nothing and touches no lock.
+    // Taken before the fork: the child compares its parent with it.
+    #[cfg(target_os = "linux")]
+    let judge = std::process::id() as libc::pid_t;
+    // SAFETY: the closure runs in the forked child before exec and calls only setrlimit,
+    // signal, prctl, getppid and _exit, which are async-signal-safe; it allocates nothing and
+    // touches no lock.
     unsafe {
         command.pre_exec(move || {
-            let set = |resource, soft: u64, hard: u64| {
-                let limit = libc::rlimit {
-                    rlim_cur: soft as libc::rlim_t,
-                    rlim_max: hard as libc::rlim_t,
-                };
-                if libc::setrlimit(resource, &limit) == 0 {
+            let check = |ok: bool| {
+                if ok {
                     Ok(())
                 } else {
                     Err(std::io::Error::last_os_error())
                 }
             };
+            let set = |resource, soft: u64, hard: u64| {
+                let limit = libc::rlimit {
+                    rlim_cur: soft as libc::rlim_t,
+                    rlim_max: hard as libc::rlim_t,
+                };
+                check(libc::setrlimit(resource, &limit) == 0)
+            };
+            // The hard limit a second above the soft one: the kernel's SIGKILL is the backstop
+            // should SIGXCPU not end the child.
             set(libc::RLIMIT_CPU, cpu, cpu + 1)?;
             set(libc::RLIMIT_AS, address_space, address_space)?;
             // A crash of the worker must not leave a core file of a contestant's module.
-            set(libc::RLIMIT_CORE, 0, 0)
+            set(libc::RLIMIT_CORE, 0, 0)?;
+            // An ignored signal stays ignored across exec: a judge started under
+            // `trap '' XCPU` would give the child a soft CPU limit that does nothing, and
+            // every bound that fired would read as the hard limit's SIGKILL. (The mask of
+            // blocked signals is emptied by the standard library before this runs; SIGPIPE
+            // is set by the worker's own runtime.)
+            for signal in [libc::SIGXCPU, libc::SIGXFSZ] {
+                check(libc::signal(signal, libc::SIG_DFL) != libc::SIG_ERR)?;
+            }
+            // The worker dies with the thread that started it, which waits for it to the end
+            // (an orphan would go on compiling for up to its whole CPU bound). A judge that
+            // died between the fork and this call is not signalled: its child has been handed
+            // to another parent already.
+            #[cfg(target_os = "linux")]
+            {
+                check(libc::prctl(libc::PR_SET_PDEATHSIG, libc::SIGKILL) == 0)?;
+                if libc::getppid() != judge {
+                    libc::_exit(1);
+                }
+            }
+            Ok(())
         });
     }
 }
 
 #[cfg(not(unix))]
-fn set_rlimits(_: &mut Command, _: CompileBounds) {}
+fn confine(_: &mut Command, _: CompileBounds) {}
 
 /// The worker's `main`: call it when the first argument is [`WORKER_ARG`] and exit with what
 /// it returns. Reads the module from standard input and writes one reply to standard output.
@@ -372,6 +517,40 @@ pub fn compile_worker_main(args: &[OsString]) -> i32 {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[cfg(unix)]
+    #[test]
+    fn a_sigkill_is_the_cpu_time_bound_only_once_the_child_has_used_its_cpu_time() {
+        use std::os::unix::process::ExitStatusExt;
+        let bounds = CompileBounds {
+            cpu_time_s: 2,
+            ..CompileBounds::ABI_V1
+        };
+        // A wait status of a child killed by a signal is the signal's number.
+        let killed = |signal| std::process::ExitStatus::from_raw(signal);
+        let cpu = Duration::from_secs_f64;
+        let hit = |signal, s| bound_hit(&killed(signal), cpu(s), bounds);
+        assert_eq!(hit(libc::SIGXCPU, 2.0), Some(Bound::CpuTime));
+        // The hard limit's kill of a child that SIGXCPU did not stop.
+        assert_eq!(hit(libc::SIGKILL, 3.0), Some(Bound::CpuTime));
+        // The OOM killer's, or anyone's: the machine's, to be retried.
+        assert_eq!(hit(libc::SIGKILL, 1.9), None);
+        assert_eq!(hit(libc::SIGABRT, 0.1), Some(Bound::AddressSpace));
+        assert_eq!(hit(libc::SIGSEGV, 0.1), None);
+        assert_eq!(
+            bound_hit(&std::process::ExitStatus::from_raw(1 << 8), cpu(5.0), bounds),
+            None,
+            "an exit code is never a bound"
+        );
+        assert_eq!(
+            failure(&killed(libc::SIGKILL), cpu(0.42)),
+            "the compile worker was killed from outside (SIGKILL, as the OOM killer sends) after 0.4 s of CPU time"
+        );
+        assert_eq!(
+            failure(&killed(libc::SIGSEGV), cpu(0.42)),
+            "the compile worker died (signal: 11 (SIGSEGV)) after 0.4 s of CPU time"
+        );
+    }
 
     #[test]
     fn a_failed_allocation_is_the_module_s_only_when_the_machine_had_room_for_the_bound() {

@@ -127,8 +127,19 @@ impl WasmModule {
     /// trial instance, run under the setup fuel budget). A failure of the machine rather than
     /// the module is [`ModuleError::Host`].
     pub fn from_bytes(engine: &WasmEngine, bytes: &[u8]) -> Result<Self, ModuleError> {
+        Self::from_bytes_noting_retries(engine, bytes, &mut Vec::new())
+    }
+
+    /// [`from_bytes`](Self::from_bytes), and every failure of the machine that a compile
+    /// worker met and that a second worker got past pushed to `retried` (whatever the module's
+    /// fate): a batch shows them on the entry's line. A worker that fails twice is the error.
+    pub fn from_bytes_noting_retries(
+        engine: &WasmEngine,
+        bytes: &[u8],
+        retried: &mut Vec<HostError>,
+    ) -> Result<Self, ModuleError> {
         check_size(bytes.len(), engine.limits().max_module_bytes)?;
-        let module = compile(engine, bytes)?;
+        let module = compile(engine, bytes, retried)?;
         if let Some(first) = check_interface(&module).into_iter().next() {
             return Err(first);
         }
@@ -302,7 +313,14 @@ pub(crate) fn detect_format(bytes: &[u8]) -> WasmFormat {
 /// same version), so that the limits are checked on the very binary that is compiled. Then the
 /// binary is scanned ([`scan`]): a module over a structural limit is refused before the compiler
 /// sees it. Only then is it compiled.
-pub(crate) fn compile(engine: &WasmEngine, bytes: &[u8]) -> Result<Module, ModuleError> {
+///
+/// Failures of the machine that a worker's retry got past go to `retried` (see
+/// [`run_in_child`]).
+pub(crate) fn compile(
+    engine: &WasmEngine,
+    bytes: &[u8],
+    retried: &mut Vec<HostError>,
+) -> Result<Module, ModuleError> {
     let format = detect_format(bytes);
     if format == WasmFormat::Unknown {
         let reason = if bytes.is_empty() {
@@ -321,6 +339,7 @@ pub(crate) fn compile(engine: &WasmEngine, bytes: &[u8]) -> Result<Module, Modul
             engine.limits(),
             Job::TextToBinary,
             bytes,
+            retried,
         )?),
         _ => std::borrow::Cow::Borrowed(bytes),
     };
@@ -342,7 +361,7 @@ pub(crate) fn compile(engine: &WasmEngine, bytes: &[u8]) -> Result<Module, Modul
             }
         }),
         Some(worker) => {
-            let artifact = run_in_child(worker, engine.limits(), Job::Compile, &binary)?;
+            let artifact = run_in_child(worker, engine.limits(), Job::Compile, &binary, retried)?;
             // SAFETY: the artifact is what wasmtime's own compiler made of this binary in our
             // worker, this program with the same engine settings (see `isolation`); wasmtime
             // checks its version, settings and target and refuses a mismatch.
