@@ -23,6 +23,14 @@ pub const MERGE_REFUSED: i32 = 4;
 /// did not reproduce its recorded figures bit for bit. Nothing was written.
 pub const REVEAL_REFUSED: i32 = 5;
 
+/// The judge failed, not the entry: its machine could not compile or run a module within the
+/// ABI's limits (a compile worker killed from outside, as by the OOM killer, or stalled, twice
+/// in a row; memory the operating system refused). No verdict was recorded for it: `armbench
+/// judge` printed none, and `armbench batch` judged and wrote every other entry, recorded this
+/// one's result without a verdict or hashes and judges it again when run again. Run it again
+/// once the machine has the memory and time.
+pub const INTERNAL_ERROR: i32 = 6;
+
 /// The exit code of `armbench judge` for a verdict.
 pub fn of_verdict(verdict: Verdict) -> i32 {
     match verdict {
@@ -30,6 +38,12 @@ pub fn of_verdict(verdict: Verdict) -> i32 {
         Verdict::RequirementMissed => REQUIREMENT_MISSED,
         Verdict::Disqualified | Verdict::NotJudged => NOT_JUDGED,
     }
+}
+
+/// The exit code of `armbench batch` for a batch that ran to the end: [`INTERNAL_ERROR`] when
+/// any entry met one (the summary names them), whatever the other entries' verdicts.
+pub fn of_batch(summary: &armbench_batch::BatchSummary) -> i32 {
+    if summary.internal_errors().is_empty() { VALID } else { INTERNAL_ERROR }
 }
 
 /// Output that could not be written after judging: the CLI's error type for
@@ -58,7 +72,13 @@ pub fn of_error(error: &anyhow::Error) -> i32 {
     });
     let merge = error.chain().find_map(|cause| cause.downcast_ref::<armbench_batch::MergeError>());
     let reveal = error.chain().find_map(|cause| cause.downcast_ref::<armbench_batch::RevealError>());
-    if output_failed || merge.is_some_and(|m| m.is_write_failure()) || reveal.is_some_and(|r| r.is_write_failure()) {
+    let judge_failed = error.chain().any(|cause| {
+        cause.downcast_ref::<armbench_sandbox::HostError>().is_some()
+            || cause.downcast_ref::<armbench_batch::submission::LoadError>().is_some_and(|e| e.is_host_failure())
+    });
+    if judge_failed {
+        INTERNAL_ERROR
+    } else if output_failed || merge.is_some_and(|m| m.is_write_failure()) || reveal.is_some_and(|r| r.is_write_failure()) {
         OUTPUT_NOT_WRITTEN
     } else if merge.is_some() {
         MERGE_REFUSED

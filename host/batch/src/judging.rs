@@ -10,7 +10,7 @@ use super::entries::{EntryFolder, check_inside};
 use super::manifest::{check_manifest, fragment, read_manifest_bytes};
 use super::store::{EntryFiles, remove_own_document, write_atomic};
 use super::EntryReport;
-use crate::submission::{ReadEntry, sha256_hex};
+use crate::submission::{ReadEntry, Retried, sha256_hex};
 use armbench_core::evaluation::{Evaluation, Judge, Verdict};
 use armbench_results::sanitise::{self, MAX_NAME_CHARS, MAX_REASON_CHARS};
 use armbench_results::{
@@ -54,15 +54,18 @@ pub(crate) struct Processed {
 
 enum Outcome {
     Reused { result: ResultDoc, has_traces: bool },
-    /// The traces boxed: the two variants stay about the same size.
+    /// The traces boxed: the variants stay about the same size.
     Fresh { result: ResultDoc, traces: Option<Box<TracesDoc>> },
+    /// The judge failed, not the entry: a result without hashes (never reused) and no traces.
+    Internal { result: ResultDoc },
 }
 
 pub(crate) fn process(ctx: &Context<'_>, folder: &EntryFolder) -> std::io::Result<Processed> {
     let start = Instant::now();
     let files = EntryFiles::new(ctx.out_dir, &folder.id);
+    let mut retried = Vec::new();
     let outcome =
-        catch_unwind(AssertUnwindSafe(|| judge_entry(ctx, folder, &files))).unwrap_or_else(|panic| {
+        catch_unwind(AssertUnwindSafe(|| judge_entry(ctx, folder, &files, &mut retried))).unwrap_or_else(|panic| {
             let message = panic
                 .downcast_ref::<&str>()
                 .map(|s| s.to_string())
@@ -70,41 +73,49 @@ pub(crate) fn process(ctx: &Context<'_>, folder: &EntryFolder) -> std::io::Resul
                 .unwrap_or_else(|| "a panic without a message".into());
             internal_error(ctx, folder, &message)
         });
-    let (result, has_traces, reused) = match outcome {
-        Outcome::Reused { result, has_traces } => (result, has_traces, true),
+    let (result, has_traces, reused, internal) = match outcome {
+        Outcome::Reused { result, has_traces } => (result, has_traces, true, false),
         Outcome::Fresh { result, traces } => {
-            let (result, has_traces) = write(ctx, folder, &files, result, traces)?;
-            (result, has_traces, false)
+            let (result, has_traces, internal) = write(ctx, folder, &files, result, traces)?;
+            (result, has_traces, false, internal)
+        }
+        Outcome::Internal { result } => {
+            let (result, has_traces, _) = write(ctx, folder, &files, result, None)?;
+            (result, has_traces, false, true)
         }
     };
-    let report = EntryReport::new(folder.id.clone(), &result, reused, start.elapsed());
+    let mut report = EntryReport::new(folder.id.clone(), &result, reused, start.elapsed());
+    report.internal_error = internal;
+    report.compile_retries = retried.iter().map(|r| r.to_string()).collect();
     Ok(Processed { report, result, has_traces })
 }
 
 /// Writes the traces (or removes stale ones), then the result; returns the result as read back
-/// from its bytes. The result is written last: one that exists vouches for its traces, which
-/// carry the same inputs.
+/// from its bytes, and whether it had to be replaced by an internal error. The result is
+/// written last: one that exists vouches for its traces, which carry the same inputs.
 fn write(
     ctx: &Context<'_>,
     folder: &EntryFolder,
     files: &EntryFiles,
     result: ResultDoc,
     traces: Option<Box<TracesDoc>>,
-) -> std::io::Result<(ResultDoc, bool)> {
+) -> std::io::Result<(ResultDoc, bool, bool)> {
     // A result of older inputs must not outlive them if we are killed mid-write.
     remove_own_document(&files.result)?;
     let mut result_bytes = to_pretty_json(&result)?;
     let mut traces = traces;
+    let mut internal = false;
     let read_back: ResultDoc = match serde_json::from_slice(&result_bytes) {
         Ok(doc) => doc,
         Err(e) => {
             // A figure that JSON cannot carry (a non-finite number where one is required):
             // a judge bug, reported instead of written as a document nobody can read.
             let doc = match internal_error(ctx, folder, &format!("the result document does not read back: {e}")) {
-                Outcome::Fresh { result, .. } => result,
-                Outcome::Reused { .. } => unreachable!("internal errors are fresh"),
+                Outcome::Internal { result } => result,
+                Outcome::Fresh { .. } | Outcome::Reused { .. } => unreachable!("an internal error is an internal error"),
             };
             traces = None;
+            internal = true;
             result_bytes = to_pretty_json(&doc)?;
             serde_json::from_slice(&result_bytes).map_err(std::io::Error::other)?
         }
@@ -114,7 +125,7 @@ fn write(
         None => remove_own_document(&files.traces)?,
     }
     write_atomic(&files.result, &result_bytes)?;
-    Ok((read_back, traces.is_some()))
+    Ok((read_back, traces.is_some(), internal))
 }
 
 fn to_pretty_json(doc: &ResultDoc) -> std::io::Result<Vec<u8>> {
@@ -125,14 +136,13 @@ fn to_pretty_json(doc: &ResultDoc) -> std::io::Result<Vec<u8>> {
 
 /// A result that must never be reused: its inputs are unknown (no hashes).
 fn internal_error(ctx: &Context<'_>, folder: &EntryFolder, message: &str) -> Outcome {
-    Outcome::Fresh {
+    Outcome::Internal {
         result: ResultDoc::not_judged(
             placeholder_entry(folder, None),
             ctx.options_doc(),
             ctx.scenario_doc(),
             format!("internal error: {}", sanitise::one_line(message, MAX_REASON_CHARS)),
         ),
-        traces: None,
     }
 }
 
@@ -207,7 +217,8 @@ fn texts_sanitised(result: &ResultDoc) -> bool {
 #[cfg(test)]
 pub(crate) static PANIC_FOR: std::sync::Mutex<Vec<String>> = std::sync::Mutex::new(Vec::new());
 
-fn judge_entry(ctx: &Context<'_>, folder: &EntryFolder, files: &EntryFiles) -> Outcome {
+/// `retried`: the compile workers' failures that a retry got past, for the entry's line.
+fn judge_entry(ctx: &Context<'_>, folder: &EntryFolder, files: &EntryFiles, retried: &mut Vec<Retried>) -> Outcome {
     #[cfg(test)]
     if PANIC_FOR.lock().unwrap().contains(&folder.id) {
         panic!("injected for {}", folder.id);
@@ -269,7 +280,7 @@ fn judge_entry(ctx: &Context<'_>, folder: &EntryFolder, files: &EntryFiles) -> O
     if let Some(outcome) = reusable(ctx, files, &inputs) {
         return outcome;
     }
-    let loaded = match read.compile(ctx.engine) {
+    let loaded = match read.compile_noting_retries(ctx.engine, retried) {
         Ok(loaded) => loaded,
         // The judge's own failure: not the entry's verdict, and nothing is written to reuse.
         Err(e) if e.is_host_failure() => return internal_error(ctx, folder, &e.to_string()),

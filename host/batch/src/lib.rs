@@ -227,6 +227,12 @@ pub struct EntryReport {
     pub reused: bool,
     /// The audit flagged it for the organisers to review (never part of the verdict).
     pub audit_flagged: bool,
+    /// The judge failed, not the entry (its compile workers failed twice, say): its result
+    /// records no verdict and no hashes, and the next batch judges it again.
+    pub internal_error: bool,
+    /// Failures of the judge's machine that a compile worker's retry got past, each one line
+    /// ([`submission::Retried`]); never part of the result.
+    pub compile_retries: Vec<String>,
     pub elapsed: Duration,
 }
 
@@ -244,6 +250,8 @@ impl EntryReport {
             disqualified_reason: result.disqualified.as_ref().map(|d| sanitise::one_line(&d.reason, MAX_REASON_CHARS)),
             reused,
             audit_flagged: result.audit.as_ref().is_some_and(|a| a.flagged),
+            internal_error: false,
+            compile_retries: Vec::new(),
             elapsed,
         }
     }
@@ -296,7 +304,8 @@ pub enum Progress<'a> {
 
 impl fmt::Display for Progress<'_> {
     /// `[3/20] team-x/name: K_total 182.6 (valid)`, with ` [flagged by the audit for review]`
-    /// for a flagged entry and ` [reused]` for a reused result.
+    /// for a flagged entry, ` [reused]` for a reused result and ` [compile worker retried after:
+    /// R1 c.wat: …]` for a compile worker's failure that a retry got past.
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         match self {
             Progress::Started { total } => write!(f, "judging {total} entries"),
@@ -307,6 +316,9 @@ impl fmt::Display for Progress<'_> {
                 }
                 if report.reused {
                     write!(f, " [reused]")?;
+                }
+                if !report.compile_retries.is_empty() {
+                    write!(f, " [{RETRY_MARK} {}]", report.compile_retries.join("; "))?;
                 }
                 Ok(())
             }
@@ -348,6 +360,11 @@ impl BatchSummary {
     pub fn flagged(&self) -> Vec<&str> {
         self.reports.iter().filter(|r| r.audit_flagged).map(|r| r.id.as_str()).collect()
     }
+    /// Ids of the entries the judge failed on (no verdict recorded: the next batch judges them
+    /// again), in id order.
+    pub fn internal_errors(&self) -> Vec<&str> {
+        self.reports.iter().filter(|r| r.internal_error).map(|r| r.id.as_str()).collect()
+    }
     /// Entries judged in this batch per second of the whole batch.
     pub fn entries_per_second(&self) -> f64 {
         self.judged() as f64 / self.elapsed.as_secs_f64().max(1e-9)
@@ -374,6 +391,16 @@ impl fmt::Display for BatchSummary {
             self.count(Verdict::NotJudged),
         )?;
         write_flagged(f, &self.flagged())?;
+        let internal = self.internal_errors();
+        if !internal.is_empty() {
+            let errors = if internal.len() == 1 { "error" } else { "errors" };
+            write!(
+                f,
+                "{} internal {errors} of the judge, recorded without a verdict and judged again when the batch is run again ({}); ",
+                internal.len(),
+                named(&internal)
+            )?;
+        }
         match (&self.leaderboard, &self.shard) {
             (Some(path), _) => write!(f, "leaderboard {}", path.display()),
             (None, Some((shard, path))) => write!(
@@ -390,15 +417,23 @@ impl fmt::Display for BatchSummary {
 /// What an entry's progress line ends with when the audit flagged it.
 pub const AUDIT_FLAG_MARK: &str = "[flagged by the audit for review]";
 
+/// What opens the note on an entry's progress line when a compile worker had to be retried.
+pub const RETRY_MARK: &str = "compile worker retried after:";
+
 /// Ids named in a summary's list of flagged entries at most; the rest are counted.
 const FLAGGED_NAMED: usize = 10;
 
 /// `2 flagged by the audit for review (a, b)`: the ids named up to a bound, the rest counted.
 pub(crate) fn flagged_list(ids: &[&str]) -> String {
+    format!("{} flagged by the audit for review ({})", ids.len(), named(ids))
+}
+
+/// `a, b, c and 2 more`: ids named up to a bound, the rest counted.
+fn named(ids: &[&str]) -> String {
     let named = ids.iter().take(FLAGGED_NAMED).copied().collect::<Vec<_>>().join(", ");
     let more = ids.len().saturating_sub(FLAGGED_NAMED);
     let more = if more > 0 { format!(" and {more} more") } else { String::new() };
-    format!("{} flagged by the audit for review ({named}{more})", ids.len())
+    format!("{named}{more}")
 }
 
 /// [`flagged_list`] and `; `, or nothing when none is flagged: the summary lines of a batch and

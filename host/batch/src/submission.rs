@@ -179,16 +179,46 @@ impl ReadController {
         &self,
         engine: &WasmEngine,
         roles: Roles,
+        retried: &mut Vec<Retried>,
     ) -> Result<(Box<dyn ControllerFactory + Send>, Option<HostFailures>), LoadError> {
         match self {
             ReadController::Builtin(b) => Ok((b.factory(), None)),
-            ReadController::Module { given, bytes, .. } => WasmModule::from_bytes(engine, bytes)
-                .map(|m| {
-                    let failures = m.host_failures();
-                    (Box::new(m) as Box<dyn ControllerFactory + Send>, Some(failures))
-                })
-                .map_err(|e| LoadError { roles, given: given.clone(), problem: e.into() }),
+            ReadController::Module { given, bytes, .. } => {
+                let mut failures = Vec::new();
+                let module = WasmModule::from_bytes_noting_retries(engine, bytes, &mut failures);
+                retried.extend(failures.into_iter().map(|failure| Retried { roles, given: given.clone(), failure }));
+                module
+                    .map(|m| {
+                        let failures = m.host_failures();
+                        (Box::new(m) as Box<dyn ControllerFactory + Send>, Some(failures))
+                    })
+                    .map_err(|e| LoadError { roles, given: given.clone(), problem: e.into() })
+            }
         }
+    }
+}
+
+/// A failure of the judge's machine while compiling a controller (its compile worker killed
+/// from outside, stalled or crashed) that a second worker got past: not part of any result,
+/// but worth a line, since one that happens often means the machine is short of memory or
+/// overloaded. `R1 x.wasm: the compile worker was killed from outside …`, sanitised as a
+/// [`LoadError`] is.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Retried {
+    pub roles: Roles,
+    pub given: String,
+    pub failure: HostError,
+}
+
+impl std::fmt::Display for Retried {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(
+            f,
+            "{} {}: {}",
+            self.roles,
+            sanitise::one_line(&self.given, sanitise::MAX_FRAGMENT_CHARS),
+            sanitise::one_line(&self.failure.message, sanitise::MAX_REASON_CHARS)
+        )
     }
 }
 
@@ -273,11 +303,17 @@ impl ReadEntry {
 
     /// Compiles and checks both controllers.
     pub fn compile(&self, engine: &WasmEngine) -> Result<LoadedEntry, LoadError> {
+        self.compile_noting_retries(engine, &mut Vec::new())
+    }
+
+    /// [`compile`](Self::compile), and every compile worker's failure that a retry got past
+    /// pushed to `retried`, whatever the outcome (a worker that fails twice is the error).
+    pub fn compile_noting_retries(&self, engine: &WasmEngine, retried: &mut Vec<Retried>) -> Result<LoadedEntry, LoadError> {
         let r1_roles = if self.same_controller() { Roles::Both } else { Roles::Only(ControllerRole::R1) };
-        let (r1, r1_failures) = self.r1.compile(engine, r1_roles)?;
+        let (r1, r1_failures) = self.r1.compile(engine, r1_roles, retried)?;
         let (r2, r2_failures) = match &self.r2 {
             Some(r2) => {
-                let (factory, failures) = r2.compile(engine, Roles::Only(ControllerRole::R2))?;
+                let (factory, failures) = r2.compile(engine, Roles::Only(ControllerRole::R2), retried)?;
                 (Some(factory), failures)
             }
             None => (None, None),

@@ -80,6 +80,7 @@ pub fn run(args: BatchArgs) -> Result<i32> {
     let console = ConsoleProgress::new(interactive);
     let summary = run_batch(&options, &|p| console.report(p));
     console.finish();
-    println!("{}", summary?);
-    Ok(exit_code::VALID)
+    let summary = summary?;
+    println!("{summary}");
+    Ok(exit_code::of_batch(&summary))
 }

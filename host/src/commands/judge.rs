@@ -230,7 +230,12 @@ pub fn run(args: JudgeArgs) -> Result<i32> {
     let trace_csv = args.trace_csv.iter().map(|arg| TraceCsv::parse(arg)).collect::<Result<Vec<_>>>()?;
     let engine = WasmEngine::new().context("starting the WebAssembly engine")?;
     let read = ReadEntry::read(&r1_source, &r2_source, engine.limits().max_module_bytes)?;
-    let loaded = read.compile(&engine)?;
+    let mut retried = Vec::new();
+    let compiled = read.compile_noting_retries(&engine, &mut retried);
+    for retry in &retried {
+        eprintln!("armbench: {} {retry}", armbench::batch::RETRY_MARK);
+    }
+    let loaded = compiled?;
     // A run the entry does not have is an error before judging, not after.
     let planned = Judge::planned_runs(read.same_controller());
     let trace_runs = trace_csv.iter().map(|t| t.pick(&planned).map(|run| (t, run))).collect::<Result<Vec<_>>>()?;
@@ -258,8 +263,8 @@ pub fn run(args: JudgeArgs) -> Result<i32> {
         (evaluation, Some(example))
     };
     if let Some(host) = loaded.host_failure() {
-        // Not the module's fault: no verdict, no document (exit code 2 with the reason).
-        bail!("{host}");
+        // Not the module's fault: no verdict, no document (exit code 6 with the reason).
+        return Err(host.into());
     }
 
     let (r1_doc, r2_doc) = read.docs();
