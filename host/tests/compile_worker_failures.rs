@@ -214,6 +214,7 @@ fn a_judge_started_with_sigxcpu_ignored_still_gets_the_cpu_time_bound_as_a_verdi
             .output()
             .unwrap();
         let all = format!("{}{}", text(&output.stdout), text(&output.stderr));
+        eprintln!("{all}");
         assert!(output.status.success(), "{all}");
         assert!(all.contains("1 passed"), "the test ran in the process with SIGXCPU ignored: {all}");
         return;
@@ -231,9 +232,11 @@ fn a_judge_started_with_sigxcpu_ignored_still_gets_the_cpu_time_bound_as_a_verdi
     let before = stat(std::process::id()).unwrap().children_cpu_time_s;
     let e = WasmModule::from_bytes(&engine, &binary).unwrap_err();
     let worker_cpu_s = stat(std::process::id()).unwrap().children_cpu_time_s - before;
+    eprintln!("the worker stopped after {worker_cpu_s:.2} s of CPU time: {e}");
     assert_eq!(e, ModuleError::CompilationBound { bound: "1 s of CPU time".into() });
-    // Stopped by the soft limit's SIGXCPU, not by the hard limit's SIGKILL a second later.
-    assert!(worker_cpu_s < 1.5, "the worker ran for {worker_cpu_s:.2} s of CPU");
+    // Stopped by the soft limit's SIGXCPU (here after 1.2 s of CPU, with wasmtime's threads),
+    // not by the hard limit's SIGKILL, which the kernel sends at 2 s at the earliest.
+    assert!(worker_cpu_s < 1.9, "the worker ran for {worker_cpu_s:.2} s of CPU");
 }
 
 /// WebAssembly text to its binary, by the worker's own job (the tests have no `wat` of their
