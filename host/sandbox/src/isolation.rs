@@ -20,7 +20,8 @@
 //! The child is made to depend on nothing the judge inherited: it gets the default action for
 //! `SIGXCPU` (a judge started with it ignored would otherwise hand its children a CPU bound
 //! that does not stop them), and it dies with the thread that started it (a judge killed
-//! mid-compilation leaves no worker running on).
+//! mid-compilation leaves no worker running on). A judge started with `SIGCHLD` ignored gets
+//! it back to its default, or it could never wait for a worker.
 //!
 //! Why the parent may trust the child's output: the child is this very program, with the same
 //! wasmtime, the same engine settings and the same processor (wasmtime's deserialisation checks
@@ -174,6 +175,7 @@ fn attempt(
         })
     };
     let bounds = worker.bounds;
+    let_children_be_waited_for();
     let mut command = Command::new(&worker.program);
     command
         .arg(WORKER_ARG)
@@ -394,6 +396,30 @@ fn failure(status: &std::process::ExitStatus, cpu_time: Duration) -> String {
     let _ = cpu_time;
     format!("the compile worker failed ({status})")
 }
+
+/// Undoes an inherited `SIGCHLD` ignored (dispositions that ignore survive exec): under it the
+/// kernel reaps this process's children itself, waiting for a worker fails (`ECHILD`), and
+/// every compilation would be the judge's failure. Nothing in the judge relies on children
+/// being reaped unasked.
+#[cfg(unix)]
+fn let_children_be_waited_for() {
+    static ONCE: std::sync::Once = std::sync::Once::new();
+    ONCE.call_once(|| {
+        // SAFETY: reads the disposition into plain memory, and replaces an ignored one with
+        // the default (which for SIGCHLD does nothing but keep children waitable).
+        unsafe {
+            let mut current: libc::sigaction = std::mem::zeroed();
+            if libc::sigaction(libc::SIGCHLD, std::ptr::null(), &mut current) == 0
+                && current.sa_sigaction == libc::SIG_IGN
+            {
+                libc::signal(libc::SIGCHLD, libc::SIG_DFL);
+            }
+        }
+    });
+}
+
+#[cfg(not(unix))]
+fn let_children_be_waited_for() {}
 
 /// The child's bounds and what it must not inherit, set between fork and exec.
 #[cfg(unix)]
