@@ -26,9 +26,9 @@ pub const REVEAL_REFUSED: i32 = 5;
 /// The judge failed, not the entry: its machine could not compile or run a module within the
 /// ABI's limits (a compile worker killed from outside, as by the OOM killer, or stalled, twice
 /// in a row; memory the operating system refused). No verdict was recorded for it: `armbench
-/// judge` printed none, and `armbench batch` judged and wrote every other entry, recorded this
-/// one's result without a verdict or hashes and judges it again when run again. Run it again
-/// once the machine has the memory and time.
+/// judge` printed none (nor `inspect`), and `armbench batch` judged and wrote every other entry,
+/// recorded this one's result without a verdict or hashes and judges it again when run again.
+/// Run it again once the machine has the memory and time.
 pub const INTERNAL_ERROR: i32 = 6;
 
 /// The exit code of `armbench judge` for a verdict.

@@ -2,9 +2,10 @@
 //! these tests kill this process's workers and look at its signal dispositions). A worker
 //! killed from outside is retried once; killed twice, it is the judge's internal error, with
 //! its own exit code, and a resumed batch judges that entry alone. A judge started with
-//! `SIGXCPU` ignored still gets the CPU-time bound as a verdict, and a worker dies with its
-//! judge.
+//! `SIGXCPU` ignored still gets the CPU-time bound as a verdict, one started with `SIGCHLD`
+//! ignored can still wait for its workers, and a worker dies with its judge.
 
+use std::path::Path;
 use std::process::{Command, Output};
 use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -237,6 +238,33 @@ fn a_judge_started_with_sigxcpu_ignored_still_gets_the_cpu_time_bound_as_a_verdi
     // Stopped by the soft limit's SIGXCPU (here after 1.2 s of CPU, with wasmtime's threads),
     // not by the hard limit's SIGKILL, which the kernel sends at 2 s at the earliest.
     assert!(worker_cpu_s < 1.9, "the worker ran for {worker_cpu_s:.2} s of CPU");
+}
+
+/// A judge started with `SIGCHLD` ignored (inherited across exec), whose children the kernel
+/// would reap unasked, still waits for its workers.
+#[test]
+fn a_judge_started_with_sigchld_ignored_still_compiles_in_its_workers() {
+    let pid = Path::new(env!("CARGO_MANIFEST_DIR")).join("../sample-controllers/pid-wat/pid.wat");
+    let output = Command::new("env")
+        .args(["--ignore-signal=CHLD", ARMBENCH, "inspect", pid.to_str().unwrap()])
+        .output()
+        .unwrap();
+    let (stdout, stderr) = (text(&output.stdout), text(&output.stderr));
+    assert_eq!(output.status.code(), Some(exit_code::VALID), "{stdout}{stderr}");
+    assert!(stdout.contains("verdict: accepted (ABI version 1)"), "{stdout}{stderr}");
+}
+
+/// `armbench inspect` tells the judge's failure from a refused module by its exit code too.
+#[test]
+fn an_inspection_the_judge_failed_exits_with_the_internal_error_code() {
+    let tmp = tempfile::tempdir().unwrap();
+    let module = tmp.path().join("slow.wat");
+    std::fs::write(&module, slow_module()).unwrap();
+    let (output, killed) = armbench_killing(&["inspect", module.to_str().unwrap()], 2);
+    let stdout = text(&output.stdout);
+    assert_eq!(killed, 2, "{stdout}");
+    assert_eq!(output.status.code(), Some(exit_code::INTERNAL_ERROR), "{stdout}");
+    assert!(stdout.contains("internal error of the judge"), "{stdout}");
 }
 
 /// WebAssembly text to its binary, by the worker's own job (the tests have no `wat` of their

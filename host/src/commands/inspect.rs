@@ -18,5 +18,12 @@ pub fn run(args: InspectArgs) -> Result<i32> {
     let engine = WasmEngine::new().context("starting the WebAssembly engine")?;
     let inspection = inspect_file(&engine, &args.module);
     print!("{inspection}");
-    Ok(if inspection.is_valid() { exit_code::VALID } else { exit_code::NOT_JUDGED })
+    Ok(if inspection.is_valid() {
+        exit_code::VALID
+    } else if inspection.problems.iter().any(|p| p.is_host_failure()) {
+        // The judge could not look at the module: not a refusal of it.
+        exit_code::INTERNAL_ERROR
+    } else {
+        exit_code::NOT_JUDGED
+    })
 }
