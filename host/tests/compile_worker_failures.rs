@@ -97,7 +97,7 @@ fn armbench_killing(args: &[&str], kills: usize) -> (Output, usize) {
         .spawn()
         .unwrap();
     let stop = Arc::new(AtomicBool::new(false));
-    let killer = kill_workers(child.id(), kills, 0.3, stop.clone());
+    let killer = kill_workers(child.id(), kills, 0.1, stop.clone());
     let output = child.wait_with_output().unwrap();
     stop.store(true, Ordering::Relaxed);
     let killed = killer.join().unwrap();
@@ -113,7 +113,7 @@ fn worker(bounds: CompileBounds) -> CompileWorker {
 }
 
 /// One function of 36 000 multiplications: about 1.5 s of CPU to compile, far within the ABI's
-/// bound, so that a worker can be caught at work.
+/// bound, so that a worker can be caught at work (the PID's worker takes under 10 ms).
 fn slow_module() -> String {
     arithmetic(1, 36_000)
 }
@@ -122,7 +122,7 @@ fn slow_module() -> String {
 fn a_worker_killed_from_outside_once_is_retried_and_the_module_compiles() {
     let engine = WasmEngine::with_worker(SandboxLimits::ABI_V1, Some(worker(CompileBounds::ABI_V1))).unwrap();
     let stop = Arc::new(AtomicBool::new(false));
-    let killer = kill_workers(std::process::id(), 1, 0.3, stop.clone());
+    let killer = kill_workers(std::process::id(), 1, 0.1, stop.clone());
     let mut retried = Vec::new();
     let module = WasmModule::from_bytes_noting_retries(&engine, slow_module().as_bytes(), &mut retried);
     stop.store(true, Ordering::Relaxed);
