@@ -24,5 +24,12 @@ pub fn run(args: InspectArgs) -> Result<i32> {
     for line in inspection.to_string().lines() {
         println!("{}", sanitise::one_line(line, MAX_ERROR_LINE_CHARS));
     }
-    Ok(if inspection.is_valid() { exit_code::VALID } else { exit_code::NOT_JUDGED })
+    Ok(if inspection.is_valid() {
+        exit_code::VALID
+    } else if inspection.problems.iter().any(|p| p.is_host_failure()) {
+        // The judge could not look at the module: not a refusal of it.
+        exit_code::INTERNAL_ERROR
+    } else {
+        exit_code::NOT_JUDGED
+    })
 }
