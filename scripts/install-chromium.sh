@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # Installs Debian's `chromium` package, which the leaderboard's browser test drives headless
-# (leaderboard/tests/browser.rs). Idempotent: does nothing but print the version when
+# (leaderboard/tests/it/browser.rs). Idempotent: does nothing but print the version when
 # /usr/bin/chromium is already there. Non-interactive, for CI running as root; as another user
 # it uses sudo (without a password prompt: `sudo -n`).
 #

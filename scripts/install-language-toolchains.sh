@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # Installs the compilers that build the controller examples of controller-abi/README.md §9
-# (C, Zig, AssemblyScript) for tests/tests/language_examples.rs, into target/toolchains/:
+# (C, Zig, AssemblyScript) for tests/tests/it/language_examples.rs, into target/toolchains/:
 #   - PyPI's `ziglang` (the Zig toolchain in a wheel; `python3 -m ziglang cc` is its clang)
 #     in a venv, target/toolchains/venv;
 #   - npm's `assemblyscript` (the `asc` compiler) in target/toolchains/node_modules.

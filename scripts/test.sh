@@ -19,11 +19,11 @@ scripts/install-chromium.sh
 # The browser test fails, rather than skips, without Chromium (CI=true, which CI sets, does too).
 export ARMBENCH_REQUIRE_BROWSER=1
 # The compilers of the C, Zig and AssemblyScript controller examples (controller-abi/README.md
-# §9), from PyPI and npm into target/toolchains/; their test (tests/tests/language_examples.rs)
+# §9), from PyPI and npm into target/toolchains/; their test (tests/tests/it/language_examples.rs)
 # builds and judges each example, and fails rather than skips without them.
 scripts/install-language-toolchains.sh
 export ARMBENCH_REQUIRE_TOOLCHAINS=1
-# The sandbox's CPU-quota test (host/sandbox/tests/fuel_bounds.rs: the same verdict at the same
+# The sandbox's CPU-quota test (host/sandbox/tests/it/fuel_bounds.rs: the same verdict at the same
 # sample at a quarter of a CPU) makes a cgroup, which needs root; CI has it, so the test must
 # run rather than skip.
 export ARMBENCH_REQUIRE_CPU_QUOTA=1

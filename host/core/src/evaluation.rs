@@ -23,7 +23,7 @@ pub use crate::stability::Stability;
 pub const K_TOTAL_WEIGHTS: (f64, f64, f64) = (0.6, 1.0, 0.3);
 
 /// RK4's sub-steps per 0.5 ms sample when [`Integrator::Rk4`] is chosen without a number:
-/// converged to about 1e-6 (see `tests/benchmark_core.rs`).
+/// converged to about 1e-6 (see `tests/it/benchmark_core.rs`).
 pub const DEFAULT_SUBSTEPS: usize = 2;
 
 /// How the judge integrates the plant between samples. Results of different integrators (or of

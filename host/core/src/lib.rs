@@ -48,7 +48,7 @@ pub use evaluation::{Entry, Evaluation, Judge, JudgeOptions, judge_native};
 /// of another revision.
 ///
 /// Bump it in any change after which some entry could get a different figure, fuel count or
-/// verdict. The fingerprint test (`tests/tests/scoring_revision.rs`) judges the samples and
+/// verdict. The fingerprint test (`tests/tests/it/scoring_revision.rs`) judges the samples and
 /// fails when their results change while this stays the same.
 ///
 /// - 1: the judge as of armbench 0.1 (RK4, two sub-steps; the NaN rewrite).

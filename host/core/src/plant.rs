@@ -5,7 +5,7 @@
 //! default integrator is exact per spring segment (`discretisation`); classic fixed-step
 //! Runge–Kutta (RK4) on a sub-grid of the sample time stays available as a cross-check
 //! (`evaluation::Integrator::Rk4`), and the two agree to about 1e-7 on every criterion
-//! (`tests/discretisation.rs`).
+//! (`tests/it/discretisation.rs`).
 
 use nalgebra::SVector;
 

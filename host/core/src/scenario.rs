@@ -231,7 +231,7 @@ impl DisturbanceTable {
 /// the same integral and the same first moment over the interval (a first-order hold fitted by
 /// moments): the plant's response to an input over one sample is, to first order in the
 /// kernel's variation, a function of exactly those two numbers, so the error is of the order of
-/// a cubic fit's (about 1e-9 of the chirp's effect; `tests/discretisation.rs` measures it).
+/// a cubic fit's (about 1e-9 of the chirp's effect; `tests/it/discretisation.rs` measures it).
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct HeldDisturbance {
     /// w at the start of the interval (its line's value at `tau = 0`), Nm.

@@ -6,7 +6,7 @@
 //! not; after changing a document type, rewrite them with
 //!
 //! ```text
-//! ARMBENCH_BLESS=1 cargo test -p armbench-results --test json_schemas
+//! ARMBENCH_BLESS=1 cargo test --workspace --test results -- json_schemas
 //! ```
 //!
 //! and commit the files with the change.

@@ -86,7 +86,7 @@
 //! only move or select lanes (`extract_lane`, shuffles, `pmin`/`pmax`, bitwise `v128` ops).
 //! So `f64.neg` of a canonical NaN is `0xfff8000000000000`, `f64.copysign(1, -nan)` is -1,
 //! and the payload of `f64.const nan:0x1` survives a store, exactly as the spec says. The
-//! tests in `tests/nan_semantics.rs` check each of these, with and without SIMD in the module.
+//! tests in `tests/it/nan_semantics.rs` check each of these, with and without SIMD in the module.
 //!
 //! Why results are deterministic: every instruction's result is then a function of its
 //! operands' bits alone (spec-exact numbers, one NaN for arithmetic, spec-exact bit

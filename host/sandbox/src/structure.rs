@@ -11,7 +11,7 @@
 //!
 //! The scan is one linear pass over the bytes that allocates nothing per operator and stops
 //! at the first count over its limit, so it costs little more than reading the module
-//! (`tests/structural_limits.rs` prints the time it takes for each bomb and for a large
+//! (`tests/it/structural_limits.rs` prints the time it takes for each bomb and for a large
 //! module). It does not validate: a module that is malformed for the parser is refused
 //! here as invalid, everything else wasmtime validates afterwards as before.
 //!

@@ -1,0 +1,10 @@
+//! The integration tests of this crate, in one binary: one module per concern, so the
+//! crate's dependencies (wasmtime among them) are linked once, not once per file.
+
+mod common;
+mod analysis;
+mod browser;
+mod explain;
+mod integrity;
+mod render;
+mod zoom;
