@@ -134,14 +134,9 @@ impl Schedule {
     /// Each pause on the run's clock, in order: `(start_s, end_s)`, the run's time of its first
     /// sample and of the event it precedes (what a plot of the run shades as a pause).
     pub fn pause_spans_s(&self) -> Vec<(f64, f64)> {
-        let mut shift = 0;
-        self.pauses
-            .iter()
-            .map(|p| {
-                let start = p.before + shift;
-                shift += p.samples;
-                (start as f64 * SAMPLE_TIME_S, (start + p.samples) as f64 * SAMPLE_TIME_S)
-            })
+        self.pause_ranges()
+            .into_iter()
+            .map(|r| (r.start as f64 * SAMPLE_TIME_S, r.end as f64 * SAMPLE_TIME_S))
             .collect()
     }
 

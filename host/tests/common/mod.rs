@@ -1,4 +1,8 @@
-//! What the command-line tests share: running the `armbench` binary.
+//! What the command-line tests share: running the `armbench` binary, the modules that make
+//! compile bombs, and comparing output folders.
+
+pub mod compile_bombs;
+pub mod out_files;
 
 use std::process::Command;
 

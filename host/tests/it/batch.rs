@@ -16,10 +16,7 @@ use armbench_batch::submission::ControllerSource;
 use armbench_core::evaluation::Verdict;
 use armbench_results::{LeaderboardDoc, ResultDoc};
 
-#[allow(dead_code)]
-mod common {
-    pub mod out_files;
-}
+use crate::common;
 use common::out_files::assert_same_files;
 
 const PID_WAT: &str = include_str!("../../../sample-controllers/pid-wat/pid.wat");

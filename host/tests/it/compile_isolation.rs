@@ -14,10 +14,7 @@ use armbench::sandbox::{
 };
 use armbench_core::controller::FallibleController;
 
-#[allow(dead_code)]
-mod common {
-    pub mod compile_bombs;
-}
+use crate::common;
 use common::compile_bombs::{arithmetic, label_search};
 
 const PID_WAT: &str = include_str!("../../../sample-controllers/pid-wat/pid.wat");

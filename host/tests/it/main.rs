@@ -1,6 +1,7 @@
 //! The integration tests of this crate, in one binary: one module per concern, so the
 //! crate's dependencies (wasmtime among them) are linked once, not once per file.
 
+#[allow(dead_code)]
 #[path = "../common/mod.rs"]
 mod common;
 mod batch;

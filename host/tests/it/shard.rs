@@ -18,10 +18,7 @@ use armbench_batch::{SHARD_FILE, shard_of};
 use armbench_results::{ResultDoc, SCORING_REVISION, ShardDoc};
 use serde_json::Value;
 
-#[allow(dead_code)]
-mod common {
-    pub mod out_files;
-}
+use crate::common;
 use common::out_files::assert_same_files;
 
 const PID_WAT: &str = include_str!("../../../sample-controllers/pid-wat/pid.wat");
