@@ -211,3 +211,37 @@ fn the_reference_with_an_anti_windup_follows_the_documented_order() {
     }
     assert!(clamped >= 3, "the clamp acted on {clamped} samples only");
 }
+
+/// The examples' modules, byte for byte: a module's bytes are its fuel per step and its
+/// torques, so an encoder that reordered an instruction, added a section or wrote a longer
+/// LEB128 would change figures that the tests above (module against reference) cannot see.
+/// A deliberate change of the arithmetic changes these and is a new scoring revision.
+#[test]
+fn the_examples_modules_are_the_pinned_bytes() {
+    use sha2::{Digest, Sha256};
+    let dir = concat!(env!("CARGO_MANIFEST_DIR"), "/examples");
+    let anti_windup = r#"{"schema": "armbench-controller/v1", "sample_time_s": 0.0005, "input": "error",
+        "state_space": {"a": [[0.1, 0.7], [0.3, 0.9]], "b": [0.11, 0.13], "c": [1.7, 1.9], "d": 2.3},
+        "output_limits_nm": [-1.5, 1.25], "anti_windup_gain": [0.37, -0.41]}"#;
+    let static_gain = r#"{"schema": "armbench-controller/v1", "sample_time_s": 0.0005, "input": "y",
+        "state_space": {"a": [], "b": [], "c": [], "d": -12.0}}"#;
+    let read = |name: &str| std::fs::read_to_string(format!("{dir}/{name}")).unwrap();
+    for (name, doc, sha256) in [
+        (
+            "example-pid-state-space.json",
+            read("example-pid-state-space.json"),
+            "0640c18f0945230486bbf6d0881eadf7c4f842d0c600a5177865435bfdde0dd7",
+        ),
+        (
+            "example-pid-transfer-function.json",
+            read("example-pid-transfer-function.json"),
+            "7111c7d6283d60561885f274fae610684c888b76fef9da906a8aa388a95922df",
+        ),
+        ("an anti-windup", anti_windup.to_string(), "ec06b48b3d351b371ba90ce1890b1faf91b330773662099516218536c2fff2e5"),
+        ("a static gain", static_gain.to_string(), "b31fba7088fba600ebe234d81095178a65010b097ed25c52d1da6ab54b480842"),
+    ] {
+        let module = parse(&doc).unwrap().to_wasm();
+        let got: String = Sha256::digest(&module).iter().map(|b| format!("{b:02x}")).collect();
+        assert_eq!(got, sha256, "{name}: the module's bytes changed ({} bytes)", module.len());
+    }
+}
