@@ -5,8 +5,9 @@
 //! own files in it are never touched; entry folders whose names collide ignoring case get
 //! distinct ids.
 //!
-//! The modules are hand-written WebAssembly binaries, made here (the exact bytes a contestant
-//! could send in), so that a name may hold anything the binary format allows.
+//! The modules are WebAssembly binaries made here (the exact bytes a contestant could send in,
+//! written with wasm-encoder), so that a name may hold anything the binary format allows: any
+//! UTF-8, of any length.
 
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
@@ -26,92 +27,54 @@ const RAW: &[char] = &[
     '\n', '\r', '\x1b', '\x07', '\u{85}', '\u{2028}', '\u{202e}', '\u{2066}', '\u{200b}',
 ];
 
-fn leb(mut n: usize, out: &mut Vec<u8>) {
-    loop {
-        let byte = (n & 0x7f) as u8;
-        n >>= 7;
-        if n == 0 {
-            out.push(byte);
-            return;
-        }
-        out.push(byte | 0x80);
-    }
-}
-
-fn name(bytes: &[u8]) -> Vec<u8> {
-    let mut out = Vec::new();
-    leb(bytes.len(), &mut out);
-    out.extend_from_slice(bytes);
-    out
-}
-
-fn vec_of(items: Vec<Vec<u8>>) -> Vec<u8> {
-    let mut out = Vec::new();
-    leb(items.len(), &mut out);
-    items.into_iter().for_each(|i| out.extend(i));
-    out
-}
-
-fn section(id: u8, body: Vec<u8>) -> Vec<u8> {
-    let mut out = vec![id];
-    leb(body.len(), &mut out);
-    out.extend(body);
-    out
-}
-
 /// A module of the ABI's shape (`step` traps at once, `armbench_abi_version` returns 1) that
 /// imports `env.<name>` for every name of `imports` and calls `step` `step_name` in its name
 /// section.
-fn module(imports: &[&[u8]], step_name: Option<&[u8]>) -> Vec<u8> {
-    let mut m = b"\0asm\x01\0\0\0".to_vec();
-    // Types: 0 = (f64) -> f64, 1 = () -> i32, 2 = () -> ().
-    m.extend(section(
-        1,
-        vec_of(vec![
-            vec![0x60, 1, 0x7c, 1, 0x7c],
-            vec![0x60, 0, 1, 0x7f],
-            vec![0x60, 0, 0],
-        ]),
-    ));
-    if !imports.is_empty() {
-        let items = imports
-            .iter()
-            .map(|n| [name(b"env"), name(n), vec![0x00, 2]].concat())
-            .collect();
-        m.extend(section(2, vec_of(items)));
-    }
-    m.extend(section(3, vec_of(vec![vec![0], vec![1]])));
-    let (step, abi) = (imports.len(), imports.len() + 1);
-    let export = |n: &[u8], index: usize| {
-        let mut e = [name(n), vec![0x00]].concat();
-        leb(index, &mut e);
-        e
+fn module(imports: &[&str], step_name: Option<&str>) -> Vec<u8> {
+    use wasm_encoder::{
+        CodeSection, EntityType, ExportKind, ExportSection, Function, FunctionSection,
+        ImportSection, Module, NameMap, NameSection, TypeSection, ValType,
     };
-    m.extend(section(
-        7,
-        vec_of(vec![
-            export(b"step", step),
-            export(b"armbench_abi_version", abi),
-        ]),
-    ));
-    // step: unreachable; armbench_abi_version: i32.const 1.
-    m.extend(section(
-        10,
-        vec_of(vec![
-            name(&[0x00, 0x00, 0x0b]),
-            name(&[0x00, 0x41, 0x01, 0x0b]),
-        ]),
-    ));
-    if let Some(step_name) = step_name {
-        let mut naming = Vec::new();
-        leb(step, &mut naming);
-        naming.extend(name(step_name));
-        let mut body = name(b"name");
-        body.push(1); // function names
-        body.extend(name(&vec_of(vec![naming])));
-        m.extend(section(0, body));
+    const STEP_TYPE: u32 = 0;
+    const ABI_VERSION_TYPE: u32 = 1;
+    const IMPORT_TYPE: u32 = 2;
+    let mut m = Module::new();
+    let mut types = TypeSection::new();
+    types.ty().function([ValType::F64], [ValType::F64]);
+    types.ty().function([], [ValType::I32]);
+    types.ty().function([], []);
+    m.section(&types);
+    if !imports.is_empty() {
+        let mut section = ImportSection::new();
+        for name in imports {
+            section.import("env", name, EntityType::Function(IMPORT_TYPE));
+        }
+        m.section(&section);
     }
-    m
+    let mut functions = FunctionSection::new();
+    functions.function(STEP_TYPE).function(ABI_VERSION_TYPE);
+    m.section(&functions);
+    // Imported functions come first in the index space.
+    let step = u32::try_from(imports.len()).unwrap();
+    let mut exports = ExportSection::new();
+    exports.export("step", ExportKind::Func, step);
+    exports.export("armbench_abi_version", ExportKind::Func, step + 1);
+    m.section(&exports);
+    let mut code = CodeSection::new();
+    let mut trap = Function::new([]);
+    trap.instructions().unreachable().end();
+    let mut version = Function::new([]);
+    version.instructions().i32_const(1).end();
+    code.function(&trap).function(&version);
+    m.section(&code);
+    if let Some(step_name) = step_name {
+        let mut names = NameMap::new();
+        names.append(step, step_name);
+        let mut section = NameSection::new();
+        section.functions(&names);
+        m.section(&section);
+    }
+    m.finish()
 }
 
 /// Writes an entry folder: its manifest (verbatim) and files.
@@ -176,7 +139,7 @@ fn nothing_an_entry_writes_makes_a_second_line_an_escape_or_a_long_reason() {
     let tmp = tempfile::tempdir().unwrap();
     let entries = tmp.path().join("entries");
     let out = tmp.path().join("out");
-    let forged = FORGED.as_bytes();
+    let forged = FORGED;
 
     // Import names: the forged line, 80 names of 99 kB (wasmparser's limit is 100 000 bytes a
     // name: 7.9 MB of module), and one name of 8 MB, which the parser refuses.
@@ -188,8 +151,7 @@ fn nothing_an_entry_writes_makes_a_second_line_an_escape_or_a_long_reason() {
         }
         long.push(c);
     }
-    let long = long.into_bytes();
-    let many: Vec<&[u8]> = (0..80).map(|_| long.as_slice()).collect();
+    let many: Vec<&str> = (0..80).map(|_| long.as_str()).collect();
     let big = module(&many, None);
     assert!(
         big.len() > 7_900_000 && big.len() < 8 << 20,
@@ -197,7 +159,7 @@ fn nothing_an_entry_writes_makes_a_second_line_an_escape_or_a_long_reason() {
         big.len()
     );
     wasm_entry(&entries, "import-8mb", &big);
-    let huge = vec![b'x'; 8_000_000];
+    let huge = "x".repeat(8_000_000);
     wasm_entry(&entries, "import-one-8mb-name", &module(&[&huge], None));
     // The name section's name of the trapping function, as the trap message quotes it.
     wasm_entry(&entries, "trap-forged", &module(&[], Some(forged)));
@@ -328,7 +290,7 @@ fn a_stored_result_with_raw_texts_is_judged_again_not_shown() {
     let tmp = tempfile::tempdir().unwrap();
     let entries = tmp.path().join("entries");
     let out = tmp.path().join("out");
-    wasm_entry(&entries, "imports", &module(&[b"print"], None));
+    wasm_entry(&entries, "imports", &module(&["print"], None));
     let options = quick(&entries, &out);
     let first = run_batch(&options, &|_| {}).unwrap();
     assert_eq!(first.judged(), 1);
@@ -508,7 +470,7 @@ fn an_entry_json_or_an_entry_folder_linked_out_of_its_folder_is_refused_unread()
         &entries,
         "manifest-in",
         r#"{"name": "in", "r1": "m.wasm"}"#,
-        &[("m.wasm", &module(&[b"print"], None))],
+        &[("m.wasm", &module(&["print"], None))],
     );
     std::fs::create_dir_all(inside.join("meta")).unwrap();
     std::fs::rename(inside.join("entry.json"), inside.join("meta/entry.json")).unwrap();
@@ -581,7 +543,7 @@ fn an_output_folder_in_or_around_the_entries_folder_is_refused_before_anything_i
     let tmp = tempfile::tempdir().unwrap();
     let root = tmp.path();
     let entries = root.join("E");
-    wasm_entry(&entries, "e01", &module(&[b"print"], None));
+    wasm_entry(&entries, "e01", &module(&["print"], None));
     #[cfg(unix)]
     std::os::unix::fs::symlink(&entries, root.join("link-to-E")).unwrap();
     let before = tree(root);

@@ -17,24 +17,15 @@ use armbench_sandbox::{
 static ENGINE: LazyLock<WasmEngine> = LazyLock::new(|| WasmEngine::new().expect("engine"));
 
 // ---------------------------------------------------------------------------------------------
-// A tiny module writer: enough of the binary format for the bombs (no dependency needed).
+// Enough of the binary format for the bombs, as bytes: the bombs are exactly the bytes an
+// attacker sends, so they are spelt out; LEB128 and the section frame come from wasm-encoder.
 
-fn leb(out: &mut Vec<u8>, mut value: u64) {
-    loop {
-        let byte = (value & 0x7f) as u8;
-        value >>= 7;
-        if value == 0 {
-            out.push(byte);
-            return;
-        }
-        out.push(byte | 0x80);
-    }
+fn leb(out: &mut Vec<u8>, value: u64) {
+    wasm_encoder::Encode::encode(&value, out);
 }
 
 fn section(out: &mut Vec<u8>, id: u8, body: &[u8]) {
-    out.push(id);
-    leb(out, body.len() as u64);
-    out.extend_from_slice(body);
+    wasm_encoder::Section::append_to(&wasm_encoder::RawSection { id, data: body }, out);
 }
 
 const F64: u8 = 0x7c;
