@@ -134,7 +134,7 @@ const TEMP_PREFIX: &str = ".armbench-tmp-";
 /// Writes a page atomically: to a temporary file in the same folder, flushed to disk, then
 /// renamed over `path` and the folder flushed, so that a reader (a web server, the next build
 /// after a kill) sees the old page or the new one, never part of one. (The batch's
-/// `write_atomic` does the same; the site does not depend on the batch.)
+/// `write_atomic` does the same with the same crate; the site does not depend on the batch.)
 fn write(path: &Path, contents: &str) -> Result<()> {
     write_atomic(path, contents.as_bytes())
         .with_context(|| format!("{}: cannot write", path.display()))
@@ -142,43 +142,21 @@ fn write(path: &Path, contents: &str) -> Result<()> {
 
 fn write_atomic(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
     use std::io::Write;
-    use std::sync::atomic::{AtomicU64, Ordering};
-    static COUNTER: AtomicU64 = AtomicU64::new(0);
     let dir = path
         .parent()
         .filter(|d| !d.as_os_str().is_empty())
         .unwrap_or(Path::new("."));
-    let name = path
-        .file_name()
-        .map(|n| n.to_string_lossy().into_owned())
-        .unwrap_or_default();
-    let mut attempts = 0;
-    let (tmp, mut file) = loop {
-        let n = COUNTER.fetch_add(1, Ordering::Relaxed);
-        let tmp = dir.join(format!("{TEMP_PREFIX}{}-{n}-{name}", std::process::id()));
-        // The permissions of an ordinary write (0o666 less the umask), so that a web server
-        // running as another user can serve the page.
-        match std::fs::File::options()
-            .write(true)
-            .create_new(true)
-            .open(&tmp)
-        {
-            Ok(file) => break (tmp, file),
-            // Another build's leftover under the same name (a process id used again).
-            Err(e) if e.kind() == std::io::ErrorKind::AlreadyExists && attempts < 100 => {
-                attempts += 1
-            }
-            Err(e) => return Err(e),
-        }
-    };
-    let written = file
-        .write_all(bytes)
-        .and_then(|()| file.sync_all())
-        .and_then(|()| std::fs::rename(&tmp, path));
-    if let Err(e) = written {
-        let _ = std::fs::remove_file(&tmp);
-        return Err(e);
-    }
+    let mut builder = tempfile::Builder::new();
+    builder.prefix(TEMP_PREFIX);
+    // The permissions of an ordinary write (0o666 less the umask), so that a web server running
+    // as another user can serve the page (tempfile's default is owner-only).
+    #[cfg(unix)]
+    builder.permissions(std::os::unix::fs::PermissionsExt::from_mode(0o666));
+    // A temporary file that is not persisted is removed when dropped, on every error path.
+    let mut tmp = builder.tempfile_in(dir)?;
+    tmp.write_all(bytes)?;
+    tmp.as_file().sync_all()?;
+    tmp.persist(path).map_err(|e| e.error)?;
     sync_dir(dir)
 }
 
