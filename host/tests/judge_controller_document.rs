@@ -79,7 +79,7 @@ fn a_json_file_that_is_not_a_controller_document_is_refused_with_the_codegen_s_l
     let cases = [
         ("manifest.json", r#"{"name": "x", "r1": "m.wasm"}"#, "controller document: name: unknown field"),
         ("v2.json", r#"{"schema": "armbench-controller/v2"}"#, "schema: unsupported \"armbench-controller/v2\""),
-        ("list.json", "[1, 2]", "(document): expected a JSON object, found an array"),
+        ("list.json", "[1, 2]", "(document): invalid type: sequence, expected an armbench-controller/v1 document"),
         (
             "short.json",
             r#"{"schema": "armbench-controller/v1", "sample_time_s": 0.0005, "input": "y",

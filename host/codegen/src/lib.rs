@@ -1,8 +1,8 @@
 //! `armbench build-controller`: a linear controller designed elsewhere (a discrete state space
 //! `A, B, C, D` or a transfer function in `z⁻¹`, at the benchmark's 0.5 ms) written as a JSON
-//! document (`armbench-controller/v1`, schema `controller-v1.schema.json` beside this crate's
-//! manifest) and turned into a WebAssembly module that meets the controller ABI, with no
-//! toolchain on the user's side.
+//! document (`armbench-controller/v1`; its JSON Schema, [`json_schema`], is committed as
+//! `controller-v1.schema.json` beside this crate's manifest) and turned into a WebAssembly
+//! module that meets the controller ABI, with no toolchain on the user's side.
 //!
 //! - [`parse`] reads and validates the document: every problem is one [`SpecError`], a line
 //!   naming the field and the reason.
@@ -35,7 +35,7 @@
 mod spec;
 mod wasm;
 
-pub use spec::parse;
+pub use spec::{json_schema, parse};
 
 /// The `schema` value of the documents this crate reads.
 pub const SCHEMA: &str = "armbench-controller/v1";
@@ -45,9 +45,6 @@ pub const MAX_ORDER: usize = 64;
 /// How far `sample_time_s` may be from 0.5 ms and still be read as 0.5 ms (float noise of a
 /// computed value), s.
 pub const SAMPLE_TIME_TOLERANCE_S: f64 = 1e-12;
-/// The JSON Schema of the input document (draft 2020-12).
-pub const SCHEMA_JSON: &str = include_str!("../controller-v1.schema.json");
-
 /// One problem with an input document: the field (`state_space.a[1]`, `transfer_function.den`,
 /// `(document)`) and why. `Display` is one line: `field: reason`.
 #[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
@@ -58,13 +55,31 @@ pub struct SpecError {
 }
 
 impl SpecError {
+    /// The most characters of a field's path kept (a path can quote a key of the document).
+    pub const MAX_FIELD_CHARS: usize = 200;
+    /// The most characters of a reason kept (a reason can quote a value of the document).
+    pub const MAX_REASON_CHARS: usize = 400;
+
     pub(crate) fn new(field: impl Into<String>, reason: impl Into<String>) -> Self {
-        SpecError { field: field.into(), reason: reason.into() }
+        SpecError {
+            field: bounded(field.into(), Self::MAX_FIELD_CHARS),
+            reason: bounded(reason.into(), Self::MAX_REASON_CHARS),
+        }
     }
 }
 
-/// What the controller's input is.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+/// `text` cut to `max` characters, the cut marked with `…`.
+fn bounded(mut text: String, max: usize) -> String {
+    if let Some((cut, _)) = text.char_indices().nth(max) {
+        text.truncate(cut);
+        text.push('…');
+    }
+    text
+}
+
+/// What the controller's input is (the document's `input`, spelt as [`Input::key`] says).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Deserialize, schemars::JsonSchema)]
+#[serde(rename_all = "lowercase")]
 pub enum Input {
     /// The measured motor angle `y` itself.
     Y,

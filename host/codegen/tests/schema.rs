@@ -1,10 +1,18 @@
-//! The input format's JSON Schema (`controller-v1.schema.json`) is valid draft 2020-12, accepts
-//! the examples, refuses what it can see is wrong, and names exactly the fields the reader knows.
+//! The input format's JSON Schema (`controller-v1.schema.json`) is the one generated from the
+//! reader's types, is valid draft 2020-12, accepts the examples, refuses what it can see is
+//! wrong, and names exactly the fields the reader knows.
+//!
+//! After changing the document's types, rewrite the committed file with
+//! `ARMBENCH_BLESS=1 cargo test --workspace --test schema` and commit it with the change.
 
 use serde_json::{Value, json};
 
+const SCHEMA_FILE: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/controller-v1.schema.json");
+
+/// The committed schema (which the first test keeps equal to the generated one): what other
+/// tools read.
 fn schema() -> Value {
-    serde_json::from_str(armbench_codegen::SCHEMA_JSON).unwrap()
+    serde_json::from_str(&std::fs::read_to_string(SCHEMA_FILE).unwrap()).unwrap()
 }
 
 fn validator() -> jsonschema::Validator {
@@ -17,9 +25,19 @@ fn example(name: &str) -> Value {
 }
 
 #[test]
-fn the_schema_file_is_the_one_compiled_in() {
-    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/controller-v1.schema.json");
-    assert_eq!(std::fs::read_to_string(path).unwrap(), armbench_codegen::SCHEMA_JSON);
+fn the_committed_schema_is_the_generated_one() {
+    let generated = serde_json::to_string_pretty(&armbench_codegen::json_schema()).unwrap() + "\n";
+    if std::env::var_os("ARMBENCH_BLESS").is_some_and(|v| v == "1") {
+        std::fs::write(SCHEMA_FILE, &generated).unwrap();
+    }
+    let committed = std::fs::read_to_string(SCHEMA_FILE).unwrap();
+    assert!(
+        committed == generated,
+        "controller-v1.schema.json differs from the schema generated from the reader's types; if \
+         the types changed on purpose, run `ARMBENCH_BLESS=1 cargo test --workspace --test schema` \
+         and commit the file"
+    );
+    assert_eq!(schema()["$schema"], "https://json-schema.org/draft/2020-12/schema");
     assert_eq!(schema()["title"], armbench_codegen::SCHEMA);
     assert_eq!(schema()["properties"]["schema"]["const"], armbench_codegen::SCHEMA);
 }
@@ -78,8 +96,9 @@ fn the_schema_and_the_reader_know_the_same_fields() {
     let in_schema = |props: &Value| sorted(props.as_object().unwrap().keys().cloned().collect());
     let in_reader = |doc: Value| {
         let error = armbench_codegen::parse(&doc.to_string()).unwrap_err().to_string();
-        let list = error.split("unknown field (known: ").nth(1).unwrap_or_else(|| panic!("{error}"));
-        sorted(list.trim_end_matches(')').split(", ").map(String::from).collect())
+        // serde's words: "unknown field `zz`, expected one of `a`, `b`" (or "expected `a` or `b`").
+        let list = error.split(", expected ").nth(1).unwrap_or_else(|| panic!("{error}"));
+        sorted(list.split('`').skip(1).step_by(2).map(String::from).collect())
     };
 
     let mut doc = base.clone();
