@@ -316,6 +316,15 @@ fn a_cache_missing_chase_ends_by_fuel_at_the_same_sample_on_a_machine_four_times
         Err(why) => panic!("{why}"),
     };
     let (quota, quota_s) = chase_in_child(cgroup.to_str().unwrap());
+    // Whether the quota held the child back, from the kernel's own count (a ratio of wall
+    // times says little on a machine that other work already slows).
+    let throttled = std::fs::read_to_string(cgroup.join("cpu.stat"))
+        .ok()
+        .and_then(|stat| {
+            stat.lines()
+                .find_map(|l| l.strip_prefix("nr_throttled ").map(|n| n.trim().parse::<u64>()))
+        })
+        .and_then(Result::ok);
     let _ = std::fs::remove_dir(&cgroup);
     eprintln!(
         "nested chase to its run total: {free_s:.1} s free, {quota_s:.1} s at a quarter CPU \
@@ -326,9 +335,9 @@ fn a_cache_missing_chase_ends_by_fuel_at_the_same_sample_on_a_machine_four_times
             .as_secs_f64()
     );
     assert_eq!(quota, free, "the same verdict at the same sample");
-    // That the quota took effect (the machine is several times slower for it).
+    // That the quota took effect.
     assert!(
-        quota_s > 1.5 * free_s,
-        "{quota_s:.1} s under the quota, {free_s:.1} s without"
+        throttled.is_some_and(|n| n > 0),
+        "the quota never throttled the child ({throttled:?} periods; {quota_s:.1} s under it, {free_s:.1} s without)"
     );
 }
