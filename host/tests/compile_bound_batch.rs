@@ -12,12 +12,12 @@ use armbench_core::evaluation::Verdict;
 mod common {
     pub mod compile_bombs;
 }
-use common::compile_bombs::label_search;
+use common::compile_bombs::arithmetic;
 
 #[test]
 fn a_compile_bound_that_fires_is_recorded_and_not_compiled_again_on_resume() {
-    // One second of CPU for each compilation, so the text parser's quadratic case (80 000
-    // nested named blocks, as many `br`s to the outermost: about 6 s to parse) goes over it.
+    // One second of CPU for each compilation, so the slowest code to compile per byte that the
+    // structural limits let through (4 functions of 36 000 multiplications: 5–7 s) goes over it.
     let bounds = CompileBounds {
         cpu_time_s: 1,
         ..CompileBounds::ABI_V1
@@ -42,7 +42,7 @@ fn a_compile_bound_that_fires_is_recorded_and_not_compiled_again_on_resume() {
         "pid",
         include_str!("../../sample-controllers/pid-wat/pid.wat"),
     );
-    entry("labels", &label_search(80_000));
+    entry("slow", &arithmetic(4, 36_000));
 
     let options = BatchOptions {
         noise: false,
@@ -52,13 +52,13 @@ fn a_compile_bound_that_fires_is_recorded_and_not_compiled_again_on_resume() {
     let summary = run_batch(&options, &|_| {}).unwrap();
     let report = |id: &str| summary.reports.iter().find(|r| r.id == id).unwrap().clone();
     assert_eq!(report("pid").verdict, Verdict::Valid);
-    assert_eq!(report("labels").verdict, Verdict::NotJudged);
+    assert_eq!(report("slow").verdict, Verdict::NotJudged);
     assert!(
-        report("labels")
+        report("slow")
             .to_string()
             .contains("compiling the module went over the judge's bound of 1 s of CPU time"),
         "{}",
-        report("labels")
+        report("slow")
     );
     let leaderboard = std::fs::read(summary.leaderboard.as_ref().unwrap()).unwrap();
 

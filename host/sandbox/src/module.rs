@@ -14,7 +14,7 @@ use super::controller::{
 };
 use super::engine::WasmEngine;
 use super::isolation::{Job, run_in_child};
-use super::structure::{ScanError, StructureError, scan};
+use super::structure::{ModuleCount, ScanError, StructureError, scan};
 use armbench_core::controller::{ControllerFactory, ControllerFault, FallibleController};
 
 /// The phase named in a [`HostError`] of compilation.
@@ -330,6 +330,17 @@ pub(crate) fn compile(
                 .to_owned()
         };
         return Err(ModuleError::NotWasm { reason });
+    }
+    if format == WasmFormat::Text {
+        let limit = engine.limits().structure.max_nesting_depth;
+        let depth = crate::structure::text_nesting_depth(bytes);
+        if depth > limit {
+            return Err(ModuleError::Structure(StructureError::Module {
+                what: ModuleCount::TextNesting,
+                count: depth,
+                limit,
+            }));
+        }
     }
     let worker = engine.worker();
     let binary = match (format, worker) {

@@ -202,6 +202,8 @@ pub enum ModuleCount {
     Branches,
     /// Carried values times blocks and branches, summed over the functions.
     CarriedValuesTimesEdges,
+    /// Blocks open at once in a module's text, read before the text is parsed.
+    TextNesting,
 }
 
 impl ModuleCount {
@@ -224,6 +226,9 @@ impl ModuleCount {
             ModuleCount::Branches => "branches (br, br_if, br_on_* and br_table targets)",
             ModuleCount::CarriedValuesTimesEdges => {
                 "carried values times blocks and branches (summed over the functions)"
+            }
+            ModuleCount::TextNesting => {
+                "blocks open at once in the text (block, loop, if, try; folded or not)"
             }
             ModuleCount::CallValues => {
                 "call values (each call one, plus its callee's parameters and results; summed over the functions)"
@@ -366,6 +371,89 @@ impl From<StructureError> for ScanError {
 
 /// The shape of a module binary (every count the limits are about), or why it cannot be read.
 /// For tools and tests: measuring how far a real module is from each limit.
+/// How many blocks a WebAssembly text holds open at once: `block`, `loop`, `if`, `try` and `try_table`, folded (`(block …)`, closed
+/// by its parenthesis) or flat (closed by `end`), outside comments and strings.
+///
+/// Why before parsing: the text parser resolves a label by searching the labels open around it,
+/// so a text of many nested named blocks and many branches to the outermost costs the product
+/// of the two (80 000 of each: 1.8 MB and 6 s to parse), all of it before the binary's limits
+/// are read. The binary's own nesting limit then caps that search: a text over it would be
+/// refused on its binary anyway, so refusing it here changes no verdict but the time it takes.
+pub fn text_nesting_depth(text: &[u8]) -> u64 {
+    const BLOCKS: [&[u8]; 5] = [b"block", b"loop", b"if", b"try", b"try_table"];
+    // One entry per open parenthesis: whether it opened a folded block.
+    let mut parens: Vec<bool> = Vec::new();
+    let (mut depth, mut deepest) = (0u64, 0u64);
+    let mut after_paren = false;
+    let mut i = 0;
+    while i < text.len() {
+        match text[i] {
+            b';' if text.get(i + 1) == Some(&b';') => {
+                while i < text.len() && text[i] != b'\n' {
+                    i += 1;
+                }
+            }
+            b'(' if text.get(i + 1) == Some(&b';') => {
+                // Block comments nest.
+                let mut open = 1;
+                i += 2;
+                while i < text.len() && open > 0 {
+                    if text[i..].starts_with(b"(;") {
+                        open += 1;
+                        i += 2;
+                    } else if text[i..].starts_with(b";)") {
+                        open -= 1;
+                        i += 2;
+                    } else {
+                        i += 1;
+                    }
+                }
+                continue;
+            }
+            b'"' => {
+                i += 1;
+                while i < text.len() && text[i] != b'"' {
+                    i += if text[i] == b'\\' { 2 } else { 1 };
+                }
+                after_paren = false;
+            }
+            b'(' => {
+                parens.push(false);
+                after_paren = true;
+            }
+            b')' => {
+                if parens.pop() == Some(true) {
+                    depth = depth.saturating_sub(1);
+                }
+                after_paren = false;
+            }
+            c if c.is_ascii_whitespace() => {}
+            _ => {
+                let start = i;
+                while i < text.len() && !b"()\" ;".contains(&text[i]) && !text[i].is_ascii_whitespace() {
+                    i += 1;
+                }
+                let token = &text[start..i];
+                if BLOCKS.contains(&token) {
+                    depth += 1;
+                    deepest = deepest.max(depth);
+                    if after_paren {
+                        if let Some(folded) = parens.last_mut() {
+                            *folded = true;
+                        }
+                    }
+                } else if token == b"end" || token == b"delegate" {
+                    depth = depth.saturating_sub(1);
+                }
+                after_paren = false;
+                continue;
+            }
+        }
+        i += 1;
+    }
+    deepest
+}
+
 pub fn module_shape(bytes: &[u8]) -> Result<ModuleShape, String> {
     match scan(bytes, &StructuralLimits::UNLIMITED) {
         Ok(shape) => Ok(shape),
@@ -865,5 +953,29 @@ impl BodyCounts {
             ),
         ];
         checks.into_iter().find(|&(_, count, limit)| count > limit)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::text_nesting_depth;
+
+    #[test]
+    fn the_text_s_nesting_counts_blocks_folded_and_flat_and_nothing_in_comments_or_strings() {
+        let depth = |wat: &str| text_nesting_depth(wat.as_bytes());
+        assert_eq!(depth("(module (func (param f64) (result f64) local.get 0))"), 0);
+        // Folded blocks close with their parenthesis, flat ones with `end`; `if`'s arms are
+        // parentheses of the `if`.
+        assert_eq!(depth("(func (block $a (loop $b (br $a))))"), 2);
+        assert_eq!(depth("(func block $a loop $b br $a end end)"), 2);
+        assert_eq!(depth("(func (block (block)) (block))"), 2);
+        assert_eq!(depth("(func (if (i32.const 1) (then (block)) (else nop)))"), 2);
+        assert_eq!(depth("(func i32.const 1 if block end else end block end)"), 2);
+        // Operand nesting is not block nesting.
+        assert_eq!(depth("(func (f64.add (f64.add (f64.add (f64.const 1) (f64.const 2)))))"), 0);
+        // Names, comments, strings.
+        assert_eq!(depth("(func $block (local $loop f64) (export \"block (block\"))"), 0);
+        assert_eq!(depth("(func ;; block block\n (; block (; nested ;) block ;) nop)"), 0);
+        assert_eq!(depth(r#"(data "\" block \\" ) (func block end)"#), 1);
     }
 }

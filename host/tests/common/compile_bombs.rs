@@ -1,16 +1,17 @@
 //! Modules within every structural limit that are still slow to turn into machine code, made
 //! in the tests rather than committed (they are megabytes).
 
-/// The text parser's quadratic case: `depth` nested named blocks and as many `br`s to the
-/// outermost from inside (80 000 of each: 1.8 MB, about 6 s to parse).
-pub fn label_search(depth: usize) -> String {
+/// The text parser's quadratic case: `depth` nested named blocks and `branches` `br`s to the
+/// outermost from inside (80 000 of each: 1.8 MB, about 6 s to parse; the text's nesting limit
+/// refuses it before parsing).
+pub fn label_search(depth: usize, branches: usize) -> String {
     let mut wat = String::from(
         "(module (func (export \"armbench_abi_version\") (result i32) (i32.const 1)) (func (export \"step\") (param f64) (result f64)",
     );
     for i in 0..depth {
         wat.push_str(&format!("(block $b{i} "));
     }
-    wat.push_str(&"br $b0\n".repeat(depth));
+    wat.push_str(&"br $b0\n".repeat(branches));
     wat.push_str(&")".repeat(depth));
     wat.push_str(" local.get 0))");
     wat

@@ -92,23 +92,45 @@ fn a_compilation_over_the_cpu_time_bound_is_the_module_s_verdict() {
 }
 
 /// The text parser's own quadratic case: `br` to an outer label from deep inside a nest of named
-/// blocks. 80 000 of each (1.8 MB of text) take the parser about 6 s before the binary's
-/// structure can be checked at all; 8 MiB of it would take minutes, and the ABI's 30 s stops it.
+/// blocks. 80 000 of each (1.8 MB of text) took the parser about 6 s before the binary's
+/// structure could be checked at all, and 8 MiB of it minutes, so the CPU-time backstop decided.
+/// The text's nesting is counted before parsing, against the binary's nesting limit: refused at
+/// once, the same on every machine. Within that limit the search is bounded by the size limit:
+/// 1 000 blocks and as many branches as 8 MiB holds parse within the tests' 1 s bound.
 #[test]
-fn text_whose_parsing_goes_over_the_cpu_time_bound_is_the_module_s_verdict() {
-    let wat = label_search(80_000);
+fn text_nested_past_the_nesting_limit_is_refused_before_it_is_parsed() {
     let bounds = CompileBounds {
         cpu_time_s: 1,
         ..CompileBounds::ABI_V1
     };
+    let engine = isolated(bounds);
     let start = Instant::now();
-    let e = WasmModule::from_bytes(&isolated(bounds), wat.as_bytes()).unwrap_err();
-    eprintln!("refused after {:.1?}: {e}", start.elapsed());
+    let e = WasmModule::from_bytes(&engine, label_search(80_000, 80_000).as_bytes()).unwrap_err();
+    let refused_s = start.elapsed().as_secs_f64();
+    eprintln!("refused after {refused_s:.3} s: {e}");
     assert_eq!(
-        e,
-        ModuleError::CompilationBound {
-            bound: "1 s of CPU time".into()
-        }
+        e.to_string(),
+        "the module is over a structural limit: 80000 blocks open at once in the text (block, loop, if, try; folded or not), over the limit of 1000"
+    );
+    assert!(refused_s < 0.5, "refused in {refused_s:.3} s, before parsing");
+    // The worst within the limits: 1 000 nested blocks, and branches to the outermost filling
+    // the module size limit.
+    let depth = 1_000;
+    let per_branch = "br $b0\n".len();
+    let branches = (SandboxLimits::ABI_V1.max_module_bytes - 30 * depth - 200) / per_branch;
+    let widest = label_search(depth, branches);
+    assert!(widest.len() <= SandboxLimits::ABI_V1.max_module_bytes);
+    let start = Instant::now();
+    let result = WasmModule::from_bytes(&engine, widest.as_bytes());
+    eprintln!(
+        "{depth} blocks, {branches} branches ({} bytes): {:.2} s: {:?}",
+        widest.len(),
+        start.elapsed().as_secs_f64(),
+        result.as_ref().err()
+    );
+    assert!(
+        !matches!(result, Err(ModuleError::CompilationBound { .. })),
+        "the widest text within the limits went over the 1 s bound"
     );
 }
 
