@@ -638,6 +638,14 @@ fn check_entry<'a>(
             scenario_text(&result.scenario),
             scenario_text(&doc.scenario)
         ))
+    } else if !inputs.complete() && read_as.manifest_sha256.is_some() && read_as.r1_sha256.is_some() && read_as.r2_sha256.is_some() {
+        // The shard read and hashed the entry, so a result without its hashes is no verdict on
+        // it but the judge's internal error: published, it would say "not judged" of an entry
+        // nobody judged.
+        Some(format!(
+            "no verdict on entry {}: an internal error of the judge (its shard exited 6; run shard {} again, it judges that entry alone)",
+            entry.id, shard.shard
+        ))
     } else if inputs.complete() && judged_from != *read_as {
         Some(format!(
             "inputs {}, but its shard read entry {} as {}: it is not this entry's result",

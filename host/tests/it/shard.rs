@@ -887,3 +887,36 @@ fn the_merge_keeps_out_of_the_entries_folder_refuses_foreign_results_and_entries
     let (code, line) = merge_line(&dirs, &out, &[&"--entries", &entries]);
     assert_eq!(code, Some(0), "{line}");
 }
+
+/// A shard whose entry met an internal error of the judge (no verdict: its result records no
+/// input hashes, though the shard read them) exits 6; merged by hand anyway, it would publish
+/// "not judged" for an entry nobody judged, so the merge refuses it.
+#[test]
+fn a_shard_with_an_internal_error_is_refused_by_the_merge() {
+    let tmp = tempfile::tempdir().unwrap();
+    let entries = entries(tmp.path(), 4);
+    let dirs = two_shards(&entries, &tmp.path().join("shards"), &[&"--no-traces"]);
+    // A PID, judged (the folders' refused manifest has no hashes to lose).
+    let id = shard_doc(&dirs[0]).entries.iter().find(|e| e.id.starts_with("pid-")).unwrap().id.clone();
+    let result = dirs[0].join(format!("results/{id}.json"));
+    let mut doc: Value = serde_json::from_slice(&std::fs::read(&result).unwrap()).unwrap();
+    // What an internal error writes: the entry's inputs unknown.
+    fn forget_hashes(v: &mut Value) {
+        if let Some(object) = v.as_object_mut() {
+            for (key, value) in object.iter_mut() {
+                if key.ends_with("sha256") {
+                    *value = Value::Null;
+                } else {
+                    forget_hashes(value);
+                }
+            }
+        }
+    }
+    forget_hashes(&mut doc["entry"]);
+    std::fs::write(&result, serde_json::to_vec_pretty(&doc).unwrap()).unwrap();
+    rehash(&dirs[0]);
+    let (code, line) = merge_line(&dirs, &tmp.path().join("out"), &[]);
+    assert_eq!(code, Some(MERGE_REFUSED), "{line}");
+    assert!(line.contains(&format!("no verdict on entry {id}: an internal error of the judge")), "{line}");
+    assert!(!tmp.path().join("out").exists());
+}
