@@ -6,35 +6,21 @@ use std::collections::HashSet;
 use std::path::{Component, Path, PathBuf};
 
 use anyhow::{Context, Result, bail, ensure};
-use armbench_core::evaluation::Roles;
-use armbench_core::model::ModelId;
 use armbench_results::{
     LEADERBOARD_SCHEMA, LeaderboardDoc, LeaderboardRow, RESULT_SCHEMA, REVEAL_FILE, REVEAL_SCHEMA,
-    ResultDoc, RevealDoc, TRACES_SCHEMA,
+    ResultDoc, RevealDoc, TRACES_SCHEMA, TracesDoc,
 };
 
 use crate::plot::Timeline;
-use serde_json::Value;
 
 /// The leaderboard's file name inside the batch folder.
 pub const LEADERBOARD_FILE: &str = "leaderboard.json";
 
-/// One run's envelopes. Values are `Option` because a JSON writer turns a non-finite number
-/// into `null`; such a bucket is drawn as a gap.
-#[derive(Debug, Clone)]
-pub struct RunTrace {
-    pub model: ModelId,
-    pub controller: Roles,
-    pub z_min: Vec<Option<f64>>,
-    pub z_max: Vec<Option<f64>>,
-    pub u_min: Vec<Option<f64>>,
-    pub u_max: Vec<Option<f64>>,
-}
-
+/// An entry's traces document and the clock its runs are drawn on. The document is the judge's
+/// own type, read as it was written: a gap (a bucket without a finite value) is `None`.
 #[derive(Debug, Clone)]
 pub struct Traces {
-    pub bucket_s: f64,
-    pub runs: Vec<RunTrace>,
+    pub doc: TracesDoc,
     /// The clock the runs are drawn on: the benchmark's, or the revealed secret scenario's.
     pub timeline: Timeline,
 }
@@ -110,87 +96,28 @@ fn parse_result(path: &Path) -> Result<ResultDoc> {
     Ok(doc)
 }
 
-fn number_array(run: &Value, field: &str) -> Result<Vec<Option<f64>>> {
-    let values = run
-        .get(field)
-        .and_then(Value::as_array)
-        .with_context(|| format!("{field}: missing or not an array"))?;
-    values
-        .iter()
-        .map(|v| match v {
-            Value::Null => Ok(None),
-            v => v
-                .as_f64()
-                .map(Some)
-                .with_context(|| format!("{field}: {v} is not a number")),
-        })
-        .collect()
-}
-
-fn string_field<'a>(v: &'a Value, field: &str) -> Result<&'a str> {
-    v.get(field)
-        .and_then(Value::as_str)
-        .with_context(|| format!("{field}: missing or not a string"))
-}
-
-/// A keyed word of the documents (a model key, a controller), read with the core's own rule.
-fn word_field<T>(
-    v: &Value,
-    field: &str,
-    what: &str,
-    from_key: impl Fn(&str) -> Option<T>,
-) -> Result<T> {
-    let key = string_field(v, field)?;
-    from_key(key).with_context(|| format!("{field}: {key:?} is not {what}"))
-}
-
-fn parse_traces_text(text: &str) -> Result<Traces> {
-    let doc: Value = serde_json::from_str(text).context("not JSON")?;
-    let schema = string_field(&doc, "schema")?;
+/// A traces document as the judge writes it, with what its type cannot say: a positive bucket
+/// length and, run by run, as many minima as maxima.
+fn parse_traces_text(text: &str) -> Result<TracesDoc> {
+    let doc: TracesDoc = serde_json::from_str(text)?;
     ensure!(
-        schema == TRACES_SCHEMA,
-        "schema {schema:?}, expected {TRACES_SCHEMA:?}"
+        doc.schema == TRACES_SCHEMA,
+        "schema {:?}, expected {TRACES_SCHEMA:?}",
+        doc.schema
     );
-    let bucket_s = doc
-        .get("bucket_s")
-        .and_then(Value::as_f64)
-        .context("bucket_s: missing")?;
     ensure!(
-        bucket_s.is_finite() && bucket_s > 0.0,
-        "bucket_s: {bucket_s} is not a positive time"
+        doc.bucket_s.is_finite() && doc.bucket_s > 0.0,
+        "bucket_s: {} is not a positive time",
+        doc.bucket_s
     );
-    let runs = doc
-        .get("runs")
-        .and_then(Value::as_array)
-        .context("runs: missing or not an array")?;
-    let runs = runs
-        .iter()
-        .enumerate()
-        .map(|(i, run)| {
-            let parse = || -> Result<RunTrace> {
-                let t = RunTrace {
-                    model: word_field(run, "model", "a model key", ModelId::from_key)?,
-                    controller: word_field(
-                        run,
-                        "controller",
-                        "a controller role",
-                        Roles::from_key,
-                    )?,
-                    z_min: number_array(run, "tool_position_mm_min")?,
-                    z_max: number_array(run, "tool_position_mm_max")?,
-                    u_min: number_array(run, "motor_torque_nm_min")?,
-                    u_max: number_array(run, "motor_torque_nm_max")?,
-                };
-                ensure!(
-                    t.z_min.len() == t.z_max.len() && t.u_min.len() == t.u_max.len(),
-                    "min and max arrays differ in length"
-                );
-                Ok(t)
-            };
-            parse().with_context(|| format!("runs[{i}]"))
-        })
-        .collect::<Result<Vec<_>>>()?;
-    Ok(Traces { bucket_s, runs, timeline: Timeline::standard() })
+    for (i, run) in doc.runs.iter().enumerate() {
+        ensure!(
+            run.tool_position_mm_min.len() == run.tool_position_mm_max.len()
+                && run.motor_torque_nm_min.len() == run.motor_torque_nm_max.len(),
+            "runs[{i}]: min and max arrays differ in length"
+        );
+    }
+    Ok(doc)
 }
 
 /// `OUT/reveal.json` when there is one: of this batch's secret (the leaderboard's commitment),
@@ -226,8 +153,9 @@ fn load_reveal(out_dir: &Path, leaderboard: &LeaderboardDoc) -> Result<Option<Re
 
 fn parse_traces(path: &Path) -> Result<Traces> {
     let text = read(path)?;
-    parse_traces_text(&text)
-        .with_context(|| format!("{}: not an armbench traces document", path.display()))
+    let doc = parse_traces_text(&text)
+        .with_context(|| format!("{}: not an armbench traces document", path.display()))?;
+    Ok(Traces { doc, timeline: Timeline::standard() })
 }
 
 /// Reads `OUT/leaderboard.json` and every result and traces file it names.
@@ -309,6 +237,8 @@ pub fn load_batch(out_dir: &Path) -> Result<Batch> {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use armbench_core::evaluation::Roles;
+    use armbench_core::model::ModelId;
 
     #[test]
     fn ids_must_be_plain_file_names() {
@@ -332,35 +262,58 @@ mod tests {
         }
     }
 
+    /// A traces document as the judge writes it, of one run whose second buckets are gaps.
+    fn written_traces() -> String {
+        use armbench_core::evaluation::JudgeOptions;
+        use armbench_results::keyed::ModelKey;
+        use armbench_results::{OptionsDoc, ResultInputs, RunTraceDoc, ScenarioDoc};
+        let inputs = ResultInputs {
+            scoring_revision: armbench_core::SCORING_REVISION,
+            options: OptionsDoc::from(JudgeOptions::default()),
+            scenario: ScenarioDoc::standard(),
+            manifest_sha256: None,
+            r1_sha256: None,
+            r2_sha256: None,
+        };
+        let doc = TracesDoc {
+            schema: TRACES_SCHEMA.into(),
+            inputs,
+            bucket_s: 0.05,
+            runs: vec![RunTraceDoc {
+                model: ModelKey(ModelId::M1(9)),
+                controller: Roles::Both,
+                tool_position_mm_min: vec![Some(0.0), None],
+                tool_position_mm_max: vec![Some(1.0), None],
+                motor_torque_nm_min: vec![],
+                motor_torque_nm_max: vec![],
+            }],
+        };
+        serde_json::to_string(&doc).unwrap()
+    }
+
     #[test]
-    fn traces_accept_null_as_a_gap_and_name_the_bad_field() {
-        let good = r#"{"schema":"SCHEMA","bucket_s":0.05,"runs":[{"model":"m1.10",
-            "controller":"R1=R2","tool_position_mm_min":[0,null],"tool_position_mm_max":[1,null],
-            "motor_torque_nm_min":[],"motor_torque_nm_max":[]}]}"#
-            .replace("SCHEMA", TRACES_SCHEMA);
-        let good = good.as_str();
-        let t = parse_traces_text(good).unwrap();
-        assert_eq!(t.runs[0].z_min, vec![Some(0.0), None]);
-        assert_eq!(
-            (t.runs[0].model, t.runs[0].controller),
-            (ModelId::M1(9), Roles::Both)
-        );
-        let bad = good.replace("[1,null]", "[1,\"x\"]");
-        let err = format!("{:#}", parse_traces_text(&bad).unwrap_err());
-        assert!(
-            err.contains("runs[0]") && err.contains("tool_position_mm_max"),
-            "{err}"
-        );
-        let bad = good.replace(TRACES_SCHEMA, "armbench-traces/v0");
-        assert!(format!("{:#}", parse_traces_text(&bad).unwrap_err()).contains("schema"));
-        // Words the core does not know are refused, naming the field.
-        for (from, to, field) in [("m1.10", "m1.11", "model"), ("R1=R2", "R3", "controller")] {
-            let bad = good.replace(&format!("\"{from}\""), &format!("\"{to}\""));
-            let err = format!("{:#}", parse_traces_text(&bad).unwrap_err());
-            assert!(
-                err.contains("runs[0]") && err.contains(&format!("{field}: \"{to}\"")),
-                "{err}"
-            );
+    fn traces_read_null_as_a_gap_and_refuse_what_the_judge_does_not_write() {
+        let good = written_traces();
+        // A gap is written as JSON writes a non-finite number, and read back as one.
+        assert!(good.contains("\"tool_position_mm_max\":[1.0,null]"), "{good}");
+        let t = parse_traces_text(&good).unwrap();
+        assert_eq!(t.runs[0].tool_position_mm_min, vec![Some(0.0), None]);
+        assert_eq!((t.runs[0].model.0, t.runs[0].controller), (ModelId::M1(9), Roles::Both));
+        let refused = |bad: String| format!("{:#}", parse_traces_text(&bad).unwrap_err());
+        let err = refused(good.replace("[1.0,null]", "[1.0,\"x\"]"));
+        assert!(err.contains("expected f64") && err.contains("column"), "{err}");
+        let err = refused(good.replace(TRACES_SCHEMA, "armbench-traces/v0"));
+        assert!(err.contains("schema"), "{err}");
+        let err = refused(good.replace("\"bucket_s\":0.05", "\"bucket_s\":0.0"));
+        assert!(err.contains("bucket_s"), "{err}");
+        let err = refused(good.replace("[1.0,null]", "[1.0]"));
+        assert!(err.contains("runs[0]") && err.contains("differ in length"), "{err}");
+        let err = refused(good.replace("\"bucket_s\":0.05,", ""));
+        assert!(err.contains("missing field `bucket_s`"), "{err}");
+        // Words the core does not know are refused, naming them.
+        for (from, to, what) in [("m1.10", "m1.11", "a model key"), ("R1=R2", "R3", "a controller role")] {
+            let err = refused(good.replace(&format!("\"{from}\""), &format!("\"{to}\"")));
+            assert!(err.contains(&format!("\"{to}\" is not {what}")), "{err}");
         }
     }
 }

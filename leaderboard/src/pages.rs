@@ -7,7 +7,7 @@ use armbench_core::evaluation::{RequirementKind, Roles, Scope, Verdict};
 use armbench_core::model::{ModelId, ModelSet};
 use armbench_results::{
     CriteriaDoc, FuelDoc, LeaderboardDoc, LeaderboardRow, ModuleDoc, RequirementDoc, ResultDoc, RunDoc, RunEnded,
-    SetDoc,
+    RunTraceDoc, SetDoc,
 };
 
 use crate::DATA_DIR;
@@ -15,7 +15,7 @@ use crate::analysis::{self, PLANT_PAGE};
 use crate::explain;
 use crate::html::{data_num, esc, esc_multiline_attr, grouped, head, num, safe_http_url};
 use crate::integrity::{self, Neighbours};
-use crate::load::{LoadedEntry, RunTrace, Traces};
+use crate::load::{LoadedEntry, Traces};
 use crate::plot::{self, Band, PALETTE, Plot};
 use crate::reference::Comparison;
 
@@ -648,20 +648,20 @@ fn modules_section(e: &LoadedEntry) -> String {
 }
 
 /// The runs whose model satisfies `pick`, in the order given.
-fn runs_of(traces: &Traces, pick: impl Fn(ModelId) -> bool) -> Vec<&RunTrace> {
-    traces.runs.iter().filter(|r| pick(r.model)).collect()
+fn runs_of(traces: &Traces, pick: impl Fn(ModelId) -> bool) -> Vec<&RunTraceDoc> {
+    traces.doc.runs.iter().filter(|r| pick(r.model.0)).collect()
 }
 
 /// A run's envelope of one signal: per bucket its minimum and maximum.
-type Envelope = fn(&RunTrace) -> (&[Option<f64>], &[Option<f64>]);
+type Envelope = fn(&RunTraceDoc) -> (&[Option<f64>], &[Option<f64>]);
 
 /// The plotted signals: key, title, y axis label, envelope.
 const SIGNALS: [(&str, &str, &str, Envelope); 2] = [
     ("z", "Tool position z", "tool position z (mm)", |r| {
-        (&r.z_min, &r.z_max)
+        (&r.tool_position_mm_min, &r.tool_position_mm_max)
     }),
     ("u", "Motor torque u", "motor torque u (Nm)", |r| {
-        (&r.u_min, &r.u_max)
+        (&r.motor_torque_nm_min, &r.motor_torque_nm_max)
     }),
 ];
 
@@ -731,10 +731,11 @@ fn plots_section(e: &LoadedEntry) -> String {
         );
     };
     let label_runs =
-        |runs: &[&RunTrace], label: &dyn Fn(&RunTrace) -> String| -> Vec<(String, usize)> {
+        |runs: &[&RunTraceDoc], label: &dyn Fn(&RunTraceDoc) -> String| -> Vec<(String, usize)> {
             runs.iter()
                 .map(|r| {
                     let i = traces
+                        .doc
                         .runs
                         .iter()
                         .position(|x| std::ptr::eq(x, *r))
@@ -746,9 +747,9 @@ fn plots_section(e: &LoadedEntry) -> String {
     let nom = runs_of(traces, |m| m == ModelId::Nominal);
     let several_nom = nom.len() > 1;
     let mut m1 = runs_of(traces, |m| matches!(m, ModelId::M1(_)));
-    m1.sort_by_key(|r| r.model);
+    m1.sort_by_key(|r| r.model.0);
     let mut m2 = runs_of(traces, |m| matches!(m, ModelId::M2(_)));
-    m2.sort_by_key(|r| r.model);
+    m2.sort_by_key(|r| r.model.0);
     let margins = runs_of(traces, |m| margin_label(m).is_some());
     let several_margin_controllers = margins
         .iter()
@@ -766,7 +767,7 @@ fn plots_section(e: &LoadedEntry) -> String {
                 if several_nom {
                     r.controller.key().into()
                 } else {
-                    r.model.to_string()
+                    r.model.0.to_string()
                 }
             }),
         },
@@ -775,14 +776,14 @@ fn plots_section(e: &LoadedEntry) -> String {
             caption: "M1, all ten models overlaid".into(),
             title: ModelSet::M1.label(),
             every_stability: false,
-            runs: label_runs(&m1, &|r| member_label(r.model)),
+            runs: label_runs(&m1, &|r| member_label(r.model.0)),
         },
         PlotGroup {
             key: "m2",
             caption: "M2, all ten models overlaid".into(),
             title: ModelSet::M2.label(),
             every_stability: false,
-            runs: label_runs(&m2, &|r| member_label(r.model)),
+            runs: label_runs(&m2, &|r| member_label(r.model.0)),
         },
         PlotGroup {
             key: "margins",
@@ -792,7 +793,7 @@ fn plots_section(e: &LoadedEntry) -> String {
             title: "stability margins",
             every_stability: true,
             runs: label_runs(&margins, &|r| {
-                let what = margin_label(r.model).unwrap_or_else(|| r.model.to_string());
+                let what = margin_label(r.model.0).unwrap_or_else(|| r.model.0.to_string());
                 if several_margin_controllers {
                     format!("{} {what}", r.controller)
                 } else {
@@ -833,7 +834,7 @@ fn plots_section(e: &LoadedEntry) -> String {
                 .iter()
                 .enumerate()
                 .map(|(k, (label, i))| {
-                    let (min, max) = envelope(&traces.runs[*i]);
+                    let (min, max) = envelope(&traces.doc.runs[*i]);
                     Band {
                         label: label.clone(),
                         color: PALETTE[k % PALETTE.len()],
@@ -847,7 +848,7 @@ fn plots_section(e: &LoadedEntry) -> String {
                 key: &key,
                 title: format!("{title}, {}", g.title),
                 y_label,
-                bucket_s: traces.bucket_s,
+                bucket_s: traces.doc.bucket_s,
                 column_px: if bands.len() > 2 { 2.0 } else { 1.0 },
                 bands,
                 timeline: &traces.timeline,
@@ -870,8 +871,8 @@ fn plots_section(e: &LoadedEntry) -> String {
             .runs
             .iter()
             .filter_map(|(label, i)| {
-                let t = &traces.runs[*i];
-                run_doc(e, t.model, t.controller).map(|r| (label.clone(), r))
+                let t = &traces.doc.runs[*i];
+                run_doc(e, t.model.0, t.controller).map(|r| (label.clone(), r))
             })
             .collect();
         s.push_str(&stability_notes(&notes, g.every_stability));

@@ -18,10 +18,11 @@ use anyhow::{Context, Result};
 
 use armbench_core::evaluation::ControllerRole;
 use armbench_core::model::ModelId;
+use armbench_results::RunTraceDoc;
 use serde_json::{Value, json};
 
 use crate::html::{esc, head};
-use crate::load::{LoadedEntry, RunTrace};
+use crate::load::LoadedEntry;
 use crate::pages::top_bar;
 use crate::plot::PALETTE;
 
@@ -54,11 +55,11 @@ pub fn remove_others(dir: &Path, keep: &[PathBuf]) -> Result<()> {
 }
 
 /// The run the view shows: R1 on M_nom, when its trace was kept.
-fn nominal_run(e: &LoadedEntry) -> Option<&RunTrace> {
-    e.traces.as_ref()?.runs.iter().find(|r| {
-        r.model == ModelId::Nominal
+fn nominal_run(e: &LoadedEntry) -> Option<&RunTraceDoc> {
+    e.traces.as_ref()?.doc.runs.iter().find(|r| {
+        r.model.0 == ModelId::Nominal
             && r.controller.includes(ControllerRole::R1)
-            && !r.z_min.is_empty()
+            && !r.tool_position_mm_min.is_empty()
     })
 }
 
@@ -80,8 +81,8 @@ pub fn entry_link(e: &LoadedEntry) -> String {
 }
 
 /// The data block: the envelopes, their time grid and the scoring windows.
-fn data(e: &LoadedEntry, run: &RunTrace, bucket_s: f64) -> String {
-    let buckets = run.z_min.len().max(run.u_min.len());
+fn data(e: &LoadedEntry, run: &RunTraceDoc, bucket_s: f64) -> String {
+    let buckets = run.tool_position_mm_min.len().max(run.motor_torque_nm_min.len());
     // The run's length: the benchmark's 55 s, or longer on a revealed secret scenario (then
     // the windows are where its pauses moved them, and the pauses are marked).
     let timeline = &e.traces.as_ref().expect("a traced run").timeline;
@@ -114,8 +115,8 @@ fn data(e: &LoadedEntry, run: &RunTrace, bucket_s: f64) -> String {
         "color": PALETTE[0],
         "run": format!("M_nom ({})", run.controller.key()),
         "signals": [
-            signal("z", "Tool position z", "tool position z (mm)", "mm", &run.z_min, &run.z_max),
-            signal("u", "Motor torque u", "motor torque u (Nm)", "Nm", &run.u_min, &run.u_max),
+            signal("z", "Tool position z", "tool position z (mm)", "mm", &run.tool_position_mm_min, &run.tool_position_mm_max),
+            signal("u", "Motor torque u", "motor torque u (Nm)", "Nm", &run.motor_torque_nm_min, &run.motor_torque_nm_max),
         ],
     });
     let mut doc = doc;
@@ -157,7 +158,7 @@ pub fn page(e: &LoadedEntry, judge_version: &str, script_hash: &str) -> Option<S
          and v, the gear deflection) as CSV: <code>armbench judge ENTRY --trace-csv \
          nom=nom.csv</code>.</p>",
         esc(run.controller.key()),
-        traces.bucket_s * 1e3
+        traces.doc.bucket_s * 1e3
     );
     s.push_str(
         "<div class=\"zoom-controls\" id=\"zoom-controls\">\
@@ -181,7 +182,7 @@ pub fn page(e: &LoadedEntry, judge_version: &str, script_hash: &str) -> Option<S
     let _ = writeln!(
         s,
         "<script type=\"application/json\" id=\"zoom-data\">{}</script>",
-        data(e, run, traces.bucket_s)
+        data(e, run, traces.doc.bucket_s)
     );
     let _ = write!(
         s,

@@ -1665,14 +1665,15 @@ pub struct RunTraceDoc {
     #[serde(with = "keyed")]
     #[schemars(schema_with = "keyed::schema::<Roles>")]
     pub controller: Roles,
-    /// Per bucket, the smallest tool position z (mm).
-    pub tool_position_mm_min: Vec<f64>,
-    /// Per bucket, the largest tool position z (mm).
-    pub tool_position_mm_max: Vec<f64>,
-    /// Per bucket, the smallest motor torque (Nm).
-    pub motor_torque_nm_min: Vec<f64>,
-    /// Per bucket, the largest motor torque (Nm).
-    pub motor_torque_nm_max: Vec<f64>,
+    /// Per bucket, the smallest tool position z (mm); null where the bucket has no finite
+    /// value (a run that diverged), which a plot draws as a gap.
+    pub tool_position_mm_min: Vec<Option<f64>>,
+    /// Per bucket, the largest tool position z (mm); null as in `tool_position_mm_min`.
+    pub tool_position_mm_max: Vec<Option<f64>>,
+    /// Per bucket, the smallest motor torque (Nm); null as in `tool_position_mm_min`.
+    pub motor_torque_nm_min: Vec<Option<f64>>,
+    /// Per bucket, the largest motor torque (Nm); null as in `tool_position_mm_min`.
+    pub motor_torque_nm_max: Vec<Option<f64>>,
 }
 
 /// 50 ms buckets: 1101 points per signal, fine enough for a page-wide plot of 55 s.
@@ -1694,11 +1695,16 @@ pub struct TracesDoc {
     pub runs: Vec<RunTraceDoc>,
 }
 
-fn envelope(values: &[f64]) -> (Vec<f64>, Vec<f64>) {
+/// Per bucket the smallest and the largest value, `None` where that is not finite. A bucket
+/// of NaNs folds to ±∞ (`min` and `max` skip a NaN), so it is a gap like an infinite one: the
+/// bytes JSON has for them anyway, as a type that says so and a reader that must handle it.
+fn envelope(values: &[f64]) -> (Vec<Option<f64>>, Vec<Option<f64>>) {
+    let finite = |v: f64| v.is_finite().then_some(v);
     values
         .chunks(TRACE_BUCKET_SAMPLES)
         .map(|c| {
-            c.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), &v| (lo.min(v), hi.max(v)))
+            let (lo, hi) = c.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), &v| (lo.min(v), hi.max(v)));
+            (finite(lo), finite(hi))
         })
         .unzip()
 }
