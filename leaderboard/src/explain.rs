@@ -12,7 +12,7 @@ use std::fmt::Write as _;
 use armbench_core::criteria::Criterion;
 use armbench_core::evaluation::{ControllerRole, RequirementKind, Roles, Scope, Verdict};
 use armbench_core::model::{ModelId, ModelSet};
-use armbench_results::{RequirementDoc, ResultDoc, RunDoc, RunEnded, SetDoc};
+use armbench_results::{CriteriaDoc, RequirementDoc, ResultDoc, RunDoc, RunEnded, SetDoc, VersusDoc};
 
 use crate::html::{data_num, esc, num};
 use crate::reference::Comparison;
@@ -341,9 +341,40 @@ struct BreakdownSet<'a> {
     k_name: &'static str,
     set: &'a SetDoc,
     /// The example PID's set compared with.
-    reference: Option<&'a SetDoc>,
+    reference: Option<ExampleSet>,
     model_set: ModelSet,
     r2_nominal: bool,
+}
+
+/// The example PID's figures of one set, as the entry's document stores them.
+#[derive(Clone, Copy)]
+struct ExampleSet {
+    /// Its K_nom, K1 or K2.
+    k: Option<f64>,
+    /// Its contributions `0.702 · α · value`.
+    contributions: Option<CriteriaDoc>,
+    /// The entry's contributions minus these, as the judge subtracted them; `None` where the
+    /// judge did not compare (R2's nominal run, which is compared with the example's M_nom
+    /// here, not in the document).
+    delta: Option<CriteriaDoc>,
+}
+
+impl ExampleSet {
+    fn nominal(v: &VersusDoc, with_delta: bool) -> Self {
+        ExampleSet {
+            k: v.example_k_nom,
+            contributions: v.example_contributions.nom,
+            delta: v.delta_contributions.nom.filter(|_| with_delta),
+        }
+    }
+
+    fn m1(v: &VersusDoc) -> Self {
+        ExampleSet { k: v.example_k1, contributions: v.example_contributions.m1, delta: v.delta_contributions.m1 }
+    }
+
+    fn m2(v: &VersusDoc) -> Self {
+        ExampleSet { k: v.example_k2, contributions: v.example_contributions.m2, delta: v.delta_contributions.m2 }
+    }
 }
 
 /// Values, contributions and shares of a set, from the document (or, for a document written
@@ -412,7 +443,6 @@ fn breakdown_table(doc: &ResultDoc, b: &BreakdownSet<'_>) -> String {
         );
         return s;
     };
-    let reference = b.reference.and_then(breakdown_of);
     // The three biggest shares stand out.
     let mut order: Vec<usize> = (0..rows.len()).collect();
     order.sort_by(|&i, &j| rows[j].2.total_cmp(&rows[i].2));
@@ -460,15 +490,16 @@ fn breakdown_table(doc: &ResultDoc, b: &BreakdownSet<'_>) -> String {
             share_bar(share),
             share * 100.0
         );
-        if b.reference.is_some() {
-            let theirs = reference.map(|r| r[i].1);
+        if let Some(r) = b.reference {
+            let theirs = r.contributions.map(|c| c[*crit]);
             let _ = write!(
                 s,
                 "<td class=\"num ref\" data-v=\"{}\">{}</td>",
                 data_num(theirs),
                 num(theirs, 2)
             );
-            s.push_str(&diff_cell(theirs.map(|t| contribution - t), ""));
+            let d = r.delta.map(|d| d[*crit]).or_else(|| theirs.map(|t| contribution - t));
+            s.push_str(&diff_cell(d, ""));
         }
         s.push_str("</tr>");
     }
@@ -509,7 +540,7 @@ pub fn breakdown_section(doc: &ResultDoc, comparison: Comparison<'_>) -> String 
         label: if two { "M_nom (R1)" } else { "M_nom" },
         k_name: "K_nom",
         set: &doc.sets.nom,
-        reference: reference.map(|r| &r.sets.nom),
+        reference: reference.map(|r| ExampleSet::nominal(r, true)),
         model_set: ModelSet::Nominal,
         r2_nominal: false,
     }];
@@ -519,7 +550,7 @@ pub fn breakdown_section(doc: &ResultDoc, comparison: Comparison<'_>) -> String 
             label: "M_nom (R2; a requirement, not in K_total)",
             k_name: "K",
             set: r2,
-            reference: reference.map(|r| &r.sets.nom),
+            reference: reference.map(|r| ExampleSet::nominal(r, false)),
             model_set: ModelSet::Nominal,
             r2_nominal: true,
         });
@@ -529,7 +560,7 @@ pub fn breakdown_section(doc: &ResultDoc, comparison: Comparison<'_>) -> String 
         label: "M1 (max over 10)",
         k_name: "K1",
         set: &doc.sets.m1,
-        reference: reference.map(|r| &r.sets.m1),
+        reference: reference.map(ExampleSet::m1),
         model_set: ModelSet::M1,
         r2_nominal: false,
     });
@@ -538,7 +569,7 @@ pub fn breakdown_section(doc: &ResultDoc, comparison: Comparison<'_>) -> String 
         label: "M2 (max over 10)",
         k_name: "K2",
         set: &doc.sets.m2,
-        reference: reference.map(|r| &r.sets.m2),
+        reference: reference.map(ExampleSet::m2),
         model_set: ModelSet::M2,
         r2_nominal: false,
     });
@@ -549,16 +580,17 @@ pub fn breakdown_section(doc: &ResultDoc, comparison: Comparison<'_>) -> String 
     );
     match comparison {
         Comparison::With(r) => {
-            let o = r.options;
-            let d = doc.k_total.zip(r.k_total).map(|(a, b)| a - b);
+            let o = doc.options;
+            let d = r.delta_k_total;
             let (d_text, d_class) = d
                 .filter(|d| d.is_finite())
                 .map_or(("—".to_string(), "none"), diff_text);
             let _ = write!(
                 s,
                 "<p class=\"note\" id=\"comparison\">Compared with the organisers' example PID \
-                 (<code>docs/benchmark.md</code> §7), judged by this site with the same options as \
-                 this entry (noise {}, integrator {}, {} step(s) per sample): difference = this entry − the \
+                 (<code>docs/benchmark.md</code> §7), judged by the judge alongside this entry, on the \
+                 same scenario and with the same options (noise {}, integrator {}, {} step(s) per \
+                 sample): difference = this entry − the \
                  example; <b>negative is better</b> than the example.{} K<sub>total</sub>: {} against \
                  the example's {}, difference <span class=\"diff-total {d_class}\" data-v=\"{}\">{d_text}</span>.</p>",
                 if o.noise { "on" } else { "off" },
@@ -570,7 +602,7 @@ pub fn breakdown_section(doc: &ResultDoc, comparison: Comparison<'_>) -> String 
                     ""
                 },
                 num(doc.k_total, 2),
-                num(r.k_total, 2),
+                num(r.example_k_total, 2),
                 data_num(d),
             );
         }

@@ -21,10 +21,10 @@
 //!
 //! The pages are plain HTML with inline SVG plots drawn here; they load nothing from the
 //! network (a Content-Security-Policy forbids it) and the only scripts are the ranking's column
-//! sort and the zoom pages' view, each inline and allowed by its hash. The organisers' example
-//! PID is judged once per site build (per distinct set of options the entries were judged with)
-//! for the comparison. Entries are untrusted: every string from the documents is escaped, and
-//! only `http(s)` source links are linked.
+//! sort and the zoom pages' view, each inline and allowed by its hash. The comparison with the
+//! organisers' example PID is each result's `versus_example_pid`, judged by the batch on the
+//! same scenario: the site judges nothing. Entries are untrusted: every string from the
+//! documents is escaped, and only `http(s)` source links are linked.
 //!
 //! `armbench batch` writes such a folder; here one is made by hand from a single evaluation:
 //!
@@ -282,16 +282,13 @@ pub fn render_site(out_dir: &Path) -> Result<SiteSummary> {
         &pages::plant_page(&analysis::plant_figures(), judge_version),
     )?;
 
-    // The example PID, judged once per distinct set of options the entries were judged with.
-    let references = reference::References::judge(&all);
-
     let ranked = all.iter().filter(|e| e.row.rank.is_some()).count();
     let mut entry_pages = Vec::with_capacity(all.len());
     let zoom_dir = zoom::create_dir(&entries_dir)?;
     let (mut zoom_pages, zoom_hash) = (Vec::new(), csp_hash::csp_sha256(zoom::ZOOM_JS));
     for e in &all {
         let path = entries_dir.join(format!("{}.html", e.row.id));
-        let comparison = references.for_entry(&e.result);
+        let comparison = reference::Comparison::of(&e.result);
         let neighbours = integrity::Neighbours::of(e, &all);
         write(
             &path,

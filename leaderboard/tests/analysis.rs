@@ -94,15 +94,17 @@ fn judged() -> &'static Vec<(String, ResultDoc, TracesDoc)> {
             ..Default::default()
         });
         let mut out = Vec::new();
+        // The example PID judged alongside, as a batch judges it.
+        let example = judge.evaluate_example();
         let ev = judge.evaluate(Entry::single(&ClampHeldPid::new));
-        let result = ResultDoc::new(entry("Clamp-held PID"), &ev);
+        let result = ResultDoc::new(entry("Clamp-held PID"), &ev).versus(&ev, &example);
         let traces = TracesDoc::new(&ev, result.inputs());
         out.push(("clamp-held".to_string(), result, traces));
         let relay = || RelayPid {
             pid: ExamplePid::new(),
         };
         let ev = judge.evaluate(Entry::single(&relay));
-        let mut result = ResultDoc::new(entry("Relay PID"), &ev);
+        let mut result = ResultDoc::new(entry("Relay PID"), &ev).versus(&ev, &example);
         // A reason is a document's string like any other: escaped on the page.
         let reason = result.controllers[0].reason.clone().unwrap_or_default();
         result.controllers[0].reason = Some(format!("{reason}; {HOSTILE_REASON}"));

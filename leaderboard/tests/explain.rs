@@ -1,10 +1,11 @@
 //! Pages that explain a score: why an entry does not rank, at the top of its page; the reason a
 //! run that diverged gives instead of rows of "no value"; the cost breakdown per set with the
-//! difference from the example PID (judged by the site); and the verdict's words, "not judged"
+//! difference from the example PID (as the result stores it); and the verdict's words, "not judged"
 //! and "disqualified", the same on the ranking, the entry page and in `ResultDoc::reasons`.
 
 mod common;
 
+use armbench_core::criteria::Criterion;
 use armbench_leaderboard::{SiteSummary, render_site};
 use armbench_results::ResultDoc;
 use common::{TempBatch, attr, read};
@@ -254,7 +255,7 @@ fn the_breakdown_shares_sum_to_100_percent_and_the_example_pid_differs_from_itse
         assert!(html.find("id=\"criteria-section\"").unwrap() < at);
         assert!(at < html.find("id=\"plots-section\"").unwrap());
     }
-    // The example PID judged by the site with the same options is the entry itself.
+    // The example PID the judge judged alongside is the entry itself.
     let pid = page(&summary, "example-pid");
     assert!(pid.contains("id=\"comparison\""));
     for set in ["nom", "m1", "m2"] {
@@ -288,19 +289,52 @@ fn the_breakdown_shares_sum_to_100_percent_and_the_example_pid_differs_from_itse
 }
 
 #[test]
-fn an_entry_judged_by_another_scoring_revision_is_not_compared() {
+fn the_comparison_is_the_documents_own_and_a_result_without_one_says_why() {
     let batch = TempBatch::new("no-comparison");
-    let path = batch.path("results/noisy-pid.json");
-    let mut doc: ResultDoc = serde_json::from_str(&read(&path)).unwrap();
-    doc.scoring_revision = 0;
-    std::fs::write(&path, serde_json::to_string(&doc).unwrap()).unwrap();
+    let edit = |id: &str, change: &dyn Fn(&mut ResultDoc)| {
+        let path = batch.path(&format!("results/{id}.json"));
+        let mut doc: ResultDoc = serde_json::from_str(&read(&path)).unwrap();
+        change(&mut doc);
+        std::fs::write(&path, serde_json::to_string(&doc).unwrap()).unwrap();
+    };
+    // Figures no judging of the example PID gives: the page shows what the document says.
+    edit("tuned-pid", &|doc| {
+        let v = doc.versus_example_pid.as_mut().expect("judged alongside the example");
+        v.example_k_total = Some(1234.5);
+        v.delta_k_total = Some(-1111.25);
+        v.example_contributions.m1.as_mut().unwrap().0[Criterion::E1] = 77.75;
+        v.delta_contributions.m1.as_mut().unwrap().0[Criterion::E1] = -66.5;
+    });
+    // Judged by a judge that did not compare, and judged cost-only.
+    edit("noisy-pid", &|doc| doc.versus_example_pid = None);
+    edit("example-pid", &|doc| {
+        doc.versus_example_pid = None;
+        doc.options.margins = false;
+    });
     let summary = render_site(&batch.dir).unwrap();
-    let html = page(&summary, "noisy-pid");
-    assert!(html.contains("id=\"no-comparison\"") && html.contains("another scoring revision"));
-    let table = between(&html, "id=\"breakdown-nom\"", "</table>");
-    assert!(!table.contains("example PID") && !table.contains("class=\"num diff"));
-    // The others still are.
-    assert!(page(&summary, "tuned-pid").contains("id=\"comparison\""));
+    let tuned = page(&summary, "tuned-pid");
+    let note = between(&tuned, "id=\"comparison\"", "</p>");
+    assert!(note.contains("the example's 1234.50"), "{note}");
+    assert!(note.contains("data-v=\"-1111.25\">−1111.25</span>"), "{note}");
+    let row = between(
+        &between(&tuned, "id=\"breakdown-m1\"", "</table>"),
+        "data-criterion=\"e1\"",
+        "</tr>",
+    );
+    assert!(row.contains("data-v=\"77.75\">77.75</td>") && row.contains("data-v=\"-66.5\">−66.50</td>"), "{row}");
+    for (id, why) in [
+        ("noisy-pid", "did not judge the example PID alongside it"),
+        ("example-pid", "judged cost-only"),
+        ("failing-pid", "has no scores to compare"),
+    ] {
+        let html = page(&summary, id);
+        let note = between(&html, "id=\"no-comparison\"", "</p>");
+        assert!(note.contains(why), "{id}: {note}");
+        if let Some(at) = html.find("id=\"breakdown-nom\"") {
+            let table = &html[at..at + html[at..].find("</table>").unwrap()];
+            assert!(!table.contains("example PID") && !table.contains("class=\"num diff"), "{id}");
+        }
+    }
     drop(batch);
 }
 

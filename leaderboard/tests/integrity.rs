@@ -33,10 +33,12 @@ fn judged() -> &'static ResultDoc {
             ..Default::default()
         });
         let ev = judge.evaluate(Entry::single(&ExamplePid::new));
+        // Compared with itself, as a batch compares every entry with the example PID.
         let doc = ResultDoc::new(
             common::entry("Example PID", Some("Organisers"), None, true),
             &ev,
-        );
+        )
+        .versus(&ev, &Judge::example_from_own(&ev));
         let audit = doc.audit.as_ref().expect("an audit");
         assert!(!audit.flagged, "the example PID is not flagged: {audit:?}");
         assert_eq!(audit.tests.len(), 2);
@@ -59,6 +61,10 @@ fn shifted(
     let mut doc = base.clone();
     doc.entry.name = name.into();
     doc.k_total = doc.k_total.map(k);
+    // The comparison with the example PID the judge would have stored for that K_total.
+    if let Some(v) = doc.versus_example_pid.as_mut() {
+        v.delta_k_total = doc.k_total.zip(v.example_k_total).map(|(a, b)| a - b);
+    }
     // Other figures, so other runs: not the base's fingerprint (which would mark a copy).
     doc.torque_fingerprint_sha256 = Some(format!("{:0>64}", name.len()));
     let spread = doc.noise_spread.as_mut().unwrap();
@@ -408,8 +414,9 @@ fn a_secret_scenario_shows_its_commitment() {
             && section.contains("drawn from the organisers&#39; secret"),
         "{section}"
     );
-    // The site cannot judge the example PID on the secret: no comparison, and it says why.
-    assert!(example.contains("id=\"no-comparison\""));
+    // The batch judges the example PID on the secret alongside its entries: the page shows
+    // the comparison it stored, which the site could not have judged without the secret.
+    assert!(example.contains("id=\"comparison\"") && !example.contains("id=\"no-comparison\""));
     assert_escaped_and_linked(&summary);
     drop(batch);
 }

@@ -1254,10 +1254,15 @@ pub struct VersusDoc {
     /// Per set, this entry's contribution `0.702 · weight · value` minus the example's,
     /// criterion by criterion (negative: better); null where either set has no score.
     pub delta_contributions: VersusSetsDoc,
+    /// Per set, the example's own contributions `0.702 · weight · value`, criterion by
+    /// criterion (they add up to its set's K); null where the example's set has no score.
+    /// Absent in a document of an older judge.
+    #[serde(default)]
+    pub example_contributions: VersusSetsDoc,
 }
 
-/// [`VersusDoc::delta_contributions`] per set.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, JsonSchema)]
+/// [`VersusDoc::delta_contributions`] and [`VersusDoc::example_contributions`] per set.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize, JsonSchema)]
 #[schemars(deny_unknown_fields)]
 pub struct VersusSetsDoc {
     pub nom: Option<CriteriaDoc>,
@@ -1277,6 +1282,7 @@ impl VersusDoc {
             }
             Some(CriteriaDoc(d))
         };
+        let contributions = |s: &SetScore| Some(CriteriaDoc(s.worst?.contributions()));
         Some(VersusDoc {
             example_k_nom: example.k_nom(),
             example_k1: example.k1(),
@@ -1287,6 +1293,11 @@ impl VersusDoc {
                 nom: delta(&entry.nominal, &example.nominal),
                 m1: delta(&entry.m1, &example.m1),
                 m2: delta(&entry.m2, &example.m2),
+            },
+            example_contributions: VersusSetsDoc {
+                nom: contributions(&example.nominal),
+                m1: contributions(&example.m1),
+                m2: contributions(&example.m2),
             },
         })
     }

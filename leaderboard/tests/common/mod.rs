@@ -114,12 +114,14 @@ pub fn entry(name: &str, team: Option<&str>, url: Option<&str>, same: bool) -> E
     }
 }
 
-/// A result and the traces of its evaluation, which record what the result was judged from.
+/// A result, with the example PID judged alongside as a batch judges it, and the traces of its
+/// evaluation, which record what the result was judged from.
 fn judged_with_traces(
     entry: EntryDoc,
     ev: &armbench_core::Evaluation,
+    example: &armbench_core::Evaluation,
 ) -> (ResultDoc, Option<TracesDoc>) {
-    let result = ResultDoc::new(entry, ev);
+    let result = ResultDoc::new(entry, ev).versus(ev, example);
     let traces = TracesDoc::new(ev, result.inputs());
     (result, Some(traces))
 }
@@ -141,6 +143,8 @@ pub fn documents() -> &'static Documents {
         let mut judged: Vec<(String, ResultDoc, Option<TracesDoc>)> = Vec::new();
 
         let ev = judge.evaluate(Entry::single(&ExamplePid::new));
+        // The batch's example PID: the same controller, options and scenario, the same bits.
+        let example = Judge::example_from_own(&ev);
         let (result, traces) = judged_with_traces(
             entry(
                 "Example PID",
@@ -149,6 +153,7 @@ pub fn documents() -> &'static Documents {
                 true,
             ),
             &ev,
+            &example,
         );
         judged.push(("example-pid".into(), result, traces));
 
@@ -180,7 +185,7 @@ pub fn documents() -> &'static Documents {
             source: "entries/tuned/r2.wasm".into(),
             sha256: Some("cd".repeat(32)),
         };
-        let (result, traces) = judged_with_traces(doc, &ev);
+        let (result, traces) = judged_with_traces(doc, &ev, &example);
         judged.push(("tuned-pid".into(), result, traces));
 
         let noisy = Gains {
@@ -199,15 +204,16 @@ pub fn documents() -> &'static Documents {
                 true,
             ),
             &ev,
+            &example,
         );
         judged.push(("noisy-pid".into(), result, traces));
 
         let ev = judge.evaluate(Entry::single(&|| RunawayRelay));
-        let (result, traces) = judged_with_traces(entry("Runaway relay", None, None, true), &ev);
+        let (result, traces) = judged_with_traces(entry("Runaway relay", None, None, true), &ev, &example);
         judged.push(("diverged".into(), result, traces));
 
         let ev = judge.evaluate(Entry::single(&NanAt15s::new));
-        let (result, traces) = judged_with_traces(entry("NaN at 15 s", None, None, true), &ev);
+        let (result, traces) = judged_with_traces(entry("NaN at 15 s", None, None, true), &ev, &example);
         judged.push(("failing-pid".into(), result, traces));
 
         judged.push((
