@@ -21,9 +21,10 @@
 //!
 //! The pages are plain HTML with inline SVG plots drawn here; they load nothing from the
 //! network (a Content-Security-Policy forbids it) and the only scripts are the ranking's column
-//! sort and the zoom pages' view, each inline and allowed by its hash. The comparison with the
-//! organisers' example PID is each result's `versus_example_pid`, judged by the batch on the
-//! same scenario: the site judges nothing. Entries are untrusted: every string from the
+//! sort and the zoom pages' view, each inline and allowed by its hash. The site judges nothing:
+//! every figure is the documents' (the comparison with the organisers' example PID is each
+//! result's `versus_example_pid`), and the curves are sampled by the core
+//! (`armbench_core::frequency_response`). Entries are untrusted: every string from the
 //! documents is escaped, and only `http(s)` source links are linked.
 //!
 //! `armbench batch` writes such a folder; here one is made by hand from a single evaluation:
@@ -62,7 +63,7 @@ use std::path::{Path, PathBuf};
 
 use anyhow::{Context, Result};
 
-mod analysis;
+mod analysis_plots;
 mod copies;
 mod csp_hash;
 mod explain;
@@ -276,10 +277,10 @@ pub fn render_site(out_dir: &Path) -> Result<SiteSummary> {
     )?;
 
     // The plant's spectra depend on the plant only: computed and written once per site.
-    let plant_page = site.join(analysis::PLANT_PAGE);
+    let plant_page = site.join(analysis_plots::PLANT_PAGE);
     write(
         &plant_page,
-        &pages::plant_page(&analysis::plant_figures(), judge_version),
+        &pages::plant_page(&analysis_plots::plant_figures(), judge_version),
     )?;
 
     let ranked = all.iter().filter(|e| e.row.rank.is_some()).count();

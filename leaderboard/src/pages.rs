@@ -11,7 +11,7 @@ use armbench_results::{
 };
 
 use crate::DATA_DIR;
-use crate::analysis::{self, PLANT_PAGE};
+use crate::analysis_plots::{self, PLANT_PAGE};
 use crate::explain;
 use crate::html::{data_num, esc, esc_multiline_attr, grouped, head, num, safe_http_url};
 use crate::integrity::{self, Neighbours};
@@ -1037,7 +1037,7 @@ pub fn entry_page(
     s.push_str(&plots_section(e));
     s.push_str("</section>\n");
     s.push_str("<section id=\"analysis-section\"><h2>Loop analysis</h2>");
-    s.push_str(&analysis::analysis_section(r, &format!("../{PLANT_PAGE}")));
+    s.push_str(&analysis_plots::analysis_section(r, &format!("../{PLANT_PAGE}")));
     s.push_str("</section>\n");
     s.push_str("<section id=\"requirements-section\"><h2>Requirements</h2>");
     s.push_str(&requirements_table(r));
@@ -1061,7 +1061,7 @@ pub fn entry_page(
 }
 
 /// The shared page of the plant's amplitude spectra (the same for every entry, so one page
-/// rather than a copy on each); `figures` is [`analysis::plant_figures`], computed once.
+/// rather than a copy on each); `figures` is [`analysis_plots::plant_figures`], computed once.
 pub fn plant_page(figures: &str, judge_version: &str) -> String {
     let mut s = head("The plant — armbench", "style.css", None);
     s.push_str("<body class=\"plant\">\n");

@@ -258,7 +258,8 @@ def loop_response(controller: Controller, run: str = "nom", frequency_hz: Option
     :class:`Margin`. Computed in the judge (the margins are the result document's); the plots in
     :mod:`armbench.plot` only draw it."""
     if frequency_hz is None:
-        frequency_hz = np.logspace(-1, np.log10(999.9), 2000)
+        # The judge's own log-frequency grid, up to just below the Nyquist frequency.
+        frequency_hz = _armbench.frequency_grid_hz(0.1, 999.9, 2000)
     f = np.asarray(frequency_hz, dtype=np.float64).reshape(-1)
     rows = _armbench.loop_response(native(controller), run, f.tolist())
     return [

@@ -12,7 +12,8 @@ use armbench_core::evaluation::{ControllerRole, Entry, Evaluation, Judge, JudgeO
 use armbench_core::full_trace;
 use armbench_core::identification::identify;
 use armbench_core::linearisation::LinearPlant;
-use armbench_core::margins::{LoopResponse, loop_margins};
+use armbench_core::frequency_response::{self, log_frequency_grid_hz};
+use armbench_core::margins::loop_margins;
 use armbench_core::noise::BENCHMARK_SEED;
 use armbench_core::secret::{Scenario, Secret};
 use armbench_results::report::{self, ReportOptions};
@@ -321,8 +322,7 @@ pub fn loop_response<'py>(
         Ok(LinearPlant::at_every_slope(&model.parameters())
             .into_iter()
             .map(|plant| {
-                let mut response = LoopResponse::new(&plant, k);
-                let values: Vec<_> = frequency_hz.iter().map(|&f| response.at_hz(f)).collect();
+                let values = frequency_response::loop_response(&plant, k, &frequency_hz).response;
                 SlopeResponse {
                     spring_slope_nm_per_rad: plant.spring_slope_nm_per_rad,
                     re: values.iter().map(|c| c.re).collect(),
@@ -333,4 +333,25 @@ pub fn loop_response<'py>(
             .collect::<Vec<_>>())
     })?;
     Ok(pythonize::pythonize(py, &rows)?)
+}
+
+/// More points than a plot can show or a notebook should hold (16 MB of frequencies).
+const MAX_GRID_POINTS: usize = 2_000_000;
+
+/// The judge's log-frequency grid: `points` frequencies evenly spaced on a log axis from
+/// `from_hz` to `to_hz`, both ends exact, the grid the site and the model document sample on.
+#[pyfunction]
+#[pyo3(signature = (from_hz, to_hz, points))]
+pub fn frequency_grid_hz(from_hz: f64, to_hz: f64, points: usize) -> PyResult<Vec<f64>> {
+    if !(from_hz.is_finite() && from_hz > 0.0 && to_hz.is_finite() && to_hz > from_hz) {
+        return Err(PyValueError::new_err(format!(
+            "frequency grid: from {from_hz} Hz to {to_hz} Hz is not an increasing range of positive finite frequencies"
+        )));
+    }
+    if !(2..=MAX_GRID_POINTS).contains(&points) {
+        return Err(PyValueError::new_err(format!(
+            "frequency grid: {points} points, expected 2 to {MAX_GRID_POINTS}"
+        )));
+    }
+    Ok(log_frequency_grid_hz(from_hz, to_hz, points))
 }

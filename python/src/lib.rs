@@ -70,5 +70,6 @@ fn _armbench(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(judging::judge_many, m)?)?;
     m.add_function(wrap_pyfunction!(judging::simulate, m)?)?;
     m.add_function(wrap_pyfunction!(judging::loop_response, m)?)?;
+    m.add_function(wrap_pyfunction!(judging::frequency_grid_hz, m)?)?;
     Ok(())
 }

@@ -219,6 +219,22 @@ def test_the_drawn_loop_margins_are_the_result_documents():
             b.spring_slope_nm_per_rad, b.gain_margin, b.phase_margin_deg, b.delay_margin_s, b.sensitivity_peak)
 
 
+def test_the_loop_and_the_model_are_sampled_on_the_judges_one_grid():
+    from armbench import _armbench
+
+    k = armbench.Controller.builtin("pid")
+    f = armbench.loop_response(k, "nom")[0]["frequency_hz"]
+    # Both ends exact, as the model document's and the site's grids are.
+    assert (len(f), f[0], f[-1]) == (2000, 0.1, 999.9)
+    assert f.tolist() == _armbench.frequency_grid_hz(0.1, 999.9, 2000)
+    model = armbench.model("nom").frequency_response(armbench.model("nom").slopes[0])
+    assert model["frequency_hz"].reshape(-1).tolist() == _armbench.frequency_grid_hz(0.1, 1000.0, 200)
+    for bad in [(0.0, 10.0, 5), (10.0, 1.0, 5), (1.0, 10.0, 1), (1.0, math.inf, 5)]:
+        with pytest.raises(ValueError, match="frequency grid: ") as e:
+            _armbench.frequency_grid_hz(*bad)
+        assert "\n" not in str(e.value)
+
+
 def test_an_absurd_gain_is_an_unstable_loop_found_at_once():
     # u = -1.7e308 y overflowed the eigenvalue balancing's norms: the analysis never returned.
     k = armbench.Controller.state_space([[0.0]], [0.0], [0.0], -1.7e308, input="y")

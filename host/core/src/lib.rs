@@ -24,6 +24,7 @@ pub mod controller;
 pub mod criteria;
 pub mod discretisation;
 pub mod evaluation;
+pub mod frequency_response;
 pub mod full_trace;
 pub mod gear_spring;
 pub mod identification;

@@ -307,16 +307,9 @@ fn signals(list: &[(&str, &str, &str)]) -> Vec<SignalDoc> {
     list.iter().map(|(n, u, d)| SignalDoc { name: (*n).into(), unit: (*u).into(), description: (*d).into() }).collect()
 }
 
-/// The frequencies of the responses, Hz.
+/// The frequencies of the responses, Hz: the core's one log-frequency grid.
 pub fn frequency_grid_hz() -> Vec<f64> {
-    let (lo, hi) = (FREQUENCY_MIN_HZ.log10(), FREQUENCY_MAX_HZ.log10());
-    (0..FREQUENCY_POINTS)
-        .map(|i| match i {
-            0 => FREQUENCY_MIN_HZ,
-            i if i + 1 == FREQUENCY_POINTS => FREQUENCY_MAX_HZ,
-            i => 10f64.powf(lo + (hi - lo) * i as f64 / (FREQUENCY_POINTS - 1) as f64),
-        })
-        .collect()
+    armbench_core::frequency_response::log_frequency_grid_hz(FREQUENCY_MIN_HZ, FREQUENCY_MAX_HZ, FREQUENCY_POINTS)
 }
 
 /// `Td / Ts = whole + fraction` with the judge's rounding (`closed_loop::MeasurementDelay`: a

@@ -1,18 +1,22 @@
-//! The linear analysis on the site: the plant's amplitude spectra (the benchmark paper's
-//! Figures 4–6, one shared page), and per entry each identified controller's Bode plot, its
-//! loop's Nyquist plot on M_nom with the margins marked, and the table of margins per model.
+//! The linear analysis drawn: the plant's amplitude spectra (the benchmark paper's Figures 4–6,
+//! one shared page), and per entry each identified controller's Bode plot, its loop's Nyquist
+//! plot on M_nom with the margins marked, and the table of margins per model.
 //!
-//! Everything plotted is computed here from the core's models and the result document's
-//! identified state spaces, with the core's own frequency responses
-//! ([`LinearPlant::motor_acceleration_per_torque`], [`LoopResponse`]); the margins themselves
-//! are the document's figures, never recomputed, so the page shows what the judge found.
+//! This module only draws. The curves are the core's responses on the core's log-frequency
+//! grid ([`armbench_core::frequency_response`]), of the core's models and the result
+//! document's identified state spaces; the margins are the document's figures, never
+//! recomputed, so the page shows what the judge found. What is chosen here is what a plot
+//! shows: its frequency range, how densely it is sampled, which slopes.
 
 use std::fmt::Write as _;
 
 use armbench_core::evaluation::{ControllerRole, Roles};
+use armbench_core::frequency_response::{
+    controller_response, log_frequency_grid_hz, loop_response, plant_motor_acceleration_response,
+};
 use armbench_core::identification::{DiscreteStateSpace, MAX_ORDER};
 use armbench_core::linearisation::LinearPlant;
-use armbench_core::margins::{LoopResponse, NYQUIST_HZ};
+use armbench_core::margins::NYQUIST_HZ;
 use armbench_core::model::{ModelId, ModelSet};
 use armbench_results::{ControllerDoc, MarginDoc, ResultDoc, StateSpaceDoc};
 
@@ -35,22 +39,6 @@ const BODE_POINTS: usize = 800;
 const NYQUIST_POINTS: usize = 4000;
 /// The Nyquist curve starts here (far outside the view for any loop with an integrator).
 const NYQUIST_FROM_HZ: f64 = 0.01;
-
-/// `n` frequencies spaced evenly on a log axis from `f0` to `f1`, both included.
-fn log_grid(f0: f64, f1: f64, n: usize) -> Vec<f64> {
-    let (l0, l1) = (f0.ln(), f1.ln());
-    (0..n)
-        .map(|i| match i {
-            0 => f0,
-            i if i + 1 == n => f1,
-            i => (l0 + (l1 - l0) * i as f64 / (n - 1) as f64).exp(),
-        })
-        .collect()
-}
-
-fn db(magnitude: f64) -> f64 {
-    20.0 * magnitude.log10()
-}
 
 /// `v` with `digits` significant digits (frequencies: 2.21, 38.5, 412).
 fn sig(v: f64, digits: usize) -> String {
@@ -81,10 +69,8 @@ fn extreme_plants(model: ModelId) -> (LinearPlant, LinearPlant) {
 
 /// `|motor acceleration / torque|` in dB re 1 (rad/s²)/Nm.
 fn spectrum(plant: &LinearPlant) -> Vec<(f64, f64)> {
-    log_grid(SPECTRUM_HZ.0, SPECTRUM_HZ.1, SPECTRUM_POINTS)
-        .into_iter()
-        .map(|f| (f, db(plant.motor_acceleration_per_torque(f).norm())))
-        .collect()
+    let grid = log_frequency_grid_hz(SPECTRUM_HZ.0, SPECTRUM_HZ.1, SPECTRUM_POINTS);
+    plant_motor_acceleration_response(plant, &grid).magnitude_db()
 }
 
 const SPECTRUM_Y: &str = "|s² Qm / U| (dB)";
@@ -255,54 +241,10 @@ fn role_scope(roles: Roles) -> &'static str {
     }
 }
 
-/// Unwrapped phase in degrees along increasing frequency.
-fn unwrapped_degrees(values: &[(f64, f64)]) -> Vec<f64> {
-    let mut out = Vec::with_capacity(values.len());
-    let mut offset = 0.0;
-    let mut last: Option<f64> = None;
-    for &(re, im) in values {
-        let raw = im.atan2(re).to_degrees();
-        if let Some(prev) = last
-            && raw.is_finite()
-        {
-            let mut p = raw + offset;
-            while p - prev > 180.0 {
-                offset -= 360.0;
-                p -= 360.0;
-            }
-            while p - prev < -180.0 {
-                offset += 360.0;
-                p += 360.0;
-            }
-            out.push(p);
-            last = Some(p);
-        } else {
-            out.push(raw);
-            if raw.is_finite() {
-                last = Some(raw);
-            }
-        }
-    }
-    out
-}
-
 /// The Bode plot of `K = −C`, the controller from `e = −y` to `u`.
 fn bode(key: &str, title: String, model: &DiscreteStateSpace) -> Option<String> {
-    let form = model.hessenberg();
-    let freqs = log_grid(BODE_HZ.0, BODE_HZ.1, BODE_POINTS);
-    let k: Vec<(f64, f64)> = freqs
-        .iter()
-        .map(|&f| {
-            let c = form.at_hz(f);
-            (-c.re, -c.im)
-        })
-        .collect();
-    let magnitude: Vec<(f64, f64)> = freqs
-        .iter()
-        .zip(&k)
-        .map(|(&f, &(re, im))| (f, db(re.hypot(im))))
-        .collect();
-    let phase: Vec<(f64, f64)> = freqs.iter().copied().zip(unwrapped_degrees(&k)).collect();
+    let k = controller_response(model, &log_frequency_grid_hz(BODE_HZ.0, BODE_HZ.1, BODE_POINTS));
+    let (magnitude, phase) = (k.magnitude_db(), k.phase_unwrapped_deg());
     let curve = |points| Curve {
         label: "K = −C".into(),
         color: PALETTE[0],
@@ -397,17 +339,14 @@ fn nyquist(
         picked.push((stiffest, PALETTE[2], true));
     }
     let params = ModelId::Nominal.parameters();
-    let freqs = log_grid(NYQUIST_FROM_HZ, NYQUIST_HZ, NYQUIST_POINTS);
+    let grid = log_frequency_grid_hz(NYQUIST_FROM_HZ, NYQUIST_HZ, NYQUIST_POINTS);
     let curves = picked
         .into_iter()
         .map(|(m, color, dashed)| {
             let plant = LinearPlant::new(&params, m.spring_slope_nm_per_rad);
-            let mut l = LoopResponse::new(&plant, model);
-            let mut at = |f: f64| {
-                let v = l.at_hz(f);
-                (v.re, v.im)
-            };
-            let points = freqs.iter().map(|&f| at(f)).collect();
+            let points = loop_response(&plant, model, &grid).re_im();
+            // The marked points, where the loop crosses over and where the margins are taken.
+            let mut at = |f: f64| loop_response(&plant, model, &[f]).re_im()[0];
             // 1 and 10 Hz: where the loop crosses over; higher up it is near the origin.
             let dots = [1.0, 10.0]
                 .into_iter()
@@ -792,25 +731,11 @@ mod tests {
     use super::*;
 
     #[test]
-    fn grids_and_numbers() {
-        let g = log_grid(1.0, 100.0, 3);
-        assert!((g[1] - 10.0).abs() < 1e-12 && g[2] == 100.0);
+    fn numbers() {
         assert_eq!(sig(2.2104, 3), "2.21");
         assert_eq!(sig(38.54, 3), "38.5");
         assert_eq!(sig(412.3, 3), "412");
         assert_eq!(slope_text(100.0 / 6.0), "16.7");
-    }
-
-    #[test]
-    fn phase_is_unwrapped() {
-        let values: Vec<(f64, f64)> = (0..20)
-            .map(|i| {
-                let a = -(i as f64) * 0.5;
-                (a.cos(), a.sin())
-            })
-            .collect();
-        let p = unwrapped_degrees(&values);
-        assert!((p[19] + 9.5f64.to_degrees()).abs() < 1e-9, "{p:?}");
     }
 
     #[test]
