@@ -93,5 +93,7 @@ pub use evaluation::{Entry, Evaluation, Judge, JudgeOptions, judge_native};
 ///   schedule, a run's fuel and torque fingerprint are counted at the benchmark's samples only
 ///   and its times and samples are on the benchmark's clock (they told the pauses); K and
 ///   verdicts do not move. A manifest's names are stored in NFC, and a name stacking more than
-///   four combining marks on a character is refused. No figure of the samples moves.
+///   four combining marks on a character is refused, and a module's text that holds more than
+///   1 000 blocks open at once is refused before it is parsed (its binary would be over the
+///   nesting limit; the parse took seconds). No figure of the samples moves.
 pub const SCORING_REVISION: u32 = 9;
