@@ -433,6 +433,12 @@ pub fn text_nesting_depth(text: &[u8]) -> u64 {
                 while i < text.len() && !b"()\" ;".contains(&text[i]) && !text[i].is_ascii_whitespace() {
                     i += 1;
                 }
+                if i == start {
+                    // A lone `;` (not a comment): a character of no token.
+                    i += 1;
+                    after_paren = false;
+                    continue;
+                }
                 let token = &text[start..i];
                 if BLOCKS.contains(&token) {
                     depth += 1;
@@ -977,5 +983,9 @@ mod tests {
         assert_eq!(depth("(func $block (local $loop f64) (export \"block (block\"))"), 0);
         assert_eq!(depth("(func ;; block block\n (; block (; nested ;) block ;) nop)"), 0);
         assert_eq!(depth(r#"(data "\" block \\" ) (func block end)"#), 1);
+        // Malformed text ends the count, never the scan: the parser names what is wrong.
+        assert_eq!(depth("(func ; block ;"), 1);
+        assert_eq!(depth("(func \"block"), 0);
+        assert_eq!(depth("(; block"), 0);
     }
 }
