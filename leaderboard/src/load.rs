@@ -62,7 +62,8 @@ fn read(path: &Path) -> Result<String> {
 fn check_id(id: &str) -> Result<()> {
     ensure!(
         armbench_results::entry_id::is_valid_entry_id(id),
-        "entry id {id:?} is not a plain file name (letters, digits, '.', '_', '-')"
+        "entry id {:?} is not a plain file name (letters, digits, '.', '_', '-')",
+        armbench_results::sanitise::one_line(id, armbench_results::sanitise::MAX_NAME_CHARS)
     );
     Ok(())
 }
@@ -74,7 +75,8 @@ fn inside(base: &Path, rel: &str) -> Result<PathBuf> {
         !rel.is_empty()
             && p.components()
                 .all(|c| matches!(c, Component::Normal(_) | Component::CurDir)),
-        "{rel:?} is not a relative path inside the batch folder"
+        "{:?} is not a relative path inside the batch folder",
+        armbench_results::sanitise::one_line(rel, armbench_results::sanitise::MAX_FRAGMENT_CHARS)
     );
     Ok(base.join(p))
 }

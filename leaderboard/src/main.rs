@@ -3,7 +3,11 @@
 use std::path::PathBuf;
 use std::process::ExitCode;
 
+use armbench_results::sanitise;
 use clap::Parser;
+
+/// The longest error line, in characters: the command line's own bound.
+const MAX_ERROR_LINE_CHARS: usize = 4 * sanitise::MAX_REASON_CHARS;
 
 /// Renders the offline leaderboard site of an armbench batch: reads OUT_DIR/leaderboard.json
 /// and the result and traces files it names, writes OUT_DIR/site/.
@@ -29,8 +33,9 @@ fn main() -> ExitCode {
             ExitCode::SUCCESS
         }
         Err(e) => {
-            // One line, whatever the messages in the chain contain.
-            let message = format!("{e:#}").replace(['\n', '\r'], " ");
+            // One escaped line of bounded length, whatever the messages in the chain quote (a
+            // document's field can be anything its writer put there).
+            let message = sanitise::one_line(&format!("{e:#}"), MAX_ERROR_LINE_CHARS);
             eprintln!("armbench-leaderboard: error: {message}");
             ExitCode::from(2)
         }

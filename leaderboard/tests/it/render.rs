@@ -337,6 +337,27 @@ fn rerendering_replaces_pages_of_entries_that_left() {
     drop(batch);
 }
 
+/// The command's error names what a document holds, and a document can hold anything: the line
+/// stays one escaped line of bounded length.
+#[test]
+fn the_command_s_error_is_one_bounded_escaped_line_whatever_a_document_quotes() {
+    let batch = TempBatch::new("hostile-error");
+    let lb_path = batch.path("leaderboard.json");
+    let hostile = format!("../\u{202e}{}\u{2028}", "x".repeat(100_000));
+    let evil = read(&lb_path).replacen("\"results/example-pid.json\"", &serde_json::to_string(&hostile).unwrap(), 1);
+    std::fs::write(&lb_path, evil).unwrap();
+    let output = std::process::Command::new(env!("CARGO_BIN_EXE_armbench-leaderboard"))
+        .arg(&batch.dir)
+        .output()
+        .unwrap();
+    assert_eq!(output.status.code(), Some(2));
+    let stderr = String::from_utf8(output.stderr).unwrap();
+    assert_eq!(stderr.lines().count(), 1, "{stderr:.300}");
+    assert!(stderr.chars().count() < 2_100, "{} characters", stderr.chars().count());
+    assert!(!stderr.contains(['\u{202e}', '\u{2028}']), "raw bidi or line separator: {stderr:.300}");
+    assert!(stderr.contains("not a relative path inside"), "{stderr:.300}");
+}
+
 fn error_of(dir: &Path) -> String {
     format!("{:#}", render_site(dir).expect_err("bad input must fail"))
 }
