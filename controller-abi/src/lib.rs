@@ -57,6 +57,10 @@ pub mod limits {
 
 #[cfg(test)]
 mod tests {
+    extern crate std;
+    use std::format;
+    use std::string::{String, ToString};
+
     use super::*;
 
     const README: &str = include_str!("../README.md");
@@ -70,39 +74,54 @@ mod tests {
         );
     }
 
+    /// `n` as the README writes it: groups of three digits apart by a space (`2 200 020 000`).
+    fn spaced(n: u64) -> String {
+        let digits = n.to_string();
+        let mut out = String::new();
+        for (i, d) in digits.chars().enumerate() {
+            if i > 0 && (digits.len() - i) % 3 == 0 {
+                out.push(' ');
+            }
+            out.push(d);
+        }
+        out
+    }
+
+    /// Bytes as the README writes them: a whole number of GiB, MiB or KiB.
+    fn bytes(n: u64) -> String {
+        match n {
+            n if n % (1 << 30) == 0 => format!("{} GiB", n >> 30),
+            n if n % (1 << 20) == 0 => format!("{} MiB", n >> 20),
+            n => format!("{} KiB", n >> 10),
+        }
+    }
+
+    /// Every figure the README's tables state is made from the constant it names, so changing a
+    /// constant fails this test until the README says the new value.
     #[test]
     fn readme_states_the_numbers_of_this_crate() {
+        let memory_pages = limits::MAX_MEMORY_BYTES / 65_536;
         for needle in [
-            "**1**",
-            "8 MiB",
-            "2 MiB (32 pages of 64 KiB)",
-            "10 000",
-            "512 KiB",
-            "| 100 000 |",
-            "| 100 000 000 |",
-            "| 2 200 020 000 |",
-            "900 s",
-            "30 s of CPU time",
-            "2 GiB of address space",
-            "±20 Nm",
-            "**0.5 ms**",
-            "**110 001**",
+            format!("**{ABI_VERSION}**"),
+            format!("| {} |", bytes(limits::MAX_MODULE_BYTES as u64)),
+            format!("| {} ({memory_pages} pages of 64 KiB) |", bytes(limits::MAX_MEMORY_BYTES as u64)),
+            format!("| {} |", spaced(limits::MAX_TABLE_ELEMENTS as u64)),
+            format!("| {} |", bytes(limits::MAX_WASM_STACK_BYTES as u64)),
+            format!("| {} |", spaced(limits::STEP_FUEL)),
+            format!("| {} |", spaced(limits::SETUP_FUEL)),
+            format!("| {} |", spaced(limits::RUN_FUEL)),
+            format!("| {} s |", limits::RUN_WALL_CLOCK_S),
+            format!(
+                "{} s of CPU time and {} of address space",
+                limits::COMPILE_CPU_TIME_S,
+                bytes(limits::COMPILE_ADDRESS_SPACE_BYTES)
+            ),
+            format!("±{TORQUE_LIMIT_NM} Nm"),
+            format!("**{} ms**", SAMPLE_TIME_S * 1e3),
+            format!("**{}**", spaced(u64::from(SAMPLES_PER_RUN))),
         ] {
-            assert!(README.contains(needle), "README lacks {needle:?}");
+            assert!(README.contains(&needle), "README lacks {needle:?}");
         }
-        assert_eq!(ABI_VERSION, 1);
-        assert_eq!(limits::MAX_MODULE_BYTES, 8 << 20);
-        assert_eq!(limits::MAX_MEMORY_BYTES, 32 * 65_536);
-        assert_eq!(limits::MAX_TABLE_ELEMENTS, 10_000);
-        assert_eq!(limits::MAX_WASM_STACK_BYTES, 512 << 10);
-        assert_eq!(limits::STEP_FUEL, 100_000);
-        assert_eq!(limits::SETUP_FUEL, 100_000_000);
-        assert_eq!(limits::RUN_FUEL, 2_200_020_000);
-        assert_eq!(limits::RUN_WALL_CLOCK_S, 900);
-        assert_eq!(limits::COMPILE_CPU_TIME_S, 30);
-        assert_eq!(limits::COMPILE_ADDRESS_SPACE_BYTES, 2 << 30);
-        assert_eq!(TORQUE_LIMIT_NM, 20.0);
-        assert_eq!(SAMPLE_TIME_S, 0.5e-3);
         assert_eq!(f64::from(SAMPLES_PER_RUN - 1) * SAMPLE_TIME_S, 55.0);
     }
 }
