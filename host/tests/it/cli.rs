@@ -4,13 +4,25 @@ use crate::common;
 use common::armbench;
 
 
+/// The report of the example PID, whole: its layout, its figures to the printed digits and its
+/// words. A change to any of them shows here as a diff; when it is meant, write the snapshot
+/// anew with `ARMBENCH_BLESS=1` and review the diff.
 #[test]
-fn judge_builtin_pid_prints_the_report_in_the_original_layout() {
+fn judge_builtin_pid_prints_the_report_of_its_snapshot() {
     let (code, out, _) = armbench(&["judge", "--builtin", "pid"]);
     assert_eq!(code, armbench::exit_code::VALID);
-    for needle in ["e1", "Ts4", "T_NOISE", "T_MAX", "T_RMS", "M_nom", "M1 (max)", "M2 (max)", "K_total", "Requirements", "Verdict: valid"] {
-        assert!(out.contains(needle), "missing {needle} in\n{out}");
+    // The version is the one thing that moves without the report changing.
+    let report = out.replacen(env!("CARGO_PKG_VERSION"), "VERSION", 1);
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/snapshots/judge-builtin-pid.txt");
+    if std::env::var_os("ARMBENCH_BLESS").is_some() {
+        std::fs::write(&path, &report).unwrap();
     }
+    let expected = std::fs::read_to_string(&path).unwrap_or_default();
+    assert!(
+        report == expected,
+        "the report differs from {} (ARMBENCH_BLESS=1 writes it anew):\n{report}",
+        path.display()
+    );
 }
 
 #[test]
