@@ -28,6 +28,17 @@ fn section(out: &mut Vec<u8>, id: u8, body: &[u8]) {
     wasm_encoder::Section::append_to(&wasm_encoder::RawSection { id, data: body }, out);
 }
 
+/// The export section of the ABI: `armbench_abi_version` is function 0, `step` function 1.
+fn abi_exports(m: &mut Vec<u8>) {
+    let mut exports = vec![2];
+    for (name, index) in [("armbench_abi_version", 0u8), ("step", 1)] {
+        exports.push(name.len() as u8);
+        exports.extend_from_slice(name.as_bytes());
+        exports.extend_from_slice(&[0x00, index]);
+    }
+    section(m, 7, &exports);
+}
+
 const F64: u8 = 0x7c;
 const LOOP: [u8; 2] = [0x03, 0x40];
 const END: u8 = 0x0b;
@@ -66,13 +77,7 @@ impl Builder {
         functions.extend_from_slice(&[0, 1]);
         functions.extend(std::iter::repeat_n(2u8, self.extra_functions as usize));
         section(&mut m, 3, &functions);
-        let mut exports = vec![2];
-        for (name, index) in [("armbench_abi_version", 0u8), ("step", 1)] {
-            exports.push(name.len() as u8);
-            exports.extend_from_slice(name.as_bytes());
-            exports.extend_from_slice(&[0x00, index]);
-        }
-        section(&mut m, 7, &exports);
+        abi_exports(&mut m);
         if let Some(elements) = &self.elements {
             section(&mut m, 9, elements);
         }
@@ -333,13 +338,7 @@ fn multi_value_module(values: usize, functions: usize, body: impl Fn(usize) -> V
     list.extend_from_slice(&[0, 1]);
     list.extend(std::iter::repeat_n(2u8, functions));
     section(&mut m, 3, &list);
-    let mut exports = vec![2];
-    for (name, index) in [("armbench_abi_version", 0u8), ("step", 1)] {
-        exports.push(name.len() as u8);
-        exports.extend_from_slice(name.as_bytes());
-        exports.extend_from_slice(&[0x00, index]);
-    }
-    section(&mut m, 7, &exports);
+    abi_exports(&mut m);
     let mut code = Vec::new();
     leb(&mut code, 2 + functions as u64);
     code.extend_from_slice(&[4, 0, 0x41, 1, END, 4, 0, 0x20, 0, END]);
